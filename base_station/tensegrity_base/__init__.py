@@ -1,0 +1,1 @@
+"""Base station of the 3-bar tensegrity robot. Never imports torch."""

@@ -1,0 +1,40 @@
+"""`tensegrity-base`: the base station's command line.
+
+Each subcommand lives in its own module under `tensegrity_base.commands` and exposes
+`register(subparsers)`, which adds its parser and sets `func` (a callable taking the parsed
+arguments and returning an exit status). New commands need no change here.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from tensegrity_base import commands
+from tensegrity_base.errors import InputError
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="tensegrity-base",
+        description="Base station of the 3-bar tensegrity robot: pose estimation, planning, dispatch.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        module = importlib.import_module(f"{commands.__name__}.{info.name}")
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"tensegrity-base {args.command}: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Subcommands of `tensegrity-base`, one module each (see tensegrity_base.cli)."""

@@ -1,0 +1,1 @@
+"""Python codec of the tensegrity strut wire protocol (see protocol/SPEC.md)."""

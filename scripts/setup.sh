@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# One setup path: turns a fresh Debian machine (root, package registries only) into a working one.
+#   - Debian packages: compilers, CMake, the Cortex-M0+ cross toolchain, clang (fuzzing), valgrind
+#     (instruction counts), graphviz and openscad (hardware drawings and CAD).
+#   - .venv/ with the protocol codec, the base station (no torch) and the offline sim tool (torch),
+#     plus the test tools and the PlatformIO CLI for users who have internet.
+# A second run on a ready machine only checks and returns in seconds.
+# Options: --no-torch  skip the offline sim tool (base station and firmware only).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+WITH_TORCH=1
+for a in "$@"; do
+  case "$a" in
+    --no-torch) WITH_TORCH=0 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    *) echo "setup.sh: unknown option '$a' (try --help)" >&2; exit 2 ;;
+  esac
+done
+
+APT_PKGS=(build-essential cmake ninja-build gcc-arm-none-eabi libnewlib-arm-none-eabi clang
+          libclang-rt-14-dev valgrind graphviz openscad python3 python3-venv python3-dev git)
+missing=()
+for p in "${APT_PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing Debian packages: ${missing[*]}"
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+PY=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+  echo "setup: creating .venv"
+  "$PY" -m venv .venv
+fi
+# Re-install only when a packaging file or this script changed.
+stamp_src=$(cat scripts/setup.sh protocol/python/pyproject.toml base_station/pyproject.toml sim/pyproject.toml | sha256sum | cut -c1-16)
+stamp_file=.venv/.setup-stamp-$WITH_TORCH
+if [ ! -f "$stamp_file" ] || [ "$(cat "$stamp_file")" != "$stamp_src" ]; then
+  echo "setup: installing Python packages into .venv (torch: $WITH_TORCH)"
+  .venv/bin/python -m pip install -q --upgrade pip
+  .venv/bin/python -m pip install -q -e protocol/python -e "base_station[dev]" platformio
+  if [ "$WITH_TORCH" = 1 ]; then
+    echo "setup: installing the offline sim tool with torch (first time: a few minutes, about 6 GB)"
+    .venv/bin/python -m pip install -q -e sim
+  fi
+  rm -f .venv/.setup-stamp-*
+  echo "$stamp_src" > "$stamp_file"
+fi
+echo "setup: ready ($ROOT/.venv)"

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# The README's test command: sets the machine up (scripts/setup.sh) and runs every test:
+# the CMake host build with its ctest tests (Unity-API firmware and protocol tests, the offline
+# runner's self-test, the Cortex-M0+ budget check, fuzzing) and the Python suites (pytest,
+# ruff included). Ends with one line "N passed, N failed" and exits non-zero on any failure.
+# Options are passed to pytest (e.g. `scripts/test.sh -k planner`).
+set -uo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh || { echo "0 passed, 1 failed"; exit 1; }
+mkdir -p build
+rm -f build/ctest.xml build/pytest.xml build/host-build-failed
+
+echo "== host build (cmake)"
+if cmake -S . -B build/host -G Ninja -DCMAKE_BUILD_TYPE=Debug >build/cmake-configure.log 2>&1 \
+   && cmake --build build/host >build/cmake-build.log 2>&1; then
+  echo "== ctest"
+  ctest --test-dir build/host --output-on-failure --output-junit "$PWD/build/ctest.xml" -j2
+else
+  cat build/cmake-configure.log build/cmake-build.log | tail -60
+  echo "host build FAILED (logs: build/cmake-configure.log, build/cmake-build.log)"
+  touch build/host-build-failed
+fi
+
+echo "== pytest"
+.venv/bin/python -m pytest --junitxml=build/pytest.xml "$@"
+
+.venv/bin/python scripts/summarize_tests.py build/ctest.xml build/pytest.xml

@@ -1,0 +1,1 @@
+"""Offline torch tool: differentiable simulator, system identification, primitive library."""
