@@ -88,15 +88,18 @@ def main() -> int:
         print(json.dumps(report, indent=2))
     print(f"arm budget: {len(objs)} objects, flash {flash} B of {budget['flash_bytes']} B, "
           f"static RAM {ram} B of {budget['ram_bytes']} B")
-    ok = True
+    problems = []
     if flash > budget["flash_bytes"]:
-        print(f"arm budget: FLASH OVER BUDGET by {flash - budget['flash_bytes']} B"); ok = False
+        problems.append(f"FLASH OVER BUDGET by {flash - budget['flash_bytes']} B")
     if ram > budget["ram_bytes"]:
-        print(f"arm budget: RAM OVER BUDGET by {ram - budget['ram_bytes']} B"); ok = False
+        problems.append(f"RAM OVER BUDGET by {ram - budget['ram_bytes']} B")
     if doubles:
-        print(f"arm budget: double-precision arithmetic found (helpers {', '.join(doubles)})"); ok = False
+        problems.append(f"double-precision arithmetic found (helpers {', '.join(doubles)})")
     if heap:
-        print(f"arm budget: heap use found ({', '.join(heap)})"); ok = False
+        problems.append(f"heap use found ({', '.join(heap)})")
+    for p in problems:
+        print(f"arm budget: {p}")
+    ok = not problems
     return 0 if ok else 1
 
 

@@ -14,6 +14,7 @@ import sys
 from tensegrity_base import commands
 from tensegrity_base.errors import InputError
 
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="tensegrity-base",

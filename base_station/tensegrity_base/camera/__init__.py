@@ -1,0 +1,1 @@
+"""Camera sources (RealSense, replay, synthetic), frames folders, camera.json and calibration."""

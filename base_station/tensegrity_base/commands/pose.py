@@ -1,0 +1,57 @@
+"""`tensegrity-base pose FRAMES_DIR --camera camera.json [--json]`: pose estimation on recorded frames."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+import numpy as np
+
+from tensegrity_base.camera.frames import FramesFolder
+from tensegrity_base.errors import InputError
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("pose", help="estimate the robot's pose in every frame of a frames folder",
+                              description="Estimate the six end caps and the SE(2) pose in each frame of a "
+                                          "frames folder (ours or the authors' color/ depth/ data/ layout).")
+    p.add_argument("frames_dir", metavar="FRAMES_DIR", help="frames folder (color/, depth/, optional strain/)")
+    p.add_argument("--camera", metavar="CAMERA.json", default=None,
+                   help="camera file (default: FRAMES_DIR/camera.json)")
+    p.add_argument("--json", action="store_true", help="print one JSON object per frame instead of a table")
+    p.add_argument("--config", metavar="FILE", default=None,
+                   help="tracker settings (JSON/YAML, version 1) overriding HSV ranges, weights, thresholds")
+    p.add_argument("--no-strain", action="store_true", help="ignore strain lengths even where the folder has them")
+    p.add_argument("--limit", type=int, default=None, metavar="N", help="process at most N frames")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from tensegrity_base.pose.config import load_tracker_config
+    from tensegrity_base.pose.estimator import PoseEstimator
+
+    folder = FramesFolder(args.frames_dir, args.camera)
+    estimator = PoseEstimator(folder.camera, load_tracker_config(args.config))
+    if args.limit is not None and args.limit < 1:
+        raise InputError(f"--limit must be at least 1, got {args.limit}")
+    indices = folder.indices[: args.limit]
+    if not args.json:
+        print(f"{'frame':>6} {'valid':>5} {'x_m':>8} {'y_m':>8} {'head_deg':>8} {'face':>7} {'ms':>6}  reason")
+    for index in indices:
+        frame = folder.read(index)
+        strain = None if args.no_strain else frame.strain_mm
+        est = estimator.estimate(frame.rgb, frame.depth, strain, frame=index, timestamp_s=frame.timestamp_s)
+        if args.json:
+            doc = est.to_json_dict()
+            if frame.truth_endcaps_m is not None and est.endcaps_m is not None:
+                doc["truth_error_m"] = float(np.median(np.linalg.norm(est.endcaps_m - frame.truth_endcaps_m, axis=1)))
+            print(json.dumps(doc))
+        elif est.valid:
+            x, y, h = est.pose
+            face = ",".join(map(str, est.ground_face))
+            print(f"{index:>6} {'yes':>5} {x:8.3f} {y:8.3f} {math.degrees(h):8.1f} {face:>7} {est.time_ms:6.1f}")
+        else:
+            print(f"{index:>6} {'no':>5} {'-':>8} {'-':>8} {'-':>8} {'-':>7} {est.time_ms:6.1f}  {est.reason}")
+        sys.stdout.flush()
+    return 0

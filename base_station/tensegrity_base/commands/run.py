@@ -1,0 +1,135 @@
+"""`tensegrity-base run`: the navigation daemon (closed loop by default) on the SIL twin or the robot."""
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+from pathlib import Path
+
+from tensegrity_base.errors import InputError
+
+DEFAULT_COURSE = Path(__file__).resolve().parents[1] / "data" / "default_course.yaml"
+
+
+def default_library() -> Path:
+    return (Path(__file__).resolve().parents[3] / ".." / "shared" / "reference" / "primitive_tables.json").resolve()
+
+
+def _fraction(text: str) -> float:
+    v = float(text)
+    if not 0.0 <= v < 1.0:
+        raise argparse.ArgumentTypeError(f"{text}: must be a fraction in [0, 1)")
+    return v
+
+
+def _bind(text: str) -> tuple[str, int]:
+    host, _, port = text.rpartition(":")
+    try:
+        return (host or "0.0.0.0", int(port))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text}: expected HOST:PORT") from None
+
+
+def add_common_options(p: argparse.ArgumentParser) -> None:
+    """Options shared by `run` and the SIL benchmark."""
+    p.add_argument("--course", default=str(DEFAULT_COURSE), help="course file (YAML or JSON, shared/DESIGN.md); "
+                   "default: the package's default_course.yaml")
+    p.add_argument("--library", default=str(default_library()),
+                   help="primitive library (ours, or shared/reference/primitive_tables.json)")
+    p.add_argument("--platform", default=None, help="platform inside primitive_tables.json (default open_source_platform)")
+    p.add_argument("--mode", choices=["closed", "open"], default="closed",
+                   help="closed: re-plan after every primitive (default); open: plan once, execute it all")
+    p.add_argument("--noise", default="flat", choices=["flat", "drop", "incline", "granular", "none"],
+                   help="SIL per-primitive execution noise preset (paper Table II rows; default flat)")
+    p.add_argument("--noise-pos-m", type=float, default=None, help="SIL: override the mean position error (m)")
+    p.add_argument("--noise-ang-deg", type=float, default=None, help="SIL: override the mean heading error (deg)")
+    p.add_argument("--sil-camera", choices=["render", "truth"], default="truth",
+                   help="SIL camera: render = synthetic renderer + pose estimator; truth = plant pose + noise")
+    p.add_argument("--seed", type=int, default=0, help="SIL random seed (noise, camera, datagram loss)")
+    p.add_argument("--loss", type=_fraction, default=0.0,
+                   help="drop this fraction of datagrams in each direction at the base station (tests)")
+    p.add_argument("--strut-sil", default=None, help="path of the strut-sil binary (default: build/host/firmware)")
+    p.add_argument("--strut-arg", action="append", default=[], metavar="ARG",
+                   help="extra option passed to every strut-sil process (repeatable), e.g. --strut-arg=--plant-noise")
+    p.add_argument("--max-pose-age-s", type=float, default=0.5, help="never use a pose older than this (s)")
+    p.add_argument("--invalid-pose-limit-s", type=float, default=3.0,
+                   help="end the run after this long without a valid pose (s)")
+    p.add_argument("--plan-budget-s", type=float, default=2.0, help="planning time budget per plan (s)")
+    p.add_argument("--max-primitives", type=int, default=80, help="end the run after this many primitives")
+    p.add_argument("--primitive-timeout-s", type=float, default=40.0,
+                   help="a primitive that has not finished after this long ends the run (s)")
+    p.add_argument("--step-timeout-s", type=float, default=8.0,
+                   help="per-step timeout loaded into the struts (s)")
+    p.add_argument("--heartbeat-hz", type=float, default=50.0, help="heartbeat rate to the struts (>= 10 Hz)")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("run", help="run the navigation loop (SIL twin or robot)",
+                              description=__doc__)
+    add_common_options(p)
+    p.add_argument("--robot", choices=["sil", "udp"], default="sil",
+                   help="sil: three strut-sil processes on loopback + the primitive-level plant; udp: the robot")
+    p.add_argument("--camera", choices=["sim", "realsense", "replay"], default="sim",
+                   help="pose source: sim (the SIL camera, see --sil-camera), realsense or replay (robot)")
+    p.add_argument("--log", default=None, help="run folder to write (default runs/<date-time>)")
+    p.add_argument("--key-file", default=None, help="robot key (64 hex digits); SIL makes a fresh one")
+    p.add_argument("--bind", type=_bind, default=("127.0.0.1", 0),
+                   help="base station UDP address HOST:PORT (udp robot: the port the struts send to)")
+    p.add_argument("--calibration", default=None,
+                   help="strain calibration JSON ({m: [9], b: [9]} or a robot file) to push to the struts "
+                        "before arming; SIL default: the reference calibration its plant model uses")
+    p.add_argument("--no-plot", action="store_true", help="do not draw trajectory.png")
+    p.add_argument("--json", action="store_true", help="print the end record as JSON")
+    p.set_defaults(func=run)
+
+
+def build_spec(args: argparse.Namespace, run_dir: Path, robot: str = "sil") -> object:
+    """A RunSpec from parsed options (shared with the SIL benchmark)."""
+    from tensegrity_base.course import load_course
+    from tensegrity_base.daemon.loop import LoopConfig
+    from tensegrity_base.daemon.session import RunSpec
+    from tensegrity_base.planner.library import load_library
+    from tensegrity_base.sil.noise import noise_model
+    from tensegrity_base.sil.robot import SilOptions
+
+    course = load_course(args.course)
+    library = load_library(args.library, args.platform)
+    if args.heartbeat_hz < 10:
+        raise InputError(f"--heartbeat-hz {args.heartbeat_hz}: the struts need at least 10 Hz")
+    loop = LoopConfig(mode=args.mode, max_pose_age_s=args.max_pose_age_s,
+                      invalid_pose_limit_s=args.invalid_pose_limit_s, plan_budget_s=args.plan_budget_s,
+                      max_primitives=args.max_primitives, step_timeout_s=args.step_timeout_s,
+                      primitive_timeout_s=args.primitive_timeout_s)
+    sil = SilOptions(noise=noise_model(args.noise, args.noise_pos_m, args.noise_ang_deg), seed=args.seed,
+                     camera=args.sil_camera, strut_sil=args.strut_sil,
+                     strut_args=list(args.strut_arg)) if robot == "sil" else None
+    from tensegrity_base.link.provision import default_calibration_path
+
+    return RunSpec(calibration=default_calibration_path() if robot == "sil" else None, course=course, course_path=str(args.course), library=library, library_path=str(args.library),
+                   run_dir=run_dir, robot=robot, loop=loop, sil=sil, loss=args.loss, heartbeat_hz=args.heartbeat_hz,
+                   key_file=Path(args.key_file) if getattr(args, "key_file", None) else None,
+                   bind=getattr(args, "bind", ("127.0.0.1", 0)))
+
+
+def run(args: argparse.Namespace) -> int:
+    from tensegrity_base.daemon.session import run_session
+
+    if args.robot == "sil" and args.camera != "sim":
+        raise InputError(f"--camera {args.camera}: the SIL robot has only the sim camera")
+    if args.robot == "udp":
+        if args.camera == "sim":
+            raise InputError("--robot udp needs a real pose source: --camera realsense or replay")
+        raise InputError(f"--camera {args.camera}: the camera driver is not part of this daemon build yet; "
+                         "run the SIL twin with --robot sil")
+    run_dir = Path(args.log) if args.log else Path("runs") / _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    spec = build_spec(args, run_dir, args.robot)
+    spec.plot = not args.no_plot
+    if args.calibration:
+        spec.calibration = Path(args.calibration)
+    end = run_session(spec)
+    if args.json:
+        print(json.dumps(end))
+    else:
+        verdict = "SUCCESS" if end.get("success") else "FAILURE"
+        print(f"{verdict}: {end.get('reason')}; {end.get('primitives', 0)} primitives; run folder {run_dir}")
+    return 0 if end.get("success") else 1

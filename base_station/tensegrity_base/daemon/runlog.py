@@ -1,0 +1,104 @@
+"""Run folders: a JSON-lines log written as the run goes, plus the course and library used.
+
+A run folder holds
+  log.jsonl       one JSON object per line, each with `t` (s since the run started, monotonic
+                  clock) and `kind`; the first line is kind "start" with the format `version`.
+  course.json     the course the run used (as loaded, SI units)
+  library.json    the primitive library the run used (or a note naming its source)
+  trajectory.png  the trajectory plot (written at the end by daemon.plot)
+  summary.json    the end record again, for scripts that want one small file
+
+Every record is flushed to disk as it is written, so a crash or Ctrl-C leaves a complete log up
+to the moment it happened; `close()` writes the final "end" record.
+"""
+from __future__ import annotations
+
+import json
+import math
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from tensegrity_base.errors import InputError
+
+LOG_VERSION = 1
+LOG_NAME = "log.jsonl"
+
+
+def _clean(value: Any) -> Any:
+    """JSON-safe copy: numpy scalars/arrays to lists, NaN/inf to None."""
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if hasattr(value, "tolist"):
+        return _clean(value.tolist())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+class RunLog:
+    """Append-only JSON-lines log of one run (thread-safe; every record is flushed)."""
+
+    def __init__(self, run_dir: Path, meta: dict[str, Any]):
+        self.dir = Path(run_dir)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self._lock = threading.Lock()
+        self._t0 = time.monotonic()
+        self._file = (self.dir / LOG_NAME).open("w", encoding="utf-8")
+        self._closed = False
+        self.write("start", version=LOG_VERSION, wall_time=time.time(), **meta)
+
+    def now(self) -> float:
+        """Seconds since the run started (the `t` of the next record)."""
+        return time.monotonic() - self._t0
+
+    def write(self, kind: str, **fields: Any) -> None:
+        record = {"t": round(self.now(), 6), "kind": kind, **_clean(fields)}
+        line = json.dumps(record, separators=(",", ":"))
+        with self._lock:
+            if self._closed:
+                return
+            self._file.write(line + "\n")
+            self._file.flush()
+
+    def save_json(self, name: str, data: Any) -> Path:
+        path = self.dir / name
+        path.write_text(json.dumps(_clean(data), indent=1))
+        return path
+
+    def close(self, **end_fields: Any) -> None:
+        """Write the "end" record and summary.json, then close the file (idempotent)."""
+        if self._closed:
+            return
+        self.write("end", **end_fields)
+        self.save_json("summary.json", {"version": LOG_VERSION, **end_fields})
+        with self._lock:
+            self._closed = True
+            self._file.close()
+
+
+def read_log(run_dir: Path) -> list[dict[str, Any]]:
+    """All records of a run folder's log, checked: first record is "start" with a known version."""
+    path = Path(run_dir) / LOG_NAME
+    if not path.is_file():
+        raise InputError(f"{path}: no run log here (is {run_dir} a run folder?)")
+    records = []
+    for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError as exc:
+            # A line cut short by a power loss is the only acceptable damage, and only at the end.
+            if n == len(path.read_text().splitlines()):
+                break
+            raise InputError(f"{path}: line {n} is not JSON ({exc.msg})") from exc
+    if not records or records[0].get("kind") != "start":
+        raise InputError(f"{path}: first record must be kind 'start'")
+    version = records[0].get("version")
+    if version != LOG_VERSION:
+        raise InputError(f"{path}: field 'version' is {version!r}; this reader knows {LOG_VERSION}")
+    return records

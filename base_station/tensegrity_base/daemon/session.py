@@ -1,0 +1,169 @@
+"""One run of the daemon from start to a complete log: set up the robot (SIL or UDP), discover and
+arm the struts, run the loop, and on every way out (the loop's end, a fault, a lost strut, an
+exception, Ctrl-C, SIGTERM) send ESTOP to the struts before closing the log and drawing the plot.
+"""
+from __future__ import annotations
+
+import signal
+import time
+import traceback
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tensegrity_base.daemon.loop import LoopConfig, Navigator, Outcome
+from tensegrity_base.daemon.plot import plot_run
+from tensegrity_base.daemon.runlog import RunLog
+from tensegrity_base.link.keys import load_key, next_boot_id, write_key
+from tensegrity_base.link.link import LinkError, StrutLink
+from tensegrity_base.link.provision import load_calibration, push_calibration
+
+
+@dataclass
+class RunSpec:
+    """Everything a run needs (the `run` command fills it from its options)."""
+
+    course: Any
+    course_path: str
+    library: Any
+    library_path: str
+    run_dir: Path
+    robot: str = "sil"
+    loop: LoopConfig = field(default_factory=LoopConfig)
+    sil: Any = None  # sil.robot.SilOptions when robot == "sil"
+    key_file: Path | None = None
+    bind: tuple[str, int] = ("127.0.0.1", 0)
+    loss: float = 0.0
+    heartbeat_hz: float = 50.0
+    discover_timeout_s: float = 8.0
+    planner_config: Any = None
+    camera: Any = None  # a PoseSource for robot == "udp"
+    calibration: Path | None = None  # strain calibration to push before ARM (SIL: the reference one)
+    plot: bool = True
+    on_started: Any = None  # callable(session) for tests: called once the loop is about to start
+
+
+class _Terminated(Exception):
+    pass
+
+
+def _sigterm(signum: int, frame: Any) -> None:
+    raise _Terminated()
+
+
+def make_planner(library: Any, course: Any, config: Any = None) -> Any:
+    from tensegrity_base.planner import Planner, PlannerConfig
+
+    return Planner(library, course, config or PlannerConfig())
+
+
+def run_session(spec: RunSpec) -> dict[str, Any]:
+    """Run once; returns the end record (also written to the log and summary.json)."""
+    from tensegrity_base.planner.library import library_to_dict
+
+    run_dir = Path(spec.run_dir)
+    log = RunLog(run_dir, {"mode": spec.loop.mode, "robot": spec.robot, "course_path": spec.course_path,
+                           "library_path": spec.library_path, "loss": spec.loss, "heartbeat_hz": spec.heartbeat_hz,
+                           "loop": asdict(spec.loop),
+                           "sil": _sil_meta(spec.sil) if spec.sil is not None else None})
+    log.save_json("course.json", spec.course.to_dict())
+    log.save_json("library.json", library_to_dict(spec.library))
+    robot = None
+    link: StrutLink | None = None
+    end: dict[str, Any] = {"success": False, "reason": "not started", "ended_by": "setup"}
+    old_term = signal.signal(signal.SIGTERM, _sigterm) if _main_thread() else None
+    try:
+        if spec.robot == "sil":
+            from tensegrity_base.sil.robot import SilRobot
+
+            work = run_dir / "sil"
+            work.mkdir(exist_ok=True)
+            key_file = spec.key_file or work / "robot.key"
+            key = load_key(key_file) if spec.key_file else write_key(key_file)
+            link = StrutLink(key, next_boot_id(), bind=spec.bind, heartbeat_hz=spec.heartbeat_hz, loss=spec.loss,
+                             seed=spec.sil.seed + 2, on_record=log.write)
+            robot = SilRobot(spec.course, spec.library, key_file, work, spec.sil)
+            robot.start(link.port)
+            camera, on_done = robot.camera, robot.on_primitive_done
+        else:
+            if spec.key_file is None:
+                raise LinkError("--robot udp needs --key-file (the robot's key)")
+            link = StrutLink(load_key(spec.key_file), next_boot_id(), bind=spec.bind, heartbeat_hz=spec.heartbeat_hz,
+                             loss=spec.loss, on_record=log.write)
+            camera, on_done = spec.camera, None
+        found = link.discover(timeout_s=spec.discover_timeout_s)
+        log.write("discovered", struts={s: {"fw": i.fw, "addr": list(i.addr), "boot_id": i.boot_id}
+                                        for s, i in found.items()})
+        if spec.calibration is not None:
+            push_calibration(link, load_calibration(spec.calibration))
+            log.write("calibration_pushed", source=str(spec.calibration))
+        link.arm(found)
+        planner = make_planner(spec.library, spec.course, spec.planner_config)
+        nav = Navigator(spec.course, spec.library, planner, link, camera, log, spec.loop, on_done)
+        if spec.on_started is not None:
+            spec.on_started({"link": link, "robot": robot, "navigator": nav})
+        out: Outcome = nav.run()
+        end = {"success": out.success, "reason": out.reason, "ended_by": out.ended_by,
+               "primitives": out.primitives, "collisions": out.collisions,
+               "distance_to_goal_m": out.distance_to_goal_m}
+    except KeyboardInterrupt:
+        end = {"success": False, "reason": "interrupted (Ctrl-C)", "ended_by": "interrupt"}
+    except _Terminated:
+        end = {"success": False, "reason": "terminated (SIGTERM)", "ended_by": "interrupt"}
+    except LinkError as exc:
+        end = {"success": False, "reason": f"link: {exc}", "ended_by": "link"}
+    except Exception as exc:  # noqa: BLE001 - any failure must still stop the motors and close the log
+        log.write("exception", error=repr(exc), traceback=traceback.format_exc())
+        end = {"success": False, "reason": f"exception: {exc!r}", "ended_by": "exception"}
+    finally:
+        try:
+            if link is not None and link.struts:
+                t0 = time.monotonic()
+                silent = link.estop()
+                log.write("estop", struts=sorted(link.struts), unacknowledged=silent, took_s=time.monotonic() - t0)
+                log.write("stopped", struts=_wait_stopped(link, t0))
+                link.stop_heartbeats()
+                health = {s: h.as_dict() for s, h in link.health.items()}
+                log.write("health", struts=health, dropped=dict(link.dropped))
+        finally:
+            if robot is not None and hasattr(robot, "plant"):
+                end.setdefault("truth_pose", list(robot.plant.pose))
+                end.setdefault("truth_distance_to_goal_m", float(
+                    ((robot.plant.pose[0] - spec.course.goal[0]) ** 2 +
+                     (robot.plant.pose[1] - spec.course.goal[1]) ** 2) ** 0.5))
+            log.close(**end)
+            if link is not None:
+                link.close()
+            if robot is not None:
+                robot.close()
+            if old_term is not None:
+                signal.signal(signal.SIGTERM, old_term)
+    if spec.plot:
+        end["plot"] = str(plot_run(run_dir))
+    return end
+
+
+def _wait_stopped(link: StrutLink, since: float, timeout_s: float = 0.5) -> dict[int, Any]:
+    """Per strut: the first telemetry after ESTOP (state, motor commands), or None if it went silent."""
+    out: dict[int, Any] = {}
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        for s, h in link.health.items():
+            # a telemetry frame sent after the ESTOP arrived (50 ms margin for frames already in flight)
+            if s in link.struts and s not in out and h.telemetry_rx_t is not None and h.telemetry_rx_t > since + 0.05:
+                out[s] = {"state": h.state, "motor_cmd": list(h.telemetry["motor_cmd"])}
+        if len(out) == len(link.struts):
+            break
+        time.sleep(0.02)
+    return {s: out.get(s) for s in sorted(link.struts)}
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def _sil_meta(sil: Any) -> dict[str, Any]:
+    return {"noise": {"name": sil.noise.name, "pos_m": sil.noise.pos_m, "ang_rad": sil.noise.ang_rad},
+            "seed": sil.seed, "camera": sil.camera, "start_face": sil.start_face}

@@ -1,0 +1,126 @@
+"""Gait targets per primitive and ground face, and the face reached after a primitive.
+
+Units: tendon lengths in millimetres (the `_mm` suffix), as the firmware's LOAD_PRIMITIVE
+records carry them (the daemon multiplies by 10 for 0.1 mm). Shapes: a gait is a list of steps,
+each step a list of 6 targets for actuated tendons 0..5.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from tensegrity_base.errors import InputError
+from tensegrity_base.gaits import tables
+
+
+class GaitError(InputError):
+    """Unknown primitive or ground face (the message names which)."""
+
+
+@dataclass(frozen=True)
+class PrimitiveInfo:
+    """One Table I primitive: its gait and RANGE_mm for tendons 0-2 (A) and 3-5 (B)."""
+
+    name: str
+    gait: str
+    ranges_mm: tuple[int, int]
+
+    def range_of_tendon_mm(self, tendon: int) -> float:
+        """RANGE (mm) that scales tendon `tendon` (0..5): A for 0-2, B for 3-5."""
+        return float(self.ranges_mm[0] if tendon < 3 else self.ranges_mm[1])
+
+
+PRIMITIVE_NAMES: tuple[str, ...] = tuple(tables.PRIMITIVES)
+
+
+def primitive_info(name: str) -> PrimitiveInfo:
+    """Gait and ranges of primitive `name`; raises GaitError naming the unknown primitive."""
+    if name not in tables.PRIMITIVES:
+        raise GaitError(f"unknown primitive {name!r}; known: {', '.join(PRIMITIVE_NAMES)}")
+    gait, ranges = tables.PRIMITIVES[name]
+    return PrimitiveInfo(name=name, gait=gait, ranges_mm=ranges)
+
+
+def known_faces() -> list[str]:
+    """Every ground face the symmetry table knows, as 'a,b,c' strings of cap indices."""
+    return list(tables.FACE_MAPPING)
+
+
+def canonical_face(face: str) -> str:
+    """Normalise a face given as 'a,b,c' in any order (spaces allowed); raises GaitError if unknown."""
+    try:
+        caps = sorted(int(c) for c in str(face).replace(" ", "").split(","))
+    except ValueError:
+        raise GaitError(f"ground face {face!r} is not three comma-separated cap indices") from None
+    key = ",".join(str(c) for c in caps)
+    if key not in tables.FACE_MAPPING:
+        raise GaitError(f"unknown ground face {face!r}; known faces: {'; '.join(known_faces())}")
+    return key
+
+
+def face_from_cap_heights(heights_m: list[float]) -> str:
+    """Ground face named by the three lowest of six end-cap heights (m, any floor offset)."""
+    if len(heights_m) != 6:
+        raise GaitError(f"need 6 end-cap heights, got {len(heights_m)}")
+    lowest = sorted(range(6), key=lambda i: heights_m[i])[:3]
+    return ",".join(str(c) for c in sorted(lowest))
+
+
+def _remap(row: list[float], face: str) -> list[float]:
+    mapping = tables.FACE_MAPPING[face]
+    return [float(row[mapping[j]]) for j in range(6)]
+
+
+def gait_targets_mm(primitive_name: str, ground_face: str = tables.CANONICAL_FACE) -> list[list[float]]:
+    """Target tendon lengths (mm), steps x 6, for `primitive_name` started on `ground_face`.
+
+    L_mm = 100 + pos * RANGE_mm with RANGE A on tendons 0-2 and B on 3-5, after re-mapping the
+    canonical columns for the face (new column j = canonical column mapping[j]).
+    """
+    info = primitive_info(primitive_name)
+    face = canonical_face(ground_face)
+    rows = tables.GAITS_NORMALISED[info.gait]
+    out = []
+    for row in rows:
+        mapped = _remap(row, face)
+        out.append([tables.ZERO_LENGTH_MM + p * info.range_of_tendon_mm(j) for j, p in enumerate(mapped)])
+    return out
+
+
+def step_tolerances_mm(primitive_name: str) -> list[float]:
+    """Done tolerance (mm) per actuated tendon 0..5: 0.15 RANGE, or 0.35 RANGE when RANGE >= 130 mm.
+
+    A target shape counts as reached when every tendon is within its tolerance. The tolerance
+    depends on the tendon's RANGE only, so it is the same for every face and step.
+    """
+    info = primitive_info(primitive_name)
+    tol = []
+    for j in range(6):
+        r = info.range_of_tendon_mm(j)
+        frac = tables.DONE_TOLERANCE_NORMALISED_LONG if r >= tables.LONG_RANGE_MM else tables.DONE_TOLERANCE_NORMALISED
+        tol.append(frac * r)
+    return tol
+
+
+def _previous_face(face: str) -> str:
+    """Face from which one forward roll lands on `face`'s symmetry class."""
+    mapping = tables.FACE_MAPPING[face]
+    for cand, nxt in tables.NEXT_FACE_AFTER_FORWARD_ROLL.items():
+        if tables.FACE_MAPPING[nxt] == mapping and cand in tables.NEXT_FACE_AFTER_FORWARD_ROLL.values():
+            return cand
+    raise GaitError(f"no face rolls forward onto {face!r}")  # unreachable with the shipped tables
+
+
+def next_face_after(primitive_name: str, face: str) -> str:
+    """Ground face after running `primitive_name` from `face`.
+
+    Forward rolls follow `next_face_after_forward_roll`. Turns: `ccw` ends on its start face and
+    `cw` ends one face back in the roll cycle; both facts are read off the authors' simulated end
+    caps (shared/reference/open_source_platform_primitive_endcaps.json), which tests check.
+    """
+    info = primitive_info(primitive_name)
+    f = canonical_face(face)
+    if info.gait == "roll":
+        return tables.NEXT_FACE_AFTER_FORWARD_ROLL[f]
+    if info.gait == "ccw":
+        return f
+    return _previous_face(f)

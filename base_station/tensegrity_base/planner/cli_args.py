@@ -1,0 +1,75 @@
+"""Command-line options shared by `tensegrity-base plan` and `tensegrity-base bench-plan`."""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+from tensegrity_base.errors import InputError
+from tensegrity_base.planner.config import HEURISTICS, PRUNING_MODES, PlannerConfig, load_config
+from tensegrity_base.planner.footprint import reference_dir
+from tensegrity_base.planner.library import DEFAULT_PLATFORM, PrimitiveLibrary, load_library
+
+
+def default_library_path() -> Path:
+    return reference_dir() / "primitive_tables.json"
+
+
+def add_planner_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--library", type=Path, default=None,
+                        help="primitive library: a file in our format, or shared/reference/primitive_tables.json "
+                             "read through the importer (default: that file)")
+    parser.add_argument("--platform", default=None,
+                        help=f"platform to import from primitive_tables.json (default {DEFAULT_PLATFORM}); "
+                             "for our format it must match the file's")
+    parser.add_argument("--primitives", default=None,
+                        help="comma-separated subset of primitives, by index in the library (the paper's numbering "
+                             "for imported tables: 0-8 rolls, 9 cw, 10 ccw) or by name, e.g. 0,9,10")
+    parser.add_argument("--config", type=Path, default=None,
+                        help="planner settings file (JSON or YAML, keys of PlannerConfig); options below override it")
+    parser.add_argument("--budget-s", type=float, default=None, help="search time budget per plan, seconds")
+    parser.add_argument("--weight", type=float, default=None, help="weighted-A* heuristic weight (>= 1)")
+    parser.add_argument("--pruning", choices=PRUNING_MODES, default=None,
+                        help="near-duplicate rule: bins (x, y, heading hash), radius (paper's rule, heading-aware), "
+                             "radius_xy (paper's rule as published, position only)")
+    parser.add_argument("--heuristic", choices=HEURISTICS, default=None,
+                        help="distance part of the heuristic: grid (obstacle-aware) or euclidean")
+    parser.add_argument("--no-primitive-heuristic", action="store_true",
+                        help="do not combine the distance heuristic with the library's free-space cost-to-go table")
+    parser.add_argument("--footprint", choices=("reference", "rectangle"), default=None,
+                        help="robot footprint: reference (end-cap hull, default) or rectangle (paper's 0.33 x 0.15 m)")
+    parser.add_argument("--batch", type=int, default=None, help="open nodes expanded per vectorised step")
+    parser.add_argument("--goal-tolerance", type=float, default=None,
+                        help="goal tolerance in metres, overriding the course's")
+
+
+def config_from_args(args: argparse.Namespace) -> PlannerConfig:
+    """PlannerConfig from --config plus the individual overrides."""
+    base = load_config(args.config) if args.config else PlannerConfig()
+    changes: dict[str, object] = {}
+    for arg, field in (("budget_s", "budget_s"), ("weight", "weight"), ("pruning", "pruning"),
+                       ("heuristic", "heuristic"), ("footprint", "footprint"), ("batch", "expand_batch"),
+                       ("goal_tolerance", "goal_tolerance_m")):
+        value = getattr(args, arg, None)
+        if value is not None:
+            changes[field] = value
+    if getattr(args, "no_primitive_heuristic", False):
+        changes["primitive_heuristic"] = False
+    return dataclasses.replace(base, **changes)
+
+
+def library_from_args(args: argparse.Namespace) -> PrimitiveLibrary:
+    """Load --library (with --platform) and apply --primitives."""
+    lib = load_library(args.library or default_library_path(), args.platform)
+    if args.primitives:
+        selection: list[int | str] = []
+        for item in args.primitives.split(","):
+            item = item.strip()
+            if item.isdigit():
+                if int(item) >= len(lib.primitives):
+                    raise InputError(f"--primitives: index {item} out of range (library has {len(lib.primitives)})")
+                selection.append(int(item))
+            elif item:
+                selection.append(item)
+        lib = lib.subset(selection)
+    return lib

@@ -1,0 +1,92 @@
+"""Planner tunables (one dataclass with defaults) and reading them from a mapping or file."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from tensegrity_base.errors import InputError
+
+PRUNING_MODES = ("bins", "radius", "radius_xy")
+HEURISTICS = ("grid", "euclidean")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Tunables of the motion-primitive A* planner (SI units).
+
+    pruning: how near-duplicate poses are merged. ``bins``: hashed (x, y, heading) bins of
+    ``xy_bin_m`` and ``heading_bins`` (like Nav2 Smac / SBPL lattices; keeps the cheapest arrival per
+    bin). ``radius``: the paper's rule done properly, a new pose is dropped when an expanded pose lies
+    within ``xy_bin_m`` and ``prune_heading_rad`` (spatial hash, incremental). ``radius_xy``: the
+    paper's rule as published (position only, heading ignored), for comparison.
+    heuristic: ``grid`` (obstacle-aware Dijkstra distance) or ``euclidean``, in seconds at the fastest
+    primitive's speed; primitive_heuristic: also take the larger of that and the library's free-space
+    cost-to-go along the path direction (turns, drift; see primitive_heuristic.py).
+    weight: weighted A* inflation of the heuristic (1 = optimal A* for an admissible heuristic).
+    expand_batch: how many of the best open nodes are expanded per vectorised step (1 = textbook A*).
+    """
+
+    footprint: str = "reference"
+    collision_resolution_m: float = 0.01
+    motion_step_m: float = 0.03
+    heuristic: str = "grid"
+    heuristic_resolution_m: float = 0.05
+    primitive_heuristic: bool = True
+    pruning: str = "bins"
+    xy_bin_m: float = 0.04
+    heading_bins: int = 32
+    prune_heading_rad: float = math.pi / 16
+    weight: float = 2.0
+    expand_batch: int = 8
+    turn_penalty_s: float = 0.0
+    budget_s: float = 2.0
+    max_expansions: int = 500_000
+    check_every: int = 16
+    goal_tolerance_m: float | None = None
+    log_expansions: bool = False
+
+    def __post_init__(self) -> None:
+        if self.pruning not in PRUNING_MODES:
+            raise InputError(f"planner config: pruning: unknown mode {self.pruning!r} (known: {', '.join(PRUNING_MODES)})")
+        if self.heuristic not in HEURISTICS:
+            raise InputError(f"planner config: heuristic: unknown {self.heuristic!r} (known: {', '.join(HEURISTICS)})")
+        for name in ("collision_resolution_m", "motion_step_m", "heuristic_resolution_m", "xy_bin_m", "budget_s"):
+            if not getattr(self, name) > 0:
+                raise InputError(f"planner config: {name}: must be positive, got {getattr(self, name)}")
+        if self.weight < 1.0:
+            raise InputError(f"planner config: weight: must be at least 1, got {self.weight}")
+        if self.expand_batch < 1:
+            raise InputError(f"planner config: expand_batch: must be at least 1, got {self.expand_batch}")
+        if self.heading_bins < 1:
+            raise InputError(f"planner config: heading_bins: must be at least 1, got {self.heading_bins}")
+
+
+def config_from_dict(data: dict[str, Any], source: str = "<memory>") -> PlannerConfig:
+    """Build a config from a mapping; unknown keys are an error naming the key."""
+    known = {f.name for f in dataclasses.fields(PlannerConfig)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise InputError(f"{source}: unknown planner setting(s) {unknown} (known: {sorted(known)})")
+    try:
+        return PlannerConfig(**data)
+    except TypeError as exc:
+        raise InputError(f"{source}: {exc}") from exc
+
+
+def load_config(path: str | Path) -> PlannerConfig:
+    """Read a planner config from a JSON or YAML file."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read: {exc.strerror or exc}") from exc
+    data = json.loads(text) if p.suffix.lower() == ".json" else yaml.safe_load(text)
+    if not isinstance(data, dict):
+        raise InputError(f"{p}: expected a mapping of planner settings")
+    return config_from_dict(data, str(p))

@@ -1,0 +1,203 @@
+"""Robot footprints in the planner's body frame (x forward roll, y left; metres), and their disc covers.
+
+Two footprints are built in:
+
+* ``rectangle``: the paper's 0.33 m x 0.15 m rectangle (robot_3bar.json ``published_planner_defaults``),
+  0.33 m along the principal axis, which is the planner's y axis (the robot rolls across its rods).
+* ``reference`` (default): the convex hull of the six end caps projected onto the floor, plus the
+  cap radius, over the start and end shapes of every primitive the authors simulated
+  (open_source_platform_primitive_endcaps.json), united with the published rectangle. This is the
+  floor area the real robot covers; it is wider along x than the paper's rectangle.
+
+The collision checker never tests the polygon itself; it tests a cover of the polygon by discs
+(every point of the polygon lies in at least one disc), against a clearance grid, so one pose costs
+M look-ups. The cover is found by k-means on dense samples of the polygon (scipy), each disc's radius
+being the farthest sample assigned to it plus the sampling step.
+"""
+from __future__ import annotations
+
+import functools
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.cluster.vq import kmeans2
+from scipy.spatial import ConvexHull
+
+from tensegrity_base.errors import InputError
+
+PUBLISHED_RECTANGLE_M = (0.15, 0.33)  # (along x = rolling direction, along y = principal axis)
+
+
+def reference_dir() -> Path:
+    """shared/reference beside the repository root (``<repo>/../shared/reference``)."""
+    repo_root = Path(__file__).resolve().parents[3]
+    return (repo_root / ".." / "shared" / "reference").resolve()
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """Convex polygon (N, 2, counter-clockwise, body frame, m) and two disc covers of it.
+
+    ``disc_centers`` (M, 2) and ``disc_radii`` (M,): the tight cover (overshoot <= cell / sqrt(2)).
+    ``coarse_centers`` (C, 2) and ``coarse_radii`` (C,): a cover by a few larger discs (k-means), a
+    cheaper test that proves most poses near obstacles free before the tight cover is needed.
+    """
+
+    name: str
+    polygon: np.ndarray
+    disc_centers: np.ndarray
+    disc_radii: np.ndarray
+    coarse_centers: np.ndarray
+    coarse_radii: np.ndarray
+
+    @property
+    def circumscribed_radius(self) -> float:
+        """Largest distance from the pose origin to the polygon (m)."""
+        return float(np.max(np.hypot(self.polygon[:, 0], self.polygon[:, 1])))
+
+    @property
+    def inscribed_radius(self) -> float:
+        """Radius of the largest disc about the pose origin inside the polygon (m)."""
+        a = self.polygon
+        e = np.roll(a, -1, axis=0) - a
+        # distance from the origin to each edge's line (origin inside a counter-clockwise polygon)
+        return float(np.min((e[:, 0] * a[:, 1] - e[:, 1] * a[:, 0]) / -np.hypot(e[:, 0], e[:, 1])))
+
+    @property
+    def cover_reach(self) -> float:
+        """How far the disc cover reaches from the origin (m): max |centre| + radius."""
+        return float(np.max(np.hypot(self.disc_centers[:, 0], self.disc_centers[:, 1]) + self.disc_radii))
+
+    def world_polygon(self, pose: Sequence[float]) -> np.ndarray:
+        """The polygon placed at pose (x, y, heading), world frame, shape (N, 2)."""
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        return self.polygon @ np.array([[c, s], [-s, c]]) + np.array([pose[0], pose[1]])
+
+
+def _hull(points: np.ndarray) -> np.ndarray:
+    hull = ConvexHull(points)
+    return points[hull.vertices]  # scipy gives 2-D hull vertices counter-clockwise
+
+
+def _edge_distance(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Signed distance (m) from points (K, 2) to the edges of a counter-clockwise convex polygon;
+    positive inside. Shape (K,)."""
+    e = np.roll(polygon, -1, axis=0) - polygon
+    n = np.stack([-e[:, 1], e[:, 0]], axis=1) / np.hypot(e[:, 0], e[:, 1])[:, None]  # inward normals
+    return np.min(np.einsum("kij,ij->ki", points[:, None, :] - polygon[None, :, :], n), axis=1)
+
+
+def _union_depth(points: np.ndarray, polygons: list[np.ndarray]) -> np.ndarray:
+    """For a union of convex polygons: the largest per-polygon signed edge distance (m). Positive
+    means inside, and a disc of that radius lies inside the union. Shape (K,)."""
+    return np.max(np.stack([_edge_distance(points, p) for p in polygons]), axis=0)
+
+
+def disc_cover(polygons: list[np.ndarray], cell: float, n_interior: int) -> tuple[np.ndarray, np.ndarray]:
+    """Cover a union of convex polygons by discs: ``n_interior`` large discs inscribed in it (no
+    overshoot), chosen greedily, plus the circumscribed disc of every ``cell``-sided grid square that
+    meets the union and is not already inside a large disc (overshoot at most cell / sqrt(2))."""
+    allv = np.concatenate(polygons)
+    lo, hi = allv.min(axis=0) - cell, allv.max(axis=0) + cell
+    gx, gy = np.meshgrid(np.arange(lo[0], hi[0], cell) + cell / 2, np.arange(lo[1], hi[1], cell) + cell / 2)
+    centers = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    half_diag = cell / math.sqrt(2)
+    depth = _union_depth(centers, polygons)
+    small = centers[depth > -half_diag]  # squares that may meet the polygon
+    candidates = centers[depth > 0]
+    radii = depth[depth > 0]
+    big_c, big_r = [], []
+    remaining = np.ones(len(small), dtype=bool)
+    for _ in range(n_interior):
+        d = np.hypot(small[None, :, 0] - candidates[:, None, 0], small[None, :, 1] - candidates[:, None, 1])
+        covered = (d + half_diag <= radii[:, None]) & remaining[None, :]
+        best = int(np.argmax(covered.sum(axis=1)))
+        if covered[best].sum() == 0:
+            break
+        big_c.append(candidates[best])
+        big_r.append(radii[best])
+        remaining &= ~covered[best]
+    all_c = np.concatenate([np.array(big_c).reshape(-1, 2), small[remaining]])
+    all_r = np.concatenate([np.array(big_r), np.full(int(remaining.sum()), half_diag)])
+    return all_c, all_r
+
+
+def coarse_cover(polygons: list[np.ndarray], n_discs: int, step: float = 0.004) -> tuple[np.ndarray, np.ndarray]:
+    """k-means on dense samples of a union of convex polygons; each disc reaches its farthest sample
+    plus the sampling step."""
+    allv = np.concatenate(polygons)
+    lo, hi = allv.min(axis=0), allv.max(axis=0)
+    gx, gy = np.meshgrid(np.arange(lo[0], hi[0] + step, step), np.arange(lo[1], hi[1] + step, step))
+    pts = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    pts = pts[_union_depth(pts, polygons) >= 0]
+    t = np.linspace(0, 1, 40, endpoint=False)
+    edges = [(p[:, None, :] + t[None, :, None] * (np.roll(p, -1, axis=0) - p)[:, None, :]).reshape(-1, 2)
+             for p in polygons]
+    samples = np.concatenate([pts, *edges])
+    centers, _ = kmeans2(samples, n_discs, minit="++", seed=np.random.default_rng(7), iter=30)
+    d = np.hypot(samples[:, None, 0] - centers[None, :, 0], samples[:, None, 1] - centers[None, :, 1])
+    label = np.argmin(d, axis=1)
+    keep = [k for k in range(len(centers)) if np.any(label == k)]
+    radii = np.array([d[label == k, k].max() for k in keep]) + step
+    return centers[keep], radii
+
+
+def footprint_from_polygon(name: str, points: np.ndarray, cell: float = 0.02, n_interior: int = 4,
+                           n_coarse: int = 6) -> Footprint:
+    """Footprint from any points (K, 2, body frame): their convex hull, covered by discs (see
+    :func:`disc_cover`; ``cell`` in metres bounds the cover's overshoot by cell / sqrt(2))."""
+    poly = _hull(np.asarray(points, dtype=float))
+    centers, radii = disc_cover([poly], cell, n_interior)
+    coarse_c, coarse_r = coarse_cover([poly], n_coarse)
+    return Footprint(name, poly, centers, radii, coarse_c, coarse_r)
+
+
+def rectangle_points(along_x: float, along_y: float) -> np.ndarray:
+    hx, hy = along_x / 2, along_y / 2
+    return np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
+
+
+def _cap_points_body_frame(path: Path, cap_radius: float) -> np.ndarray:
+    """Projected cap positions (plus a circumscribed polygon of each cap sphere) in the body frame."""
+    data = json.loads(path.read_text())
+    ring = np.linspace(0, 2 * np.pi, 16, endpoint=False)
+    r = cap_radius / math.cos(math.pi / 16)
+    disc = r * np.stack([np.cos(ring), np.sin(ring)], axis=1)
+    out = []
+    for name, entry in data.items():
+        for key in ("start_endcaps_dm", "end_endcaps_dm"):
+            caps = np.asarray(entry[key], dtype=float) / 10.0  # decimetres -> metres
+            if caps.shape != (6, 3):
+                raise InputError(f"{path}: {name}.{key}: expected 6 x 3 end-cap positions")
+            axis = caps[[0, 2, 4], :2].mean(axis=0) - caps[[1, 3, 5], :2].mean(axis=0)
+            axis /= np.linalg.norm(axis)
+            fwd = np.array([-axis[1], axis[0]])  # heading = principal axis turned +90 degrees
+            left = -axis
+            rel = caps[:, :2] - caps[:, :2].mean(axis=0)
+            body = np.stack([rel @ fwd, rel @ left], axis=1)
+            out.append((body[:, None, :] + disc[None, :, :]).reshape(-1, 2))
+    return np.concatenate(out)
+
+
+@functools.lru_cache(maxsize=8)
+def named_footprint(name: str = "reference", cell: float = 0.02) -> Footprint:
+    """``rectangle`` (the paper's) or ``reference`` (end-cap hull + cap radius, united with it)."""
+    rect = rectangle_points(*PUBLISHED_RECTANGLE_M)
+    if name == "rectangle":
+        return footprint_from_polygon(name, rect, cell)
+    if name == "reference":
+        ref = reference_dir()
+        robot = json.loads((ref / "robot_3bar.json").read_text())
+        caps = _cap_points_body_frame(ref / "open_source_platform_primitive_endcaps.json",
+                                      float(robot["end_caps"]["sphere_radius_m"]))
+        return footprint_from_polygon(name, np.concatenate([caps, rect]), cell)
+    raise InputError(f"footprint: unknown footprint {name!r} (known: reference, rectangle)")
+
+
+def default_footprint() -> Footprint:
+    """The planner's default footprint (``reference``)."""
+    return named_footprint("reference")

@@ -1,0 +1,109 @@
+"""The planner's API for the command line, the daemon and the benchmarks.
+
+    planner = Planner(library, course, PlannerConfig())
+    result = planner.plan()                       # from course.start
+    result = planner.replan(measured_pose)        # after each executed primitive
+
+Construction builds everything that does not change while the goal and obstacles stay the same: the
+footprint and its disc cover, the clearance grid, the primitive motion table and the obstacle
+heuristic. Both calls reuse them; only the search runs again. The first ``plan()`` reports the build
+time in ``setup_time_s`` (so a benchmark can count it); later calls report 0.
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from tensegrity_base.course import Course
+from tensegrity_base.errors import InputError
+from tensegrity_base.planner.collision import CollisionChecker
+from tensegrity_base.planner.config import PlannerConfig
+from tensegrity_base.planner.footprint import Footprint, named_footprint
+from tensegrity_base.planner.heuristic import EuclideanHeuristic, ObstacleHeuristic, TimeHeuristic
+from tensegrity_base.planner.library import PrimitiveLibrary
+from tensegrity_base.planner.motion import MotionTable, compose
+from tensegrity_base.planner.primitive_heuristic import primitive_cost_table
+from tensegrity_base.planner.result import PlanResult
+from tensegrity_base.planner.search import run_search
+from tensegrity_base.planner.swept import SweptCovers
+
+_SWEPT_CACHE: dict[tuple, SweptCovers] = {}
+
+
+def swept_covers(footprint: Footprint, motions: MotionTable) -> SweptCovers:
+    """Swept covers for a footprint and motion table, built once per pair and cached (they depend on
+    the library and footprint only, not on the course)."""
+    key = (footprint.name, footprint.polygon.tobytes(), motions.samples.tobytes())
+    if key not in _SWEPT_CACHE:
+        if len(_SWEPT_CACHE) > 32:
+            _SWEPT_CACHE.clear()
+        _SWEPT_CACHE[key] = SweptCovers.build(footprint, motions)
+    return _SWEPT_CACHE[key]
+
+
+class Planner:
+    """Motion-primitive A* planner for one course (goal and obstacles fixed)."""
+
+    def __init__(self, library: PrimitiveLibrary, course: Course, config: PlannerConfig | None = None,
+                 footprint: Footprint | None = None) -> None:
+        t0 = time.perf_counter()
+        self.config = config or PlannerConfig()
+        if not library.primitives:
+            raise InputError(f"primitive library ({library.platform}): no primitives")
+        self.library = library
+        self.course = course
+        self.footprint = footprint or named_footprint(self.config.footprint)
+        self.tolerance = (self.config.goal_tolerance_m if self.config.goal_tolerance_m is not None
+                          else course.goal_tolerance)
+        self.checker = CollisionChecker(course, self.footprint, self.config.collision_resolution_m,
+                                        self.config.motion_step_m)
+        self.motions = MotionTable.build(library, self.footprint.circumscribed_radius,
+                                         self.config.motion_step_m, self.config.turn_penalty_s)
+        self.swept = swept_covers(self.footprint, self.motions)
+        if self.config.heuristic == "grid":
+            self.distance: ObstacleHeuristic | EuclideanHeuristic = ObstacleHeuristic(
+                self.checker.grid, course.boundary, course.goal, self.tolerance, self.footprint.inscribed_radius,
+                self.config.heuristic_resolution_m)
+        else:
+            self.distance = EuclideanHeuristic(course.goal, self.tolerance)
+        table = (primitive_cost_table(self.motions.means, self.motions.costs, self.tolerance)
+                 if self.config.primitive_heuristic else None)
+        self.heuristic = TimeHeuristic(self.distance, self.motions.speed, table)
+        self._pending_setup_s = time.perf_counter() - t0
+        self.last_result: PlanResult | None = None
+
+    def _take_setup_time(self) -> float:
+        t, self._pending_setup_s = self._pending_setup_s, 0.0
+        return t
+
+    def plan(self, start_pose: Sequence[float] | None = None, budget_s: float | None = None) -> PlanResult:
+        """Plan from ``start_pose`` (x m, y m, heading rad; default the course's start) to the goal,
+        within ``budget_s`` seconds of search (default ``config.budget_s``)."""
+        start = tuple(float(v) for v in (start_pose if start_pose is not None else self.course.start))
+        if len(start) != 3:
+            raise InputError(f"plan: start pose must be (x, y, heading), got {start_pose!r}")
+        result = run_search(start, self.course.goal, self.tolerance, self.motions, self.swept, self.checker,  # type: ignore[arg-type]
+                            self.heuristic.seconds, self.config,
+                            self.config.budget_s if budget_s is None else budget_s)
+        result.setup_time_s = self._take_setup_time()
+        self.last_result = result
+        return result
+
+    def replan(self, measured_pose: Sequence[float], budget_s: float | None = None) -> PlanResult:
+        """Plan again from a measured pose, reusing the grids and the heuristic (same as ``plan``;
+        named for the daemon's loop, which calls it after every executed primitive)."""
+        return self.plan(measured_pose, budget_s)
+
+    def predicted_poses(self, start_pose: Sequence[float], primitive_names: Sequence[str]) -> np.ndarray:
+        """Poses (len + 1, 3) reached by applying the named primitives' means from ``start_pose``."""
+        poses = [np.asarray(start_pose, dtype=float)]
+        for name in primitive_names:
+            poses.append(compose(poses[-1], np.asarray(self.library.by_name(name).mean)))
+        return np.stack(poses)
+
+    def motion_poses(self, start_pose: Sequence[float], primitive_name: str) -> np.ndarray:
+        """The poses (K, 3) at which the search checked the named primitive's motion from a pose."""
+        i = self.motions.names.index(primitive_name)
+        return compose(np.asarray(start_pose, dtype=float)[None, :], self.motions.samples[i])

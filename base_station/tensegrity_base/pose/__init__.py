@@ -1,0 +1,1 @@
+"""Pose estimation from overhead RGB-D frames: segmentation, registration, joint optimisation."""

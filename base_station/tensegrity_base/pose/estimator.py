@@ -1,0 +1,183 @@
+"""The pose estimator: one RGB-D frame (+ optional strain lengths) -> six end caps and SE(2) pose.
+
+Pipeline per frame: HSV segmentation (red across hue 0) -> depth back-projection -> points per
+cap -> sphere fit per cap -> automatic labelling by tendon topology / strain lengths (and the last
+valid estimate while tracking) -> joint optimisation under rod-length and strain residuals ->
+validity checks. A frame that does not show the robot (or shows too little of it) gives
+`valid: False` with a reason, never a guess. After `lost_after_frames` invalid frames the tracker
+forgets its last estimate and re-initialises from the image alone.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tensegrity_base.camera.model import CameraModel
+from tensegrity_base.pose.assign import choose_pair, label_caps
+from tensegrity_base.pose.config import TrackerConfig
+from tensegrity_base.pose.geometry import RobotGeometry, default_geometry
+from tensegrity_base.pose.joint import initial_guess, solve
+from tensegrity_base.pose.register import fit_sphere
+from tensegrity_base.pose.se2 import ground_face, pose_from_endcaps
+from tensegrity_base.pose.segment import find_candidates
+
+MAX_CAP_HEIGHT_M = 0.6
+
+
+@dataclass
+class PoseEstimate:
+    """Output for one frame. endcaps_m (6, 3) world metres, confidence (6,) image support of each
+    cap in [0, 1] (0 = not seen, placed by the constraints), pose (x m, y m, heading rad),
+    ground_face sorted cap triple. When valid is False, endcaps_m / pose / ground_face are None."""
+
+    frame: int
+    timestamp_s: float
+    valid: bool
+    reason: str = ""
+    endcaps_m: np.ndarray | None = None
+    confidence: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    pose: tuple[float, float, float] | None = None
+    ground_face: tuple[int, int, int] | None = None
+    time_ms: float = 0.0
+
+    def to_json_dict(self) -> dict:
+        return {
+            "frame": self.frame, "timestamp_s": self.timestamp_s, "valid": self.valid, "reason": self.reason,
+            "endcaps_m": None if self.endcaps_m is None else np.round(self.endcaps_m, 5).tolist(),
+            "confidence": np.round(self.confidence, 3).tolist(),
+            "pose": None if self.pose is None else [round(v, 5) for v in self.pose],
+            "ground_face": None if self.ground_face is None else list(self.ground_face),
+            "time_ms": round(self.time_ms, 2),
+        }
+
+
+class PoseEstimator:
+    """Stateful tracker for one camera. Not thread-safe; one instance per camera stream."""
+
+    def __init__(self, camera: CameraModel, config: TrackerConfig | None = None,
+                 geometry: RobotGeometry | None = None):
+        self.camera = camera
+        self.config = TrackerConfig() if config is None else config
+        self.geometry = default_geometry() if geometry is None else geometry
+        self._last: np.ndarray | None = None
+        self._invalid_run = 0
+
+    def reset(self) -> None:
+        """Forget the last estimate (the next frame initialises from the image alone)."""
+        self._last, self._invalid_run = None, 0
+
+    @property
+    def tracking(self) -> bool:
+        """True while a recent valid estimate guides the labelling."""
+        return self._last is not None
+
+    def estimate(self, rgb: np.ndarray, depth: np.ndarray, strain_mm: np.ndarray | None = None,
+                 frame: int = 0, timestamp_s: float | None = None) -> PoseEstimate:
+        """Estimate the pose in one frame: rgb (H, W, 3) uint8 RGB, depth (H, W) uint16 camera
+        units, strain_mm (9,) tendon lengths in mm (NaN = missing) or None."""
+        t0 = time.perf_counter()
+        stamp = float(frame) / 30.0 if timestamp_s is None else float(timestamp_s)
+        out = self._estimate(rgb, depth, strain_mm, frame, stamp)
+        out.time_ms = (time.perf_counter() - t0) * 1000.0
+        if out.valid:
+            self._last, self._invalid_run = out.endcaps_m.copy(), 0
+        else:
+            self._invalid_run += 1
+            if self._invalid_run >= self.config.lost_after_frames:
+                self._last = None
+        return out
+
+    def _invalid(self, frame: int, stamp: float, reason: str, conf: np.ndarray | None = None) -> PoseEstimate:
+        return PoseEstimate(frame, stamp, False, reason, confidence=np.zeros(6) if conf is None else conf)
+
+    def _estimate(self, rgb: np.ndarray, depth: np.ndarray, strain_mm: np.ndarray | None, frame: int,
+                  stamp: float) -> PoseEstimate:
+        cam, g, cfg = self.camera, self.geometry, self.config
+        if rgb.shape[:2] != (cam.height, cam.width) or depth.shape != (cam.height, cam.width):
+            return self._invalid(frame, stamp, f"image size {rgb.shape[1]}x{rgb.shape[0]} / depth "
+                                 f"{depth.shape[1]}x{depth.shape[0]} does not match the camera's "
+                                 f"{cam.width}x{cam.height}")
+        if not np.any(depth):
+            return self._invalid(frame, stamp, "depth image is all zero (no depth readings)")
+        strain_m = None
+        if strain_mm is not None:
+            strain_m = np.asarray(strain_mm, dtype=float).reshape(9) / 1000.0
+            if not np.any(np.isfinite(strain_m)):
+                strain_m = None
+        candidates = find_candidates(rgb, depth, cam, cfg)
+        per_rod = []
+        for colour in g.colour_of_rod:
+            fits = [fit_sphere(c.points, g.sphere_radius_m, cam.position_world, cam.fx)
+                    for c in candidates.get(colour, [])]
+            fits = [f for f in fits if f.confidence >= cfg.min_confidence]
+            per_rod.append(choose_pair(fits, g.rod_length_m))
+        if not any(per_rod):
+            return self._invalid(frame, stamp, "robot not seen (no end-cap colour blobs with depth)")
+        labelling = label_caps(per_rod, g, strain_m, cfg.strain_sigma_m, self._last, cfg.motion_sigma_m)
+        fits = labelling.fits
+        conf = np.array([0.0 if f is None else f.confidence for f in fits])
+        problem = self._placeable(fits, strain_m)
+        if problem:
+            return self._invalid(frame, stamp, problem, conf)
+        result = solve(fits, strain_m, g, cfg, self._last)
+        if not result.ok and np.max(result.cap_shift_m) > cfg.max_cap_shift_m and np.isfinite(result.rod_error_m):
+            # One cap disagrees with the rest (a mis-fit or a stray blob): drop it and try once more.
+            worst = int(np.argmax(result.cap_shift_m))
+            fewer = tuple(None if i == worst else f for i, f in enumerate(fits))
+            if not self._placeable(fewer, strain_m):
+                retry = solve(fewer, strain_m, g, cfg, self._last)
+                if retry.ok:
+                    result, fits = retry, fewer
+                    conf[worst] = 0.0
+        if not result.ok:
+            return self._invalid(frame, stamp, result.reason, conf)
+        ambiguous = self._ambiguous(fits, strain_m, result.caps, result.strain_rms_m)
+        if ambiguous:
+            return self._invalid(frame, stamp, ambiguous, conf)
+        caps = result.caps
+        if np.min(caps[:, 2]) < g.sphere_radius_m - 0.01 or np.max(caps[:, 2]) > MAX_CAP_HEIGHT_M:
+            return self._invalid(frame, stamp, "end caps are not resting on the floor (check T_world_camera)", conf)
+        x, y, heading = pose_from_endcaps(caps)
+        if not all(math.isfinite(v) for v in (x, y, heading)):
+            return self._invalid(frame, stamp, "pose is not finite", conf)
+        return PoseEstimate(frame, stamp, True, "", caps, conf, (x, y, heading), ground_face(caps))
+
+    def _ambiguous(self, fits: tuple, strain_m: np.ndarray | None, caps: np.ndarray, rms: float) -> str:
+        """Non-empty when an unseen cap has a second placement, far from the first, that fits as well."""
+        hidden = [i for i, f in enumerate(fits) if f is None]
+        if not hidden:
+            return ""
+        g, cfg = self.geometry, self.config
+        for cap in hidden:
+            start = initial_guess(fits, strain_m, g, exclude={cap: caps[cap]}, exclude_radius_m=0.05)
+            other = solve(fits, strain_m, g, cfg, start=start)
+            if other.ok and np.linalg.norm(other.caps[cap] - caps[cap]) > 0.02 \
+                    and other.strain_rms_m < 1.5 * rms + 0.002:
+                return (f"cap {cap} not seen and two placements fit the strain lengths "
+                        f"(rms {rms * 1000:.1f} vs {other.strain_rms_m * 1000:.1f} mm)")
+        return ""
+
+    def _placeable(self, fits: tuple, strain_m: np.ndarray | None) -> str:
+        """Empty string when the unseen caps can be placed from what was seen; else the reason."""
+        hidden = [i for i, f in enumerate(fits) if f is None]
+        if not hidden:
+            return ""
+        names = ", ".join(str(i) for i in hidden)
+        if strain_m is None:
+            return f"cap(s) {names} not seen and no strain lengths to place them"
+        if len(hidden) > 1:
+            # Two unseen caps share tendons with each other and the system has mirror solutions.
+            return f"caps {names} not seen: at most one unseen cap can be placed from strain lengths"
+        for cap in hidden:
+            known = 0
+            for t, (i, j) in enumerate(self.geometry.tendon_pairs):
+                other = j if i == cap else i if j == cap else None
+                if other is not None and fits[other] is not None and np.isfinite(strain_m[t]):
+                    known += 1
+            partner = [c for pair in self.geometry.rod_caps if cap in pair for c in pair if c != cap][0]
+            if known + (fits[partner] is not None) < 3:
+                return f"cap {cap} not seen and too few seen neighbours with strain lengths to place it"
+        return ""

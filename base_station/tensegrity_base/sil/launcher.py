@@ -1,0 +1,109 @@
+"""Start and stop the three `strut-sil` processes (the strut firmware built for the host) on
+loopback, one UDP port each, pointed at the base station's port.
+
+The binary is found at $TG_STRUT_SIL, else under build/host/firmware/ of the repository (CMake's
+host build: `cmake -S . -B build/host -G Ninja && cmake --build build/host -j2`). Its options are
+described in firmware/README.md. Each strut gets its own state directory (the persisted boot
+counter and configuration) inside the run's work folder, and its stdout/stderr go to a log file
+there.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+from tensegrity_base.errors import InputError
+
+STRUTS = (0, 1, 2)
+
+
+def repo_root() -> Path:
+    return Path(__file__).resolve().parents[3]
+
+
+def find_strut_sil(explicit: str | None = None) -> Path:
+    """Path of the strut-sil binary; InputError saying how to build it when it is missing."""
+    candidates = []
+    if explicit:
+        candidates.append(Path(explicit))
+    if os.environ.get("TG_STRUT_SIL"):
+        candidates.append(Path(os.environ["TG_STRUT_SIL"]))
+    build = repo_root() / "build" / "host"
+    candidates += [build / "firmware" / "strut-sil", build / "firmware" / "hal" / "posix" / "strut-sil",
+                   build / "strut-sil"]
+    for c in candidates:
+        if c.is_file() and os.access(c, os.X_OK):
+            return c
+    found = shutil.which("strut-sil")
+    if found:
+        return Path(found)
+    raise InputError("strut-sil not found (looked at $TG_STRUT_SIL and build/host/firmware/); build it with "
+                     "`cmake -S . -B build/host -G Ninja && cmake --build build/host -j2`")
+
+
+class StrutSilProcesses:
+    """Three strut-sil processes; `start()`, `kill(strut)` (tests), `stop()`."""
+
+    def __init__(self, binary: Path, key_file: Path, base_port: int, workdir: Path, ports: dict[int, int],
+                 extra_args: list[str] | None = None, struts: tuple[int, ...] = STRUTS,
+                 args_for: dict[int, list[str]] | None = None):
+        self.binary, self.key_file, self.base_port = Path(binary), Path(key_file), int(base_port)
+        self.workdir, self.ports = Path(workdir), dict(ports)
+        self.extra_args = list(extra_args or [])
+        self.args_for = dict(args_for or {})
+        self.struts = struts
+        self.procs: dict[int, subprocess.Popen] = {}
+        self._logs: list = []
+
+    def command_line(self, strut: int) -> list[str]:
+        state = self.workdir / f"strut{strut}"
+        state.mkdir(parents=True, exist_ok=True)
+        return [str(self.binary), "--strut-id", str(strut), "--port", str(self.ports[strut]),
+                "--base", f"127.0.0.1:{self.base_port}", "--key-file", str(self.key_file),
+                "--state-dir", str(state), *self.extra_args, *self.args_for.get(strut, [])]
+
+    def start(self) -> None:
+        for s in self.struts:
+            log = (self.workdir / f"strut{s}.log").open("w")
+            self._logs.append(log)
+            self.procs[s] = subprocess.Popen(self.command_line(s), stdout=log, stderr=subprocess.STDOUT,
+                                             stdin=subprocess.DEVNULL, start_new_session=True)
+        time.sleep(0.05)
+        for s, p in self.procs.items():
+            if p.poll() is not None:
+                raise InputError(f"strut-sil for strut {s} exited at once (status {p.returncode}); see "
+                                 f"{self.workdir / f'strut{s}.log'}: {self.log_tail(s)}")
+
+    def log_tail(self, strut: int, n: int = 400) -> str:
+        p = self.workdir / f"strut{strut}.log"
+        return p.read_text(errors="replace")[-n:] if p.is_file() else ""
+
+    def alive(self, strut: int) -> bool:
+        p = self.procs.get(strut)
+        return p is not None and p.poll() is None
+
+    def kill(self, strut: int) -> None:
+        """SIGKILL one strut (simulates a board losing power)."""
+        p = self.procs.get(strut)
+        if p is not None and p.poll() is None:
+            p.send_signal(signal.SIGKILL)
+            p.wait(timeout=5)
+
+    def stop(self) -> None:
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        deadline = time.monotonic() + 2.0
+        for p in self.procs.values():
+            try:
+                p.wait(timeout=max(0.05, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=5)
+        for log in self._logs:
+            log.close()
+        self._logs.clear()

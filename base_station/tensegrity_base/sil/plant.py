@@ -1,0 +1,123 @@
+"""The primitive-level SIL plant: the robot's SE(2) pose jumps by a primitive's library change
+plus noise each time the struts complete that primitive.
+
+Poses are (x_m, y_m, heading_rad) in the world frame; a primitive's change (dx_m, dy_m,
+dtheta_rad) is in the body frame at the primitive's start (planner frame: x = forward roll, y =
+left). The noise is drawn per primitive (sil.noise) and added in the world frame. The plant also
+tracks the ground face (the three lowest end caps) and whether the robot's footprint touched an
+obstacle anywhere along the move (checked at interpolated poses by a `collides(pose)` callable the
+caller supplies, normally the planner's collision checker).
+"""
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from tensegrity_base.sil.noise import NoiseModel
+
+Pose = tuple[float, float, float]
+
+
+def wrap_angle(a: float) -> float:
+    """Angle wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def compose(pose: Pose, delta: tuple[float, float, float]) -> Pose:
+    """pose (+) delta, delta in the body frame of pose."""
+    x, y, h = pose
+    dx, dy, dth = delta
+    c, s = math.cos(h), math.sin(h)
+    return (x + c * dx - s * dy, y + s * dx + c * dy, wrap_angle(h + dth))
+
+
+def relative(before: Pose, after: Pose) -> tuple[float, float, float]:
+    """The body-frame change that takes `before` to `after` (inverse of compose)."""
+    x, y, h = before
+    c, s = math.cos(h), math.sin(h)
+    wx, wy = after[0] - x, after[1] - y
+    return (c * wx + s * wy, -s * wx + c * wy, wrap_angle(after[2] - h))
+
+
+@dataclass(frozen=True)
+class PlantStep:
+    """What one executed primitive did to the plant."""
+
+    name: str
+    before: Pose
+    after: Pose
+    predicted: Pose
+    face_before: str
+    face_after: str
+    collided: bool
+
+
+class PrimitivePlant:
+    """Robot pose + ground face that moves by whole primitives (thread-safe).
+
+    motions: primitive name -> (dx_m, dy_m, dtheta_rad) library mean, body frame.
+    next_face: (primitive name, face) -> face after it (gait tables).
+    collides: pose -> True if the footprint at that pose touches an obstacle or leaves the course.
+    """
+
+    def __init__(
+        self,
+        start: Pose,
+        face: str,
+        motions: Mapping[str, tuple[float, float, float]],
+        noise: NoiseModel,
+        rng: np.random.Generator,
+        next_face: Callable[[str, str], str],
+        collides: Callable[[Pose], bool] | None = None,
+        samples_per_move: int = 8,
+    ):
+        self._pose: Pose = (float(start[0]), float(start[1]), wrap_angle(float(start[2])))
+        self._face = face
+        self._motions = dict(motions)
+        self._noise = noise
+        self._rng = rng
+        self._next_face = next_face
+        self._collides = collides
+        self._samples = max(1, int(samples_per_move))
+        self._lock = threading.Lock()
+        self.collisions = 0
+        self.history: list[PlantStep] = []
+
+    @property
+    def pose(self) -> Pose:
+        with self._lock:
+            return self._pose
+
+    @property
+    def face(self) -> str:
+        with self._lock:
+            return self._face
+
+    def apply(self, name: str) -> PlantStep:
+        """Move the robot by primitive `name` (library mean + one noise draw)."""
+        if name not in self._motions:
+            raise KeyError(f"plant: primitive {name!r} is not in the library")
+        with self._lock:
+            before = self._pose
+            predicted = compose(before, self._motions[name])
+            ex, ey, eth = self._noise.draw(self._rng)
+            after = (predicted[0] + ex, predicted[1] + ey, wrap_angle(predicted[2] + eth))
+            collided = False
+            if self._collides is not None:
+                dth = wrap_angle(after[2] - before[2])
+                for k in range(1, self._samples + 1):
+                    f = k / self._samples
+                    p = (before[0] + f * (after[0] - before[0]), before[1] + f * (after[1] - before[1]),
+                         wrap_angle(before[2] + f * dth))
+                    if self._collides(p):
+                        collided = True
+                        break
+            face_after = self._next_face(name, self._face)
+            step = PlantStep(name, before, after, predicted, self._face, face_after, collided)
+            self._pose, self._face = after, face_after
+            self.collisions += int(collided)
+            self.history.append(step)
+            return step

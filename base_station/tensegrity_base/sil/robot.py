@@ -1,0 +1,82 @@
+"""The SIL robot: three strut-sil processes + the primitive-level plant + the SIL camera.
+
+`SilRobot.start(base_port)` launches the struts against the base station's port;
+`on_primitive_done(name)` is the loop's hook: the plant moves by the primitive (library mean plus
+noise) and reports what happened (collision, faces, true poses) for the log.
+"""
+from __future__ import annotations
+
+import socket
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tensegrity_base.errors import InputError
+from tensegrity_base.gaits import next_face_after
+from tensegrity_base.sil.camera import RenderCamera, TruthCamera
+from tensegrity_base.sil.launcher import StrutSilProcesses, find_strut_sil
+from tensegrity_base.sil.noise import NoiseModel
+from tensegrity_base.sil.plant import PrimitivePlant
+
+
+def free_udp_ports(n: int) -> list[int]:
+    """n currently free loopback UDP ports."""
+    socks, ports = [], []
+    for _ in range(n):
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.bind(("127.0.0.1", 0))
+        socks.append(s)
+        ports.append(s.getsockname()[1])
+    for s in socks:
+        s.close()
+    return ports
+
+
+@dataclass
+class SilOptions:
+    """How to build the SIL robot."""
+
+    noise: NoiseModel
+    seed: int = 0
+    camera: str = "truth"  # "render" or "truth"
+    strut_sil: str | None = None
+    strut_args: list[str] = field(default_factory=list)
+    args_for: dict[int, list[str]] = field(default_factory=dict)
+    start_face: str = "0,2,5"
+
+
+class SilRobot:
+    """Plant, camera and strut processes of one SIL run."""
+
+    def __init__(self, course: Any, library: Any, key_file: Path, workdir: Path, opts: SilOptions):
+        self.course, self.library, self.opts = course, library, opts
+        rng = np.random.default_rng(opts.seed)
+        motions = {p.name: tuple(p.mean) for p in library.primitives}
+        self.plant = PrimitivePlant(course.start, opts.start_face, motions, opts.noise, rng, next_face_after,
+                                    collides=course.contains_collision)
+        cam_rng = np.random.default_rng(opts.seed + 1)
+        if opts.camera == "truth":
+            self.camera: Any = TruthCamera(self.plant, cam_rng)
+        elif opts.camera == "render":
+            self.camera = RenderCamera(self.plant, course, seed=opts.seed + 1)
+        else:
+            raise InputError(f"--sil-camera {opts.camera!r}: choose 'render' or 'truth'")
+        self.binary = find_strut_sil(opts.strut_sil)
+        self.key_file, self.workdir = key_file, workdir
+        self.struts: StrutSilProcesses | None = None
+
+    def start(self, base_port: int) -> None:
+        ports = dict(zip((0, 1, 2), free_udp_ports(3), strict=True))
+        self.struts = StrutSilProcesses(self.binary, self.key_file, base_port, self.workdir, ports,
+                                        self.opts.strut_args, args_for=self.opts.args_for)
+        self.struts.start()
+
+    def on_primitive_done(self, name: str) -> dict[str, Any]:
+        step = self.plant.apply(name)
+        return {"collided": step.collided, "face_before": step.face_before, "face_after": step.face_after,
+                "truth_before": list(step.before), "truth_after": list(step.after)}
+
+    def close(self) -> None:
+        if self.struts is not None:
+            self.struts.stop()

@@ -1,0 +1,257 @@
+# Bill of materials of the 3-bar tensegrity robot (one robot = 3 identical struts + shared parts).
+# Read by hardware/bom.py, which checks every field and prints the per-robot cost.
+#
+# COSTS ARE ESTIMATES: single-unit list prices in US dollars as seen at the named suppliers,
+# rounded; they drift, and shipping, tax and bulk discounts are not included. Check before ordering.
+# part_number: an example supplier part number where one is known, otherwise null (buy any part
+# that meets `spec`). scope: strut = quantity per strut (x struts_per_robot), robot = per robot,
+# lab = one-off bench equipment shared by many robots (printed separately, not in the robot cost).
+version: 1
+currency: USD
+costs_are_estimates: true
+struts_per_robot: 3
+parts:
+  # ---- electronics, per strut ----
+  - id: mcu
+    name: Arduino Nano 33 IoT
+    spec: SAMD21G18A Cortex-M0+ 48 MHz, 256 KB flash, 32 KB RAM, u-blox NINA-W102 WiFi, 3.3 V logic, VIN 5-21 V
+    supplier: Arduino
+    part_number: ABX00027
+    scope: strut
+    qty: 1
+    unit_cost: 25.70
+  - id: motor_driver
+    name: SparkFun Motor Driver - Dual TB6612FNG (with headers)
+    spec: TB6612FNG, VM 4.5-13.5 V, 1.2 A continuous / 3.2 A peak per channel, logic 2.7-5.5 V
+    supplier: SparkFun
+    part_number: ROB-14451
+    scope: strut
+    qty: 1
+    unit_cost: 11.50
+  - id: cap_sensor_adc
+    name: Adafruit 12-Key Capacitive Touch Sensor Breakout - MPR121
+    spec: MPR121, I2C at 0x5A (ADDR to GND), 3.3 V, electrodes 0-2 used for three tendon strain sensors
+    supplier: Adafruit
+    part_number: "1982"
+    scope: strut
+    qty: 1
+    unit_cost: 7.95
+  - id: gearmotor
+    name: 150:1 micro metal gearmotor, 6 V high-power, extended motor shaft
+    spec: Pololu-style 10x12 mm micro metal gearmotor, 150:1, ~220 rpm output, ~1.6 A stall at 6 V, extended rear shaft for the encoder
+    supplier: Pololu
+    part_number: null
+    scope: strut
+    qty: 2
+    unit_cost: 21.95
+  - id: encoder
+    name: Magnetic Encoder Pair Kit for Micro Metal Gearmotors, 12 CPR
+    spec: 12 counts per motor revolution (quadrature), 2.7-18 V; one kit = two encoders = one strut (optional, ENC0_A/ENC1_A)
+    supplier: Pololu
+    part_number: "3081"
+    scope: strut
+    qty: 1
+    unit_cost: 8.95
+  - id: battery
+    name: 2S LiPo pack 450 mAh
+    spec: 7.4 V nominal (8.4 V full, 6.4 V empty cut-off), 450 mAh, >= 20C, about 28 g, XT30 discharge lead + JST-XH balance lead
+    supplier: any hobby RC supplier
+    part_number: null
+    scope: strut
+    qty: 1
+    unit_cost: 9.00
+  - id: power_switch
+    name: Miniature panel toggle switch
+    spec: SPST, >= 3 A at 12 V DC, 6 mm panel hole
+    supplier: any
+    part_number: null
+    scope: strut
+    qty: 1
+    unit_cost: 2.50
+  - id: charge_port
+    name: XT30 connector pair (battery and charge port)
+    spec: Amass XT30U male/female pair, 15 A; one mates the battery, one is the panel charge port
+    supplier: Amass (via any RC supplier)
+    part_number: XT30U-M/F
+    scope: strut
+    qty: 2
+    unit_cost: 0.80
+  - id: balance_extension
+    name: 2S balance-lead extension (JST-XH 3-pin), 10 cm
+    spec: brings the pack's balance lead to the enclosure wall for charging without opening it
+    supplier: any
+    part_number: null
+    scope: strut
+    qty: 1
+    unit_cost: 1.20
+  - id: carrier_board
+    name: Carrier board (perfboard, see hardware/carrier_board/netlist.yaml)
+    spec: 50 x 70 mm double-sided 2.54 mm perfboard with female headers for the three breakouts
+    supplier: any
+    part_number: null
+    scope: strut
+    qty: 1
+    unit_cost: 2.00
+  - id: headers_connectors
+    name: Headers and JST-XH connectors
+    spec: 2 x 15-pin female header (Nano), 2 x 8-pin female (TB6612), 1 x 12-pin female (MPR121), 2 x JST-XH 6-pin (motors), 1 x JST-XH 4-pin (strain sensors)
+    supplier: any
+    part_number: null
+    scope: strut
+    qty: 1
+    unit_cost: 4.00
+  - id: passives
+    name: Passive components
+    spec: R1 100 kohm + R2 47 kohm 1 % (battery divider), R3 330 ohm (LED), C1 100 uF 16 V electrolytic (VM bulk), C2 100 nF ceramic, D1 3 mm LED
+    supplier: any
+    part_number: null
+    scope: strut
+    qty: 1
+    unit_cost: 1.00
+  - id: hookup_wire
+    name: Silicone hook-up wire and shielded sensor lead
+    spec: 26 AWG silicone wire (power, motors), 30 AWG shielded single core (strain sensor leads, shield to GND)
+    supplier: any
+    part_number: null
+    scope: strut
+    qty: 1
+    unit_cost: 3.00
+  # ---- mechanics, per strut ----
+  - id: rod
+    name: Strut rod
+    spec: aluminium 6061 rod (or carbon-fibre rod), 3.2 mm diameter (bare_rod_radius_m 0.0016), cut to 0.295 m between end-cap centres
+    supplier: any metal stockist
+    part_number: null
+    scope: strut
+    qty: 1
+    unit_cost: 3.00
+  - id: end_cap_print
+    name: End cap (printed, hardware/cad/end_cap.scad)
+    spec: PETG, 35 mm sphere (end_caps.sphere_radius_m 0.0175), 3 tendon eyelets, painted or taped in the rod colour
+    supplier: printed in house
+    part_number: null
+    scope: strut
+    qty: 2
+    unit_cost: 0.40
+  - id: motor_enclosure_print
+    name: Motor enclosure (printed, hardware/cad/motor_enclosure.scad)
+    spec: PETG, clamps one gearmotor onto the rod with the winch outside
+    supplier: printed in house
+    part_number: null
+    scope: strut
+    qty: 2
+    unit_cost: 0.50
+  - id: winch_print
+    name: Winch spool (printed, hardware/cad/winch.scad)
+    spec: PETG or PLA, 7 mm core diameter (motors.winch_radius_m 0.0035), D-shaft bore 3 mm
+    supplier: printed in house
+    part_number: null
+    scope: strut
+    qty: 2
+    unit_cost: 0.10
+  - id: electronics_enclosure_print
+    name: Electronics enclosure (printed, hardware/cad/electronics_enclosure.scad)
+    spec: PETG, 143 mm long (rod_mass_parts_kg.electronics_housing_length_m), holds carrier board and battery, lid with switch, LED and charge ports
+    supplier: printed in house
+    part_number: null
+    scope: strut
+    qty: 1
+    unit_cost: 1.80
+  - id: fasteners
+    name: Screws and heat-set inserts
+    spec: M2 x 6 mm screws (8), M2 brass heat-set inserts (8), M1.6 x 3 mm screws (4, motor mounting, max 1.3 mm into the gearbox)
+    supplier: any
+    part_number: null
+    scope: strut
+    qty: 1
+    unit_cost: 2.50
+  # ---- shared by the robot ----
+  - id: tendon_line
+    name: Braided fishing line
+    spec: braided PE (Dyneema/Spectra), 50 lb (~0.35 mm), for the six actuated tendons; low stretch, ties well
+    supplier: any angling shop
+    part_number: null
+    scope: robot
+    qty: 1
+    unit_cost: 12.00
+  - id: passive_elastic
+    name: Elastic cord for the passive tendons
+    spec: 2 mm round silicone or latex elastic cord, 1 m (three passive tendons, rest length 0.140 m each)
+    supplier: any
+    part_number: null
+    scope: robot
+    qty: 1
+    unit_cost: 4.00
+  - id: sensor_fabric
+    name: Conductive knit fabric for capacitive strain sensors
+    spec: stretchy silver-plated knit fabric, 20 x 20 cm; two electrode layers per sensor, nine sensors
+    supplier: any e-textile supplier
+    part_number: null
+    scope: robot
+    qty: 1
+    unit_cost: 10.00
+  - id: sensor_silicone
+    name: Silicone elastomer for the sensor dielectric
+    spec: platinum-cure silicone, Shore 00-30 (e.g. Smooth-On Ecoflex 00-30 trial size)
+    supplier: Smooth-On (via any craft supplier)
+    part_number: null
+    scope: robot
+    qty: 1
+    unit_cost: 30.00
+  - id: filament
+    name: 3D-printer filament
+    spec: PETG 1.75 mm, about 250 g per robot (priced here as a share of a 1 kg spool)
+    supplier: any
+    part_number: null
+    scope: robot
+    qty: 1
+    unit_cost: 6.00
+  - id: colour_markers
+    name: Coloured end-cap markers
+    spec: matte red, green and blue paint or vinyl tape for the end caps (camera colour thresholds)
+    supplier: any
+    part_number: null
+    scope: robot
+    qty: 1
+    unit_cost: 5.00
+  # ---- lab equipment, shared by many robots (not counted in the robot cost) ----
+  - id: charger
+    name: 2S LiPo balance charger
+    spec: balance charger for 2S packs, XT30 lead, 1 A charge (1C for 450 mAh)
+    supplier: any hobby RC supplier
+    part_number: null
+    scope: lab
+    qty: 1
+    unit_cost: 30.00
+  - id: camera
+    name: Overhead RGB-D camera
+    spec: Intel RealSense L515 (indoors) or D435 (outdoors), 640 x 480 colour + aligned depth at 30 Hz, mounted ~2.4 m above the floor
+    supplier: Intel (via distributors)
+    part_number: null
+    scope: lab
+    qty: 1
+    unit_cost: 350.00
+  - id: camera_mount
+    name: Ceiling or boom camera mount
+    spec: rigid mount holding the camera ~2.4 m above the floor, looking straight down
+    supplier: any
+    part_number: null
+    scope: lab
+    qty: 1
+    unit_cost: 40.00
+  - id: apriltag
+    name: AprilTag board
+    spec: tag36h11, 0.172 m black square, printed on rigid board (camera.apriltag in robot_3bar.json)
+    supplier: printed in house
+    part_number: null
+    scope: lab
+    qty: 1
+    unit_cost: 5.00
+  - id: wifi_router
+    name: 2.4 GHz WiFi access point
+    spec: 2.4 GHz 802.11n access point (the NINA-W102 is 2.4 GHz only) on a private lab network with the base station
+    supplier: any
+    part_number: null
+    scope: lab
+    qty: 1
+    unit_cost: 30.00

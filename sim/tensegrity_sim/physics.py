@@ -1,0 +1,226 @@
+"""One semi-implicit step of the batched rigid-rod tensegrity: tendons implicit, contacts as impulses.
+
+Model (all rods at once, a few dozen tensor ops per step, no Python loop over rods or contacts):
+
+* Rods are rigid bodies with generalised velocity (v, omega) each, 18 per robot.
+* Tendons are tension-only springs k (l - l0) plus damping c dl/dt between attachment sites on the
+  cap spheres (`site_offset` in from each cap centre along the tendon). They enter the velocity
+  update implicitly (linearised backward Euler along the tendon), which keeps 1e5 N/m tendons on
+  0.24 kg rods stable at the identification step dt = 0.01 s:
+      (M + dt sum_t (k dt + c) G_t^T G_t) v+ = M v + dt (f_ext - sum_t G_t^T k (l - l0)),
+  with G_t = u_t^T (J_cap_j - J_cap_i) the elongation rate row of tendon t. The turning of the
+  tendon direction (prestress or geometric stiffness T/d) stays explicit: made implicit it would
+  damp every rigid rotation of the robot (and so its rolling) in proportion to the prestress. The
+  explicit part is stable while dt^2 T / (d m_rod / 4) < 1, i.e. prestress below about 100 N at
+  dt = 0.01 s; stiffer pretension needs sub-steps. Forces are central, so linear and angular
+  momentum are conserved with the ground removed.
+* Ground contact is a velocity-level impulse on every contact sphere (caps; plus rod-body spheres on
+  non-planar terrain) solved together through the Delassus matrix D = Jc A^-1 Jc^T, so stiff tendons
+  and several contacts share load correctly. Per active contact (gap < 0) the targets are
+      v_n+ = -epsilon v_n- + beta max(-gap, 0) / dt    (restitution, Baumgarte),
+      v_t+ = 0                                          (sticking),
+  with lambda_n >= 0 and |lambda_t| <= mu lambda_n (Coulomb cone). A few active-set passes drop
+  pulling contacts and switch cone-violating contacts to sliding with kinetic friction
+  lambda_t = friction_damping mu lambda_n d (a linear row; d opposes the slip velocity), then a
+  final projection enforces the cone. Our reading of the authors' `friction_damping` is this ratio
+  of kinetic to static friction: applied to sticking contacts as a velocity fraction it would make
+  every loaded contact creep, and a robot at rest would never be at rest. Every branch is a mask, so the step is
+  differentiable almost everywhere in mu, epsilon, beta, friction damping, stiffness and damping.
+* Positions then move with the new velocities (semi-implicit Euler; quaternions by the exponential map).
+"""
+from __future__ import annotations
+
+import torch
+
+from tensegrity_sim.model import GRAVITY, RobotModel, SimParams, State
+from tensegrity_sim.quat import quat_axis_z, quat_integrate, skew
+from tensegrity_sim.terrain import Terrain
+
+REG = 1e-3
+
+
+def cap_geometry(model: RobotModel, state: State) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Rod axes (B,3,3), cap offsets from their rod centre (B,6,3) and cap centres (B,6,3), m."""
+    axes = quat_axis_z(state.quat)
+    offs = (model.cap_sign * model.half_length).unsqueeze(-1) * axes[:, model.cap_rod]
+    return axes, offs, state.pos[:, model.cap_rod] + offs
+
+
+def end_caps(model: RobotModel, state: State) -> torch.Tensor:
+    """End-cap centres (B,6,3) in metres, world frame."""
+    return cap_geometry(model, state)[2]
+
+
+def tendon_lengths(model: RobotModel, caps: torch.Tensor) -> torch.Tensor:
+    """Tendon lengths (B,9) in metres between attachment sites: centre distance - 2 site_offset."""
+    d = caps[:, model.pair_j] - caps[:, model.pair_i]
+    return d.norm(dim=-1) - 2 * model.site_offset
+
+
+def _jacobian(offsets: torch.Tensor, select: torch.Tensor) -> torch.Tensor:
+    """Point-velocity Jacobian (B,P,3,18) for points at `offsets` (B,P,3) from their rod centres.
+
+    `select` (P,3) is one-hot over rods; generalised velocities are rod-major (v, omega) x 3.
+    """
+    b, p = offsets.shape[:2]
+    eye = torch.eye(3, dtype=offsets.dtype, device=offsets.device).expand(b, p, 3, 3)
+    blk = torch.cat((eye, -skew(offsets)), dim=-1)  # v_point = v + omega x r = v - [r]x omega
+    return torch.einsum("bpij,pr->bpirj", blk, select).reshape(b, p, 3, 18)
+
+
+def _mass_matrix(model: RobotModel, axes: torch.Tensor) -> torch.Tensor:
+    """Block-diagonal generalised mass (B,18,18); world inertia I_perp (1 - a a^T) + I_ax a a^T."""
+    b = axes.shape[0]
+    eye = torch.eye(3, dtype=axes.dtype, device=axes.device)
+    aa = axes.unsqueeze(-1) * axes.unsqueeze(-2)
+    inertia = model.inertia_perp * eye + (model.inertia_axial - model.inertia_perp) * aa
+    mr = torch.zeros(b, 3, 6, 6, dtype=axes.dtype, device=axes.device)
+    mr[:, :, :3, :3] = model.mass * eye
+    mr[:, :, 3:, 3:] = inertia
+    return torch.einsum("brij,rs->brisj", mr, eye).reshape(b, 18, 18), inertia
+
+
+def contact_spheres(model: RobotModel, axes: torch.Tensor, pos: torch.Tensor, cap_offs: torch.Tensor,
+                    with_body: bool) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Contact-sphere offsets from their rod centre (B,C,3), radii (C,) and rod one-hot (C,3)."""
+    eye = torch.eye(3, dtype=pos.dtype, device=pos.device)
+    offs = [cap_offs]
+    radii = [torch.full((6,), model.cap_radius, dtype=pos.dtype, device=pos.device)]
+    select = [eye[model.cap_rod]]
+    if with_body and model.body_offsets.numel():
+        k = model.body_offsets.numel()
+        body = model.body_offsets.view(1, 1, k, 1) * axes.unsqueeze(2)  # (B,3,K,3)
+        offs.append(body.reshape(pos.shape[0], 3 * k, 3))
+        radii.append(torch.full((3 * k,), model.body_radius, dtype=pos.dtype, device=pos.device))
+        select.append(eye.repeat_interleave(k, dim=0))
+    return torch.cat(offs, dim=1), torch.cat(radii), torch.cat(select)
+
+
+def _tangent_frame(n: torch.Tensor) -> torch.Tensor:
+    """Rows (n, t1, t2) of an orthonormal contact frame, (..., 3, 3)."""
+    helper = torch.zeros_like(n)
+    use_x = n[..., 0].abs() < 0.9
+    helper[..., 0] = use_x.to(n.dtype)
+    helper[..., 1] = (~use_x).to(n.dtype)
+    t1 = torch.linalg.cross(n, helper)
+    t1 = t1 / t1.norm(dim=-1, keepdim=True)
+    t2 = torch.linalg.cross(n, t1)
+    return torch.stack((n, t1, t2), dim=-2)
+
+
+def step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Tensor, terrain: Terrain,
+         dt: float, passes: int = 3, gravity: float = GRAVITY, ground: bool = True) -> State:
+    """Advance the batch by dt seconds.
+
+    motor_cmd (B,6): signed PWM fraction in [-1, 1] per actuated tendon, as the motor driver sees
+    it (the robot's direction flips are applied here: dir_flip * cmd > 0 lengthens the tendon).
+    `ground=False` removes the ground (momentum tests); `gravity` in m/s^2.
+    """
+    b, dtype = state.batch, state.pos.dtype
+    eye3 = torch.eye(3, dtype=dtype, device=state.pos.device)
+    # Winches: rest length follows the winding, between 0 and the fully unwound length.
+    cmd = motor_cmd.clamp(-1.0, 1.0)
+    rest_act = state.rest[:, :6] + cmd * model.dir_flip * (model.winch_speed * dt)
+    rest_act = torch.minimum(rest_act.clamp(min=0.0), model.base_rest[:6])
+    rest = torch.cat((rest_act, state.rest[:, 6:]), dim=1)
+
+    axes, cap_offs, caps = cap_geometry(model, state)
+    sel_caps = eye3[model.cap_rod]
+    j_caps = _jacobian(cap_offs, sel_caps)                                   # (B,6,3,18)
+    d = caps[:, model.pair_j] - caps[:, model.pair_i]
+    dist = d.norm(dim=-1)
+    u = d / dist.unsqueeze(-1)
+    stretch = dist - 2 * model.site_offset - rest
+    k, c = params.tendon_stiffness(), params.tendon_damping()
+    taut = (stretch > 0).to(dtype)
+    tension = k * stretch * taut                                             # (B,9) N, spring part
+    j_rel = j_caps[:, model.pair_j] - j_caps[:, model.pair_i]                # (B,9,3,18)
+    g_rows = torch.einsum("bti,btia->bta", u, j_rel)                         # (B,9,18)
+
+    mass, inertia = _mass_matrix(model, axes)
+    v = torch.cat((state.vel, state.omega), dim=-1).reshape(b, 18)
+    w_t = (taut * (k * dt + c)).unsqueeze(-1) * g_rows
+    a_mat = mass + dt * (g_rows.transpose(1, 2) @ w_t)
+    ang = torch.einsum("brij,brj->bri", inertia, state.omega)
+    f_ext = torch.cat((torch.zeros_like(state.vel), -torch.linalg.cross(state.omega, ang)), dim=-1)
+    f_ext[:, :, 2] -= model.mass * gravity
+    rhs = mass @ v.unsqueeze(-1) + dt * (f_ext.reshape(b, 18, 1) - g_rows.transpose(1, 2) @ tension.unsqueeze(-1))
+
+    chol = torch.linalg.cholesky(a_mat)
+    if not ground:
+        v_new = torch.cholesky_solve(rhs, chol).squeeze(-1)
+    else:
+        v_new = _contact_solve(model, params, state, terrain, axes, cap_offs, chol, rhs, dt, passes)
+
+    v_new = v_new.reshape(b, 3, 6)
+    vel, omega = v_new[..., :3], v_new[..., 3:]
+    return State(state.pos + dt * vel, quat_integrate(state.quat, omega, dt), vel, omega, rest)
+
+
+def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: Terrain, axes: torch.Tensor,
+                   cap_offs: torch.Tensor, chol: torch.Tensor, rhs: torch.Tensor, dt: float,
+                   passes: int) -> torch.Tensor:
+    """Velocities (B,18) after the unconstrained update and the ground impulses (see module doc)."""
+    b, dtype = state.batch, state.pos.dtype
+    offs, radii, select = contact_spheres(model, axes, state.pos, cap_offs, not terrain.planar)
+    ncon = offs.shape[1]
+    centres = state.pos[:, select.argmax(-1)] + offs
+    sdf, normal, mu_scale = terrain.query(centres)
+    gap = sdf - radii
+    # Friction acts through the sphere centre, not the touching point: the caps do not roll on the
+    # floor (tendons anchored on the cap surfaces stop a rod spinning about its own axis), and
+    # with tendons through the cap centres the axial spin is then never excited.
+    frame = _tangent_frame(normal)                                             # (B,C,3,3)
+    jc = (frame @ _jacobian(offs, select)).reshape(b, 3 * ncon, 18)
+    sol = torch.cholesky_solve(torch.cat((rhs, jc.transpose(1, 2)), dim=-1), chol)
+    v_free, y = sol[..., 0], sol[..., 1:]
+    dmat = jc @ y                                                              # (B,3C,3C)
+    vc = (jc @ v_free.unsqueeze(-1)).reshape(b, ncon, 3)
+    vn, vt = vc[..., 0], vc[..., 1:]
+    mu = params.friction.reshape(-1, 1) * mu_scale
+    eps = params.restitution.reshape(-1, 1)
+    beta = params.baumgarte.reshape(-1, 1)
+    gam = params.friction_damping.reshape(-1, 1)
+    b_n = -eps * vn + beta * torch.relu(-gap) / dt - vn
+    rhs_c = torch.cat((b_n.unsqueeze(-1), -vt), dim=-1).reshape(b, 3 * ncon)
+
+    reg = REG * dmat.diagonal(dim1=1, dim2=2).mean(-1)
+    eye_c = torch.eye(3 * ncon, dtype=dtype, device=state.pos.device)
+    d_reg = dmat + reg.view(b, 1, 1) * eye_c
+    eye_blk = torch.eye(ncon, dtype=dtype, device=state.pos.device)
+    active = gap < 0
+    slide = torch.zeros_like(active)
+    direction = torch.zeros_like(vt)
+    lam = torch.zeros_like(rhs_c)
+    for it in range(max(passes, 1)):
+        stick = active & ~slide
+        row_eq = torch.stack((active, stick, stick), dim=-1).reshape(b, 3 * ncon)
+        blk = torch.zeros(b, ncon, 3, 3, dtype=dtype, device=state.pos.device)
+        slide_w = (slide & active).to(dtype) * mu * gam
+        blk[..., 1, 0] = -slide_w * direction[..., 0]
+        blk[..., 2, 0] = -slide_w * direction[..., 1]
+        fixed = eye_c + torch.einsum("bkij,kl->bkilj", blk, eye_blk).reshape(b, 3 * ncon, 3 * ncon)
+        system = torch.where(row_eq.unsqueeze(-1), d_reg, fixed)
+        lam = torch.linalg.solve(system, torch.where(row_eq, rhs_c, torch.zeros_like(rhs_c)))
+        if it == passes - 1:
+            break
+        lam3 = lam.reshape(b, ncon, 3)
+        ln, lt = lam3[..., 0], lam3[..., 1:]
+        active = active & (ln > 0)
+        ltn = lt.norm(dim=-1)
+        new_slide = active & ~slide & (ltn > mu * ln)
+        # Kinetic friction opposes the slip velocity (the stick solution's direction can point
+        # anywhere when two contacts of one rod share a nearly singular block).
+        vtn = vt.norm(dim=-1, keepdim=True)
+        opposing = torch.where(vtn > 1e-9, -vt / (vtn + 1e-30), lt / (ltn.unsqueeze(-1) + 1e-30))
+        direction = torch.where(new_slide.unsqueeze(-1), opposing, direction)
+        slide = slide | new_slide
+    lam3 = lam.reshape(b, ncon, 3)
+    act = active.to(dtype)
+    ln = torch.relu(lam3[..., 0]) * act
+    lt = lam3[..., 1:] * act.unsqueeze(-1)
+    ltn = lt.norm(dim=-1)
+    limit = mu * ln
+    scale = torch.where(ltn > limit, limit / (ltn + 1e-30), torch.ones_like(ltn))
+    lam = torch.cat((ln.unsqueeze(-1), lt * scale.unsqueeze(-1)), dim=-1).reshape(b, 3 * ncon, 1)
+    return v_free + (y @ lam).squeeze(-1)

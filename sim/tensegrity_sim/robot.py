@@ -1,0 +1,201 @@
+"""Robot description files: versioned JSON, one per platform, read into a checked dataclass.
+
+A description holds the facts of one build (geometry, mass parts, tendon topology and springs,
+winch and motor, tendon-PID settings, strain-sensor calibration, default contact parameters).
+The three published builds are three files in `tensegrity_sim/data/`; code never hard-codes them.
+Units are SI (m, kg, s, N) unless a field name says `_mm` or `_rpm`.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from tensegrity_base.errors import InputError
+
+DATA_DIR = Path(__file__).resolve().parent / "data"
+SUPPORTED_VERSIONS = (1,)
+KIND = "tensegrity-robot"
+
+
+@dataclass(frozen=True)
+class MassPart:
+    """A part of a rod, symmetric about the rod axis: `sphere` or `cylinder` (solid).
+
+    `offsets_m` are positions of the part's centre along the rod axis (one entry per copy).
+    """
+
+    name: str
+    shape: str
+    mass_kg: float
+    radius_m: float
+    length_m: float
+    offsets_m: tuple[float, ...]
+
+    def inertia_about_rod_centre(self) -> tuple[float, float]:
+        """(I_axial, I_perpendicular) in kg m^2 of all copies, about the rod centre (parallel axes)."""
+        m, r, length = self.mass_kg, self.radius_m, self.length_m
+        if self.shape == "sphere":
+            i_ax = i_perp = 0.4 * m * r * r
+        else:  # solid cylinder along the axis
+            i_ax = 0.5 * m * r * r
+            i_perp = m * (3 * r * r + length * length) / 12.0
+        n = len(self.offsets_m)
+        return n * i_ax, n * i_perp + sum(m * d * d for d in self.offsets_m)
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """One platform's facts. Arrays are tuples; tendon arrays have 9 entries, motor arrays 6."""
+
+    platform: str
+    cap_centre_distance_m: float
+    cap_radius_m: float
+    mass_parts: tuple[MassPart, ...]
+    body_contact_offsets_m: tuple[float, ...]
+    body_contact_radius_m: float
+    tendon_pairs: tuple[tuple[int, int], ...]
+    actuated: tuple[int, ...]
+    stiffness_N_per_m: tuple[float, ...]
+    damping_N_s_per_m: tuple[float, ...]
+    rest_length_m: tuple[float, ...]
+    site_offset_m: float
+    winch_radius_m: float
+    no_load_speed_rpm: float
+    motor_speed_scale: float
+    dir_flip: tuple[int, ...]
+    pid: dict
+    cal_m_pF_per_mm: tuple[float, ...]
+    cal_b_pF: tuple[float, ...]
+    contact: dict
+    start_endcaps_m: tuple[tuple[float, float, float], ...]
+    source: str = ""
+    notes: dict = field(default_factory=dict)
+
+    @property
+    def rod_mass_kg(self) -> float:
+        return sum(p.mass_kg * len(p.offsets_m) for p in self.mass_parts)
+
+    @property
+    def rod_inertia(self) -> tuple[float, float]:
+        """(I_axial, I_perpendicular) of one rod about its centre, kg m^2, summed over its parts."""
+        parts = [p.inertia_about_rod_centre() for p in self.mass_parts]
+        return sum(a for a, _ in parts), sum(b for _, b in parts)
+
+    @property
+    def winch_speed_m_per_s(self) -> float:
+        """Tendon winding speed at full PWM (m/s): no-load rpm x 2 pi / 60 x winch radius x scale."""
+        return self.no_load_speed_rpm * 2 * math.pi / 60 * self.winch_radius_m * self.motor_speed_scale
+
+
+def _get(obj: dict, key: str, where: str, path: Path):
+    if key not in obj:
+        raise InputError(f"{path}: missing field '{where}{key}'")
+    return obj[key]
+
+
+def _floats(values, n: int, name: str, path: Path) -> tuple[float, ...]:
+    if not isinstance(values, list) or len(values) != n:
+        raise InputError(f"{path}: field '{name}' must be a list of {n} numbers, got {values!r}")
+    try:
+        return tuple(float(v) for v in values)
+    except (TypeError, ValueError):
+        raise InputError(f"{path}: field '{name}' must hold numbers, got {values!r}") from None
+
+
+def _positive(value, name: str, path: Path) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{path}: field '{name}' must be a number, got {value!r}") from None
+    if not v > 0:
+        raise InputError(f"{path}: field '{name}' must be positive, got {value!r}")
+    return v
+
+
+def parse_robot(doc: dict, path: Path) -> RobotDescription:
+    """Check and convert a parsed robot JSON document; errors name the file and field."""
+    version = doc.get("version")
+    if version not in SUPPORTED_VERSIONS:
+        raise InputError(f"{path}: field 'version' is {version!r}; this reader knows {list(SUPPORTED_VERSIONS)}")
+    if doc.get("kind") != KIND:
+        raise InputError(f"{path}: field 'kind' must be {KIND!r}, got {doc.get('kind')!r}")
+    rod = _get(doc, "rod", "", path)
+    parts = []
+    for i, p in enumerate(_get(rod, "mass_parts", "rod.", path)):
+        where = f"rod.mass_parts[{i}]"
+        shape = p.get("shape")
+        if shape not in ("sphere", "cylinder"):
+            raise InputError(f"{path}: field '{where}.shape' must be 'sphere' or 'cylinder', got {shape!r}")
+        parts.append(MassPart(
+            name=str(p.get("name", f"part{i}")), shape=shape,
+            mass_kg=_positive(p.get("mass_kg"), f"{where}.mass_kg", path),
+            radius_m=_positive(p.get("radius_m"), f"{where}.radius_m", path),
+            length_m=float(p.get("length_m", 0.0)),
+            offsets_m=tuple(float(o) for o in _get(p, "offsets_m", where + ".", path)),
+        ))
+    ten = _get(doc, "tendons", "", path)
+    pairs = tuple(tuple(int(c) for c in pr) for pr in _get(ten, "pairs", "tendons.", path))
+    if len(pairs) != 9 or any(len(p) != 2 or not all(0 <= c < 6 for c in p) or p[0] // 2 == p[1] // 2
+                              for p in pairs):
+        raise InputError(f"{path}: field 'tendons.pairs' must be 9 pairs of caps 0..5 on different rods")
+    actuated = tuple(int(t) for t in _get(ten, "actuated", "tendons.", path))
+    if actuated != (0, 1, 2, 3, 4, 5):
+        raise InputError(f"{path}: field 'tendons.actuated' must be [0, 1, 2, 3, 4, 5], got {list(actuated)}")
+    mot = _get(doc, "motors", "", path)
+    flips = tuple(int(f) for f in _get(mot, "dir_flip", "motors.", path))
+    if len(flips) != 6 or any(f not in (-1, 1) for f in flips):
+        raise InputError(f"{path}: field 'motors.dir_flip' must be six values of +1 or -1, got {list(flips)}")
+    sens = _get(doc, "sensors", "", path)
+    contact = dict(_get(doc, "contact", "", path))
+    for key in ("friction", "restitution", "baumgarte", "friction_damping", "identified_at_dt_s"):
+        if not isinstance(contact.get(key), (int, float)):
+            raise InputError(f"{path}: field 'contact.{key}' must be a number, got {contact.get(key)!r}")
+    pid = dict(_get(doc, "pid", "", path))
+    for key in ("kp_per_mm", "ki_per_mm_s", "kd_per_mm_per_s", "loop_hz", "deadband_mm", "min_pwm", "max_pwm"):
+        if not isinstance(pid.get(key), (int, float)):
+            raise InputError(f"{path}: field 'pid.{key}' must be a number, got {pid.get(key)!r}")
+    start = _get(doc, "start_endcaps_m", "", path)
+    if len(start) != 6 or any(len(c) != 3 for c in start):
+        raise InputError(f"{path}: field 'start_endcaps_m' must be 6 x 3 positions")
+    return RobotDescription(
+        platform=str(_get(doc, "platform", "", path)),
+        cap_centre_distance_m=_positive(rod.get("cap_centre_distance_m"), "rod.cap_centre_distance_m", path),
+        cap_radius_m=_positive(rod.get("cap_radius_m"), "rod.cap_radius_m", path),
+        mass_parts=tuple(parts),
+        body_contact_offsets_m=tuple(float(o) for o in rod.get("body_contact_offsets_m", [])),
+        body_contact_radius_m=float(rod.get("body_contact_radius_m", 0.0)),
+        tendon_pairs=pairs,  # type: ignore[arg-type]
+        actuated=actuated,
+        stiffness_N_per_m=_floats(_get(ten, "stiffness_N_per_m", "tendons.", path), 9, "tendons.stiffness_N_per_m", path),
+        damping_N_s_per_m=_floats(_get(ten, "damping_N_s_per_m", "tendons.", path), 9, "tendons.damping_N_s_per_m", path),
+        rest_length_m=_floats(_get(ten, "rest_length_m", "tendons.", path), 9, "tendons.rest_length_m", path),
+        site_offset_m=float(_get(ten, "site_offset_m", "tendons.", path)),
+        winch_radius_m=_positive(mot.get("winch_radius_m"), "motors.winch_radius_m", path),
+        no_load_speed_rpm=_positive(mot.get("no_load_speed_rpm"), "motors.no_load_speed_rpm", path),
+        motor_speed_scale=_positive(mot.get("speed_scale"), "motors.speed_scale", path),
+        dir_flip=flips,
+        pid=pid,
+        cal_m_pF_per_mm=_floats(_get(sens, "cal_m_pF_per_mm", "sensors.", path), 9, "sensors.cal_m_pF_per_mm", path),
+        cal_b_pF=_floats(_get(sens, "cal_b_pF", "sensors.", path), 9, "sensors.cal_b_pF", path),
+        contact=contact,
+        start_endcaps_m=tuple(tuple(float(v) for v in c) for c in start),  # type: ignore[misc]
+        source=str(doc.get("source", "")),
+        notes=dict(doc.get("notes", {})),
+    )
+
+
+def load_robot(name_or_path: str | Path = "open_source_platform") -> RobotDescription:
+    """Load a robot file by platform name (a file in tensegrity_sim/data/) or by path."""
+    p = Path(name_or_path)
+    if not p.suffix:
+        p = DATA_DIR / f"{name_or_path}.json"
+    if not p.is_file():
+        known = ", ".join(sorted(f.stem for f in DATA_DIR.glob("*.json")))
+        raise InputError(f"robot file {p} not found (built-in platforms: {known})")
+    try:
+        doc = json.loads(p.read_text())
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{p}: not valid JSON ({exc})") from None
+    return parse_robot(doc, p)

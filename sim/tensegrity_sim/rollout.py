@@ -1,0 +1,85 @@
+"""Closed-loop gait execution: tendon PIDs track a primitive's target shapes, step by step, in a batch.
+
+A target shape is held until every actuated tendon is within its tolerance (the firmware's
+STEP_REACHED / STEP_ADVANCE cycle), or until `step_timeout_s`; after the last shape the robot
+holds it for `settle_s` so the end pose is a rest pose.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from tensegrity_sim.controller import PidConfig, TendonPid, motor_commands
+from tensegrity_sim.model import RobotModel, SimParams, State
+from tensegrity_sim.physics import end_caps, step, tendon_lengths
+from tensegrity_sim.terrain import Terrain
+
+
+@dataclass
+class GaitResult:
+    """Outcome per batch element: final state, time the last shape was reached (s, nan if never),
+    whether any step timed out, the highest cap-centre height seen (m), and optional cap samples
+    (T, B, 6, 3) every `record_every` steps with their times (T,)."""
+
+    state: State
+    done_time_s: torch.Tensor
+    timed_out: torch.Tensor
+    max_cap_height_m: torch.Tensor
+    caps: torch.Tensor | None
+    times_s: torch.Tensor | None
+
+
+def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: torch.Tensor,
+             tol_mm: torch.Tensor, terrain: Terrain, dt: float, settle_s: float = 1.0,
+             step_timeout_s: float = 8.0, max_time_s: float = 40.0, record_every: int = 0,
+             progress=None) -> GaitResult:
+    """Run target shapes (B,S,6) mm with tolerances (B,6) or (6,) mm from `state` until all are done.
+
+    Returns a GaitResult; `progress` (optional callable(n_steps)) is called once per sim step.
+    """
+    b, n_shapes = targets_mm.shape[0], targets_mm.shape[1]
+    dev, dtype = model.device, model.dtype
+    pid = TendonPid(PidConfig.from_dict(model.desc.pid), b, dt, dtype, dev)
+    idx = torch.zeros(b, dtype=torch.long, device=dev)
+    since = torch.zeros(b, dtype=dtype, device=dev)
+    done_time = torch.full((b,), float("nan"), dtype=dtype, device=dev)
+    timed_out = torch.zeros(b, dtype=torch.bool, device=dev)
+    tol = tol_mm.expand(b, 6)
+    ar = torch.arange(b, device=dev)
+    caps = end_caps(model, state)
+    max_h = caps[..., 2].amax(-1)
+    rec, times = [], []
+    t, n = 0.0, 0
+    while True:
+        lengths = tendon_lengths(model, caps)[:, :6] * 1000.0
+        target = targets_mm[ar, idx.clamp(max=n_shapes - 1)]
+        err = (target - lengths).abs()
+        running = idx < n_shapes
+        reached = running & ((err <= tol).all(-1) | (since >= step_timeout_s))
+        timed_out = timed_out | (reached & (err > tol).any(-1))
+        idx = idx + reached.long()
+        since = torch.where(reached, torch.zeros_like(since), since + dt)
+        finished_now = reached & (idx == n_shapes)
+        done_time = torch.where(finished_now, torch.full_like(done_time, t), done_time)
+        target = targets_mm[ar, idx.clamp(max=n_shapes - 1)]
+        all_done = bool((idx == n_shapes).all())
+        if all_done and float(torch.nan_to_num(done_time, nan=t).amax()) + settle_s <= t + 1e-9:
+            break
+        if t >= max_time_s:
+            break
+        u = pid.update(target, lengths)
+        state = step(model, params, state, motor_commands(u, model.dir_flip), terrain, dt)
+        caps = end_caps(model, state)
+        max_h = torch.maximum(max_h, caps[..., 2].amax(-1))
+        t += dt
+        n += 1
+        if record_every and n % record_every == 0:
+            rec.append(caps.detach().clone())
+            times.append(t)
+        if progress is not None:
+            progress(1)
+    timed_out = timed_out | (idx < n_shapes)
+    return GaitResult(state, done_time, timed_out, max_h,
+                      torch.stack(rec) if rec else None,
+                      torch.tensor(times, dtype=dtype) if times else None)

@@ -1,0 +1,49 @@
+"""LOAD_PRIMITIVE contents: each strut's two driven tendons, re-mapped by ground face, in 0.1 mm."""
+import json
+from pathlib import Path
+
+import pytest
+from tensegrity_base.dispatch.load import driven_tendons, load_messages
+from tensegrity_base.gaits import gait_targets_mm
+from tensegrity_protocol.codec import encode
+from tensegrity_protocol.frame import Frame, Header
+
+REF = Path(__file__).resolve().parents[3] / ".." / "shared" / "reference"
+
+
+def test_struts_drive_the_tendons_of_the_reference_robot():
+    robot = json.loads((REF / "robot_3bar.json").read_text())
+    table = robot["motors"]["strut_of_motor"]
+    assert driven_tendons() == {s: tuple(table[str(s)]) for s in (0, 1, 2)}
+    every = sorted(t for pair in driven_tendons().values() for t in pair)
+    assert every == [0, 1, 2, 3, 4, 5]
+
+
+@pytest.mark.parametrize("face", ["0,2,5", "1,2,4", "0,3,4"])
+def test_each_strut_gets_its_tendons_targets_for_the_face(face):
+    msgs = load_messages(3, "roll_120_100", face)
+    rows = gait_targets_mm("roll_120_100", face)
+    for s, (ta, tb) in driven_tendons().items():
+        steps = msgs[s]["steps"]
+        assert len(steps) == len(rows)
+        for k, rec in enumerate(steps):
+            assert rec["target_dmm"] == [round(rows[k][ta] * 10), round(rows[k][tb] * 10)]
+            assert rec["tolerance_dmm"] > 0
+        assert msgs[s]["primitive_id"] == 3
+
+
+def test_faces_change_what_a_strut_is_told():
+    a, b = load_messages(0, "roll_100_100", "0,2,5"), load_messages(0, "roll_100_100", "1,2,4")
+    assert any(a[s]["steps"] != b[s]["steps"] for s in (0, 1, 2))
+
+
+def test_load_messages_encode_within_the_frame_limit():
+    for name in ("roll_140_140", "cw", "ccw"):
+        for s, m in load_messages(1, name, "0,2,5").items():
+            data = encode(Frame(Header("LOAD_PRIMITIVE", 0, s + 1, 1, 0, 1, 1, 1), m), bytes(32))
+            assert len(data) <= 256
+
+
+def test_unknown_face_is_refused_by_name():
+    with pytest.raises(ValueError, match="9,9,9"):
+        load_messages(0, "roll_100_100", "9,9,9")
