@@ -58,3 +58,8 @@ if(EXISTS ${TG_FW_TEST_DIR}/test_protocol_vectors/vectors_gen.h)
                     LIBS tg_hal_posix)
   target_compile_options(test_core_vectors PRIVATE -fno-exceptions -fno-rtti)
 endif()
+
+# Benchmark program for firmware/tools/loop_cost.py (callgrind: instructions per control tick).
+add_executable(strut-loop-bench tools/loop_bench.cpp)
+target_link_libraries(strut-loop-bench PRIVATE tg_hal_posix)
+target_compile_options(strut-loop-bench PRIVATE ${TG_FW_FLAGS})

@@ -64,12 +64,38 @@ def _row(est, caps) -> dict:
             "face_ok": est.ground_face == ground_face(caps), "resting": is_resting(caps)}
 
 
+def _plot(scenarios: dict[str, list[dict]], path: Path) -> None:
+    """Cumulative distributions of per-frame cap error and heading error, one line per scenario."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    for name, rows in scenarios.items():
+        valid = [r for r in rows if r["valid"]]
+        if not valid:
+            continue
+        for ax, key, scale in ((ax1, "cap_err_m", 1000.0), (ax2, "heading_err_deg", 1.0)):
+            v = np.sort([r[key] * scale for r in valid])
+            ax.plot(v, np.arange(1, len(v) + 1) / len(rows), label=name)
+    ax1.axvline(10, color="k", ls=":", lw=1)
+    ax2.axvline(3, color="k", ls=":", lw=1)
+    ax1.set(xlabel="median end-cap error per frame (mm)", ylabel="fraction of all frames (valid ones)", xlim=(0, 15))
+    ax2.set(xlabel="heading error (deg)", xlim=(0, 3.5))
+    ax1.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=200, help="random robot poses per scenario")
     ap.add_argument("--seed", type=int, default=0, help="random seed")
     ap.add_argument("--strain-sigma-mm", type=float, default=2.0, help="strain-sensor noise (mm)")
-    ap.add_argument("--out", type=Path, default=None, help="folder for pose_benchmark.md and .json")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="folder for pose_benchmark.md, pose_benchmark.json and the plot pose_errors.png")
     args = ap.parse_args(argv)
     cv2.setNumThreads(1)
     rng = np.random.default_rng(args.seed)
@@ -100,11 +126,15 @@ def main(argv: list[str] | None = None) -> int:
              "| scenario | valid | cap err median / p95 (mm) | heading err median / p95 (deg) | face ok (resting) "
              "| valid <2 cm | valid but >2 cm | ms median / p95 |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    def pct(v: float) -> str:
+        return "-" if not math.isfinite(v) else f"{v:.1%}"
+
     for name, s in results.items():
-        lines.append(f"| {name} | {s['valid_rate']:.1%} | {s['median_cap_err_mm']:.2f} / {s['p95_cap_err_mm']:.2f} "
+        lines.append(f"| {name} | {pct(s['valid_rate'])} | {s['median_cap_err_mm']:.2f} / {s['p95_cap_err_mm']:.2f} "
                      f"| {s['median_heading_err_deg']:.2f} / {s['p95_heading_err_deg']:.2f} "
-                     f"| {s['face_correct_rate']:.1%} ({s['face_correct_rate_resting']:.1%}) | {s.get('valid_within_2cm_rate', float('nan')):.1%} "
-                     f"| {s.get('valid_but_off_rate', float('nan')):.1%} "
+                     f"| {pct(s['face_correct_rate'])} ({pct(s['face_correct_rate_resting'])}) "
+                     f"| {pct(s.get('valid_within_2cm_rate', float('nan')))} "
+                     f"| {pct(s.get('valid_but_off_rate', float('nan')))} "
                      f"| {s['median_time_ms']:.1f} / {s['p95_time_ms']:.1f} |")
     lines += ["", f"Renderer: median {meta['median_render_ms']:.1f} ms per frame. 'face ok (resting)': ground face "
               "right, over all shapes and over shapes whose three lowest caps touch the floor (the reference "
@@ -116,6 +146,7 @@ def main(argv: list[str] | None = None) -> int:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "pose_benchmark.md").write_text(table + "\n")
         (args.out / "pose_benchmark.json").write_text(json.dumps({"meta": meta, "results": results}, indent=2) + "\n")
+        _plot(scenarios, args.out / "pose_errors.png")
     return 0
 
 

@@ -18,8 +18,8 @@ namespace tg {
 class Link {
 public:
     static constexpr uint8_t kRetrySlots = 4;
-    static constexpr uint32_t kRetryMs = 100;
-    static constexpr uint8_t kMaxRetries = 8;
+    static constexpr uint32_t kRetryMs = 50;   // SPEC section 8: every 50 ms,
+    static constexpr uint8_t kMaxRetries = 5;  // up to 5 retries (6 sends, 300 ms)
 
     struct Stats {
         uint32_t rx_status[TG_STATUS_COUNT];  // tg_receive outcomes per status code

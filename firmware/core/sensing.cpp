@@ -71,6 +71,10 @@ void Sensing::update(const uint16_t counts[3], bool bus_ok, uint32_t now_ms, con
         }
         uint16_t med = median3(hist_[i][0], hist_[i][1], hist_[i][2]);
         median_[i] = med;
+        if (s_.cal_m[i] <= 0.0f) {  // not calibrated: no length (CONFIG_INVALID says why)
+            have_[i] = false;
+            continue;
+        }
         bool rail = (med == 0 || med >= 1023);
         float l = rail ? 0.0f : length_from_counts(i, med);
         bool out = rail || !(l >= s_.min_mm[i] && l <= s_.max_mm[i]);

@@ -165,11 +165,12 @@ void Strut::poll()
         next_tick_us_ += period_us_;
         tick();
     }
-    if (time_diff(now_ms, next_telemetry_ms_) >= 0) {
+    if (flush_one(now_ms)) {
+        // one event frame per pass; telemetry and HELLO wait for the next pass
+    } else if (time_diff(now_ms, next_telemetry_ms_) >= 0) {
         next_telemetry_ms_ = now_ms + (state_ == TG_STATE_RUNNING ? kTelemetryRunMs : kTelemetryIdleMs);
         send_telemetry();
-    }
-    if ((!hb_.seen() || hb_.age_ms(now_ms) > kHelloSilenceMs) && time_diff(now_ms, next_hello_ms_) >= 0) {
+    } else if ((!hb_.seen() || hb_.age_ms(now_ms) > kHelloSilenceMs) && time_diff(now_ms, next_hello_ms_) >= 0) {
         next_hello_ms_ = now_ms + kHelloMs;
         send_hello();
     }
@@ -221,7 +222,7 @@ void Strut::tick()
             f.msg.step_reached.status = ev.timed_out ? 1 : 0;
             f.msg.step_reached.error_dmm[0] = to_i16(seq_.error_mm(0) * 10.0f);
             f.msg.step_reached.error_dmm[1] = to_i16(seq_.error_mm(1) * 10.0f);
-            (void)link_.send_command(&f, now_ms);
+            post(f, true);
         }
         if (ev.timed_out) {
             latched_ |= TG_FAULT_STEP_TIMEOUT;
@@ -253,6 +254,8 @@ void Strut::tick()
             continue;
         }
         float len = sense_.length_mm(e);
+        // limits may have changed (CONFIG) since the target was set: clamp again, every tick
+        target_[m] = limit_target(target_[m], cfg_.len_min_mm[m], cfg_.len_max_mm[m], nullptr);
         float u = pid_[m].update(target_[m], len);
         u = limit_output(u, len, cfg_.len_min_mm[m], cfg_.len_max_mm[m]);
         cmd_[m] = u;
@@ -262,6 +265,12 @@ void Strut::tick()
         }
         hal_.motors->drive(m, u * cfg_.dir_flip[m]);
     }
+
+    // FAULT whenever a fault bit becomes set (SPEC section 6); stops already sent theirs.
+    uint16_t now_faults = (uint16_t)(faults() & ~TG_FAULT_LINK_DOWN);
+    reported_faults_ &= now_faults;
+    uint16_t newly = (uint16_t)(now_faults & ~reported_faults_);
+    if (newly != 0 && link_.ready()) send_fault(lowest_bit(newly), kNoTendon, 0);
 
     uint32_t dt = hal_.clock->now_us() - t0;
     if (dt > loop_max_us_) loop_max_us_ = dt;
@@ -340,7 +349,33 @@ void Strut::send_fault(uint8_t cause_bit, uint8_t tendon, int16_t value)
     f.msg.fault.value = value;
     uint32_t now_ms = hal_.clock->now_ms();
     f.msg.fault.time_ms = sync_.base_now(now_ms);
-    (void)link_.send_command(&f, now_ms);
+    post(f, true);
+    reported_faults_ = f.msg.fault.fault_flags;
+}
+
+void Strut::post(const tg_frame_t &f, bool command)
+{
+    // The control tick never encodes or MACs a frame itself: events wait here and poll() sends
+    // one per pass, so a tick's duration is the control work alone.
+    if (outbox_n_ >= kOutbox) {
+        ++outbox_dropped_;  // cannot happen at these rates; FAULT state is in telemetry anyway
+        return;
+    }
+    uint8_t i = (uint8_t)((outbox_head_ + outbox_n_) % kOutbox);
+    outbox_[i] = f;
+    outbox_cmd_[i] = command;
+    ++outbox_n_;
+}
+
+bool Strut::flush_one(uint32_t now_ms)
+{
+    if (outbox_n_ == 0) return false;
+    tg_frame_t &f = outbox_[outbox_head_];
+    if (outbox_cmd_[outbox_head_]) (void)link_.send_command(&f, now_ms);
+    else (void)link_.send(&f);
+    outbox_head_ = (uint8_t)((outbox_head_ + 1) % kOutbox);
+    --outbox_n_;
+    return true;
 }
 
 void Strut::send_log(uint8_t level, uint16_t code, const char *text)
@@ -354,7 +389,7 @@ void Strut::send_log(uint8_t level, uint16_t code, const char *text)
     if (n > TG_LOG_TEXT_MAX) n = TG_LOG_TEXT_MAX;
     memcpy(f.msg.log.text, text, n);
     f.msg.log.text_len = (uint8_t)n;
-    (void)link_.send(&f);
+    post(f, false);
 }
 
 void Strut::send_telemetry()
@@ -366,8 +401,12 @@ void Strut::send_telemetry()
     tg_msg_telemetry_t &t = f.msg.telemetry;
     t.time_ms = sync_.base_now(now_ms);
     t.state = state_;
-    t.primitive_id = seq_.running() ? seq_.primitive_id() : Sequencer::kNoPrimitive;
-    t.step = seq_.running() ? seq_.step() : 0;
+    if (seq_.running()) {
+        last_prim_ = seq_.primitive_id();
+        last_step_ = seq_.step();
+    }
+    t.primitive_id = last_prim_;  // running or last run, 255 none
+    t.step = last_step_;
     for (uint8_t i = 0; i < 3; ++i) {
         t.length_dmm[i] = to_u16(sense_.length_mm(i) * 10.0f);
         t.raw_counts[i] = sense_.counts(i);
@@ -413,6 +452,9 @@ void Strut::on_frame(const tg_frame_t &f)
 {
     const tg_header_t &h = f.header;
     uint32_t now_ms = hal_.clock->now_ms();
+    if (base_boot_seen_ && h.boot_id != base_boot_) on_base_restart();
+    base_boot_seen_ = true;
+    base_boot_ = h.boot_id;
     switch (h.type) {
     case TG_MSG_HEARTBEAT:
         hb_.feed(now_ms);
@@ -425,10 +467,10 @@ void Strut::on_frame(const tg_frame_t &f)
     default:
         break;
     }
-    // Commands. A retried command (RETRY flag, same seq and type as the last one from this
-    // destination kind) is answered again without acting twice.
+    // Commands. A duplicate (same seq and type as the last command to this destination kind: a
+    // retry after a lost ACK, SPEC section 8) is answered again without acting twice.
     uint8_t k = h.dst == TG_NODE_ALL_STRUTS ? 1 : 0;
-    if ((h.flags & TG_FLAG_RETRY) && dup_valid_[k] && dup_seq_[k] == h.seq && dup_type_[k] == h.type) {
+    if (dup_valid_[k] && dup_seq_[k] == h.seq && dup_type_[k] == h.type) {
         if (dup_error_[k] == 0) (void)link_.ack(h);
         else (void)link_.nack(h, dup_error_[k], dup_detail_[k]);
         return;
@@ -450,7 +492,11 @@ void Strut::on_frame(const tg_frame_t &f)
             state_ = TG_STATE_DISARMED;
         }
         break;
-    case TG_MSG_ESTOP: stop_all(TG_STATE_ESTOP, TG_FAULT_ESTOP_BIT, kNoTendon, f.msg.estop.reason); break;
+    case TG_MSG_ESTOP:
+        stop_all(TG_STATE_ESTOP, TG_FAULT_ESTOP_BIT, kNoTendon, f.msg.estop.reason);
+        hal_.motors->standby();  // ESTOP: driver standby at once (SPEC section 6)
+        standby_pending_ = false;
+        break;
     case TG_MSG_SET_TARGETS: cmd_set_targets(h, f.msg.set_targets); break;
     case TG_MSG_LOAD_PRIMITIVE: cmd_load(h, f.msg.load_primitive); break;
     case TG_MSG_EXECUTE: cmd_execute(h, f.msg.execute); break;
@@ -469,6 +515,26 @@ void Strut::on_frame(const tg_frame_t &f)
         if (reply_error_ == 0) (void)link_.ack(h);
         else (void)link_.nack(h, reply_error_, reply_detail_);
     }
+}
+
+void Strut::on_base_restart()
+{
+    // SPEC section 9: a new base station boot: disarm (motors stop), forget duplicate state and
+    // the heartbeat (HELLO resumes), wait for ARM. An ESTOP stays latched.
+    if (armed()) {
+        for (uint8_t m = 0; m < 2; ++m) {
+            hal_.motors->brake(m);
+            cmd_[m] = 0.0f;
+            servo_[m] = false;
+        }
+        seq_.stop();
+        standby_pending_ = true;
+        brake_ms_ = hal_.clock->now_ms();
+        state_ = TG_STATE_DISARMED;
+    }
+    dup_valid_[0] = dup_valid_[1] = false;
+    hb_.forget();
+    sync_.reset();
 }
 
 uint8_t Strut::refuse_unless_armed() const

@@ -96,10 +96,13 @@ private:
     void send_fault(uint8_t cause_bit, uint8_t tendon, int16_t value);
     void send_log(uint8_t level, uint16_t code, const char *text);
     void send_telemetry();
+    void post(const tg_frame_t &f, bool command);
+    bool flush_one(uint32_t now_ms);
     void send_hello();
     void service_console();
     void run_failsafes(uint32_t now_ms);
     void hold_here();
+    void on_base_restart();
     bool armed() const;
 
     StrutHal hal_;
@@ -138,6 +141,16 @@ private:
     uint8_t dup_type_[2] = {0, 0};
     uint8_t dup_error_[2] = {0, 0};
     uint16_t dup_detail_[2] = {0, 0};
+    static constexpr uint8_t kOutbox = 4;
+    tg_frame_t outbox_[kOutbox];
+    bool outbox_cmd_[kOutbox] = {};
+    uint8_t outbox_head_ = 0, outbox_n_ = 0;
+    uint32_t outbox_dropped_ = 0;
+    bool base_boot_seen_ = false;
+    uint32_t base_boot_ = 0;
+    uint16_t reported_faults_ = 0;
+    uint8_t last_prim_ = Sequencer::kNoPrimitive;
+    uint8_t last_step_ = 0;
     uint8_t reply_error_ = 0;
     uint16_t reply_detail_ = 0;
 };

@@ -1,6 +1,6 @@
 /*
  * The receive path's cost per telemetry frame, for protocol/bench/decode_cost.py: encodes one
- * TELEMETRY frame, then N times decodes and verifies it (steps 1-8 including the BLAKE2s MAC)
+ * TELEMETRY frame, prepares the key once (as tg_receiver_init does), then N times decodes and verifies it (steps 1-8 including the BLAKE2s MAC)
  * and runs the replay check (step 9), as a strut or the base station does per datagram.
  * Usage: decode_bench N    (prints a checksum so the work cannot be optimised away)
  */
@@ -15,6 +15,7 @@ int main(int argc, char **argv)
                                               16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31};
     tg_frame_t f, out;
     tg_replay_guard_t guard;
+    tg_key_t prepared;
     uint8_t buf[TG_MAX_FRAME_BYTES];
     size_t len = 0;
     unsigned long n = argc > 1 ? strtoul(argv[1], NULL, 10) : 1000ul, ok = 0, sum = 0;
@@ -29,9 +30,12 @@ int main(int argc, char **argv)
         fputs("decode_bench: encode failed\n", stderr);
         return 1;
     }
+    if (tg_key_init(&prepared, key) != TG_OK) {
+        return 1;
+    }
     tg_replay_init(&guard);
     for (unsigned long i = 0; i < n; i++) {
-        if (tg_decode_frame(buf, len, key, TG_TABLE_HASH, &out) == TG_OK && tg_replay_check(&guard, &out.header) == TG_OK) {
+        if (tg_decode_frame_prepared(buf, len, &prepared, TG_TABLE_HASH, &out) == TG_OK && tg_replay_check(&guard, &out.header) == TG_OK) {
             ok++;
             sum += out.msg.telemetry.time_ms;
         }

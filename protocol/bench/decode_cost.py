@@ -19,7 +19,9 @@ Receiving = tg_decode_frame (steps 1-8, BLAKE2s-64 MAC verified) + tg_replay_che
    from the NVM cache. Not modelled: interrupts, bus contention with DMA.
    Without qemu-arm (Debian package qemu-user, not needed by anything else) step 2 falls back to
    the host count times the static ratio of M0+ to x86-64 instructions in the codec objects and a
-   CPI range of 1.3-2.0, and says so.
+   CPI range of 1.3-2.0, and says so. That estimate is cruder: where both ran (2026-12-13) it
+   gave 4150 M0+ instructions per frame against 5700 counted, because the static ratio misses
+   that the hot BLAKE2s loop grows more on Thumb-1 (8 low registers) than the rest of the code.
 Options: --frames N, --build-dir DIR, --json. Prints numbers; asserts nothing.
 """
 from __future__ import annotations
@@ -82,11 +84,12 @@ def host_cost(build: Path, frames: int) -> dict:
     many = callgrind_ir(exe, frames, build / f"callgrind.out.{frames}")
     per_frame = (many - one) / (frames - 1)
     ann = run(["callgrind_annotate", str(build / f"callgrind.out.{frames}")]).stdout
-    top = []
+    shares: dict[str, float] = {}  # per function, summed over files (inlined header code is listed apart)
     for line in ann.splitlines():
         m = re.match(r"\s*([\d,]+) \(\s*([\d.]+)%\)\s+\S+:(\w+)", line)
-        if m and len(top) < 5:
-            top.append({"function": m.group(3), "share": float(m.group(2)) / 100.0})
+        if m:
+            shares[m.group(3)] = shares.get(m.group(3), 0.0) + float(m.group(2)) / 100.0
+    top = [{"function": f, "share": v} for f, v in sorted(shares.items(), key=lambda kv: -kv[1])[:5]]
     return {"x86_64_instructions_per_frame": per_frame, "top_functions": top}
 
 

@@ -11,6 +11,11 @@ add_library(tg_proto STATIC ${TG_PROTO_SOURCES})
 target_include_directories(tg_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(tg_proto PRIVATE ${TG_WARNINGS})
 
+# The public headers must compile as C++ too (the firmware core is C++), warnings as errors.
+add_library(tg_proto_cxx_header_check OBJECT tools/cxx_header_check.cpp)
+target_include_directories(tg_proto_cxx_header_check PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_options(tg_proto_cxx_header_check PRIVATE ${TG_WARNINGS})
+
 # Host-only command line: JSON <-> hex (the same contract as the Python `tensegrity-proto`).
 add_executable(tg-proto tools/tg_proto_cli.c tools/tg_json.c tools/tg_frame_json.c)
 target_link_libraries(tg-proto PRIVATE tg_proto)

@@ -36,7 +36,7 @@ from tensegrity_sim.model import GRAVITY, RobotModel, SimParams, State
 from tensegrity_sim.quat import quat_axis_z, quat_integrate, skew
 from tensegrity_sim.terrain import Terrain
 
-REG = 1e-3
+REG = 1e-4
 
 
 def cap_geometry(model: RobotModel, state: State) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -201,9 +201,16 @@ def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: 
         blk[..., 2, 0] = -slide_w * direction[..., 1]
         fixed = eye_c + torch.einsum("bkij,kl->bkilj", blk, eye_blk).reshape(b, 3 * ncon, 3 * ncon)
         system = torch.where(row_eq.unsqueeze(-1), d_reg, fixed)
-        lam = torch.linalg.solve(system, torch.where(row_eq, rhs_c, torch.zeros_like(rhs_c)))
+        target = torch.where(row_eq, rhs_c, torch.zeros_like(rhs_c)).unsqueeze(-1)
+        lu, piv = torch.linalg.lu_factor(system)
+        lam = torch.linalg.lu_solve(lu, piv, target)
         if it == passes - 1:
+            # One refinement against the unregularised rows: the regularisation keeps nearly
+            # singular contact sets stable, the refinement removes the creep it would cause.
+            exact = torch.where(row_eq.unsqueeze(-1), dmat, fixed)
+            lam = (lam + torch.linalg.lu_solve(lu, piv, target - exact @ lam)).squeeze(-1)
             break
+        lam = lam.squeeze(-1)
         lam3 = lam.reshape(b, ncon, 3)
         ln, lt = lam3[..., 0], lam3[..., 1:]
         active = active & (ln > 0)

@@ -86,3 +86,31 @@ def move_se2(state: State, dx: torch.Tensor, dy: torch.Tensor, dyaw: torch.Tenso
         return torch.stack((c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1], v[..., 2]), dim=-1)
 
     return State(pos, quat, rot(state.vel), rot(state.omega), state.rest)
+
+
+def equilibrium_rest(model: RobotModel, params, state: State) -> torch.Tensor:
+    """Actuated rest lengths (B,9 with passive ones kept) that put the tendon network in static balance.
+
+    Passive tensions follow from their fixed rest lengths; the six actuated tensions are the
+    non-negative least-squares balance of the rods' generalised forces (gravity ignored), and
+    rest = length - tension / stiffness. A run's first frame gives lengths, not rest lengths; this
+    is the prestress a robot standing in that shape must carry.
+    """
+    from tensegrity_sim.physics import cap_geometry, _jacobian  # local: avoid an import cycle
+
+    b = state.batch
+    axes, offs, caps = cap_geometry(model, state)
+    eye = torch.eye(3, dtype=model.dtype, device=model.device)
+    j = _jacobian(offs, eye[model.cap_rod])
+    d = caps[:, model.pair_j] - caps[:, model.pair_i]
+    dist = d.norm(dim=-1)
+    u = d / dist.unsqueeze(-1)
+    g = torch.einsum("bti,btia->bta", u, j[:, model.pair_j] - j[:, model.pair_i])   # (B,9,18)
+    k = params.tendon_stiffness().expand(b, 9)
+    length = dist - 2 * model.site_offset
+    t_pass = (k[:, 6:] * (length[:, 6:] - state.rest[:, 6:])).clamp(min=0)
+    a = g[:, :6].transpose(1, 2)                                                   # (B,18,6)
+    rhs = -(g[:, 6:].transpose(1, 2) @ t_pass.unsqueeze(-1))
+    t_act = torch.linalg.lstsq(a, rhs).solution.squeeze(-1).clamp(min=0)
+    rest_act = torch.minimum((length[:, :6] - t_act / k[:, :6]).clamp(min=0), model.base_rest[:6])
+    return torch.cat((rest_act, state.rest[:, 6:]), dim=1)

@@ -71,8 +71,10 @@ def _detect_opencv(gray: np.ndarray) -> list[TagDetection]:
     corners, ids, _ = cv2.aruco.ArucoDetector(dictionary, params).detectMarkers(gray)
     if ids is None:
         return []
-    # OpenCV orders marker corners top-left, top-right, bottom-right, bottom-left already.
-    return [TagDetection(int(i), np.asarray(c, dtype=float).reshape(4, 2)) for c, i in zip(corners, ids.ravel(), strict=True)]
+    # OpenCV orders marker corners top-left, top-right, bottom-right, bottom-left already; on rendered
+    # tags its corners sit about half a pixel right and down of the true ones, like pupil-apriltags'.
+    return [TagDetection(int(i), np.asarray(c, dtype=float).reshape(4, 2) - PUPIL_PIXEL_OFFSET)
+            for c, i in zip(corners, ids.ravel(), strict=True)]
 
 
 def tag_corners_world(size_m: float, center_xy: tuple[float, float], yaw_rad: float) -> np.ndarray:

@@ -1,4 +1,9 @@
-"""`tensegrity-base pose FRAMES_DIR --camera camera.json [--json]`: pose estimation on recorded frames."""
+"""`tensegrity-base pose FRAMES_DIR --camera camera.json [--json]`: pose estimation on recorded frames.
+
+A bad folder or first frame stops the run (exit 2). A damaged later frame (unreadable image, all-zero
+depth, bad strain file) is reported as an invalid frame with the file's error as its reason, the
+run goes on, and the exit status is 2.
+"""
 from __future__ import annotations
 
 import argparse
@@ -38,8 +43,22 @@ def run(args: argparse.Namespace) -> int:
     indices = folder.indices[: args.limit]
     if not args.json:
         print(f"{'frame':>6} {'valid':>5} {'x_m':>8} {'y_m':>8} {'head_deg':>8} {'face':>7} {'ms':>6}  reason")
-    for index in indices:
-        frame = folder.read(index)
+    failed = 0
+    for n, index in enumerate(indices):
+        try:
+            frame = folder.read(index)
+        except InputError as exc:
+            if n == 0:
+                raise  # the first frame checks the folder as a whole (sizes, depth scale)
+            # A damaged frame in a long recording: say so, report it invalid, go on, exit 2 at the end.
+            failed += 1
+            print(f"tensegrity-base pose: {exc}", file=sys.stderr)
+            if args.json:
+                print(json.dumps({"frame": index, "valid": False, "reason": str(exc), "endcaps_m": None,
+                                  "confidence": [0.0] * 6, "pose": None, "ground_face": None}))
+            else:
+                print(f"{index:>6} {'no':>5} {'-':>8} {'-':>8} {'-':>8} {'-':>7} {'-':>6}  {exc}")
+            continue
         strain = None if args.no_strain else frame.strain_mm
         est = estimator.estimate(frame.rgb, frame.depth, strain, frame=index, timestamp_s=frame.timestamp_s)
         if args.json:
@@ -54,4 +73,4 @@ def run(args: argparse.Namespace) -> int:
         else:
             print(f"{index:>6} {'no':>5} {'-':>8} {'-':>8} {'-':>8} {'-':>7} {est.time_ms:6.1f}  {est.reason}")
         sys.stdout.flush()
-    return 0
+    return 2 if failed else 0

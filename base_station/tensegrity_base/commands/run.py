@@ -43,23 +43,26 @@ def add_common_options(p: argparse.ArgumentParser) -> None:
                    help="SIL per-primitive execution noise preset (paper Table II rows; default flat)")
     p.add_argument("--noise-pos-m", type=float, default=None, help="SIL: override the mean position error (m)")
     p.add_argument("--noise-ang-deg", type=float, default=None, help="SIL: override the mean heading error (deg)")
-    p.add_argument("--sil-camera", choices=["render", "truth"], default="truth",
+    p.add_argument("--sil-camera", choices=["render", "truth"], default="render",
                    help="SIL camera: render = synthetic renderer + pose estimator; truth = plant pose + noise")
     p.add_argument("--seed", type=int, default=0, help="SIL random seed (noise, camera, datagram loss)")
     p.add_argument("--loss", type=_fraction, default=0.0,
                    help="drop this fraction of datagrams in each direction at the base station (tests)")
     p.add_argument("--strut-sil", default=None, help="path of the strut-sil binary (default: build/host/firmware)")
+    p.add_argument("--tendon-speed", type=float, default=1.0,
+                   help="SIL: speed factor of the struts' built-in motor model (strut-sil --plant-speed); "
+                        "1 = the real motors (a roll takes about 5 s), the demo uses 4")
     p.add_argument("--strut-arg", action="append", default=[], metavar="ARG",
                    help="extra option passed to every strut-sil process (repeatable), e.g. --strut-arg=--plant-noise")
     p.add_argument("--max-pose-age-s", type=float, default=0.5, help="never use a pose older than this (s)")
     p.add_argument("--invalid-pose-limit-s", type=float, default=3.0,
                    help="end the run after this long without a valid pose (s)")
     p.add_argument("--plan-budget-s", type=float, default=2.0, help="planning time budget per plan (s)")
+    p.add_argument("--plan-margin-m", type=float, default=0.0,
+                   help="grow obstacles by this much for planning (contact is judged on the real course)")
     p.add_argument("--max-primitives", type=int, default=80, help="end the run after this many primitives")
-    p.add_argument("--primitive-timeout-s", type=float, default=40.0,
-                   help="a primitive that has not finished after this long ends the run (s)")
     p.add_argument("--step-timeout-s", type=float, default=8.0,
-                   help="per-step timeout loaded into the struts (s)")
+                   help="per-step timeout loaded into the struts (s); the base gives up 1 s later")
     p.add_argument("--heartbeat-hz", type=float, default=50.0, help="heartbeat rate to the struts (>= 10 Hz)")
 
 
@@ -98,15 +101,15 @@ def build_spec(args: argparse.Namespace, run_dir: Path, robot: str = "sil") -> o
         raise InputError(f"--heartbeat-hz {args.heartbeat_hz}: the struts need at least 10 Hz")
     loop = LoopConfig(mode=args.mode, max_pose_age_s=args.max_pose_age_s,
                       invalid_pose_limit_s=args.invalid_pose_limit_s, plan_budget_s=args.plan_budget_s,
-                      max_primitives=args.max_primitives, step_timeout_s=args.step_timeout_s,
-                      primitive_timeout_s=args.primitive_timeout_s)
+                      max_primitives=args.max_primitives, step_timeout_s=args.step_timeout_s)
     sil = SilOptions(noise=noise_model(args.noise, args.noise_pos_m, args.noise_ang_deg), seed=args.seed,
                      camera=args.sil_camera, strut_sil=args.strut_sil,
-                     strut_args=list(args.strut_arg)) if robot == "sil" else None
+                     strut_args=[*([f"--plant-speed={args.tendon_speed}"] if args.tendon_speed != 1.0 else []),
+                                 *args.strut_arg]) if robot == "sil" else None
     from tensegrity_base.link.provision import default_calibration_path
 
     return RunSpec(calibration=default_calibration_path() if robot == "sil" else None, course=course, course_path=str(args.course), library=library, library_path=str(args.library),
-                   run_dir=run_dir, robot=robot, loop=loop, sil=sil, loss=args.loss, heartbeat_hz=args.heartbeat_hz,
+                   run_dir=run_dir, robot=robot, loop=loop, plan_margin_m=args.plan_margin_m, sil=sil, loss=args.loss, heartbeat_hz=args.heartbeat_hz,
                    key_file=Path(args.key_file) if getattr(args, "key_file", None) else None,
                    bind=getattr(args, "bind", ("127.0.0.1", 0)))
 

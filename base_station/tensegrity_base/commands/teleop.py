@@ -34,7 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--strut-sil", default=None, help="SIL: path of the strut-sil binary")
     p.add_argument("--strut-arg", action="append", default=[], metavar="ARG", help="SIL: extra strut-sil option")
     p.add_argument("--calibration", default=None, help="strain calibration to push before arming")
-    p.add_argument("--primitive-timeout-s", type=float, default=40.0, help="give up on a primitive after this (s)")
+    p.add_argument("--step-timeout-s", type=float, default=8.0, help="per-step timeout (s)")
     p.set_defaults(func=teleop)
 
 
@@ -127,9 +127,12 @@ def teleop(args: argparse.Namespace) -> int:
                 elif key and key[0] in KEYS and KEYS.index(key[0]) < len(names):
                     name = names[KEYS.index(key[0])]
                     exec_id += 1
-                    link.command_each(load_messages(library.names.index(name), name, face), "LOAD_PRIMITIVE")
+                    pid = library.names.index(name)
+                    msgs = load_messages(pid, name, face, args.step_timeout_s)
+                    link.command_each(msgs, "LOAD_PRIMITIVE")
                     drain_events(link)
-                    res = execute(link, library.names.index(name), n_steps(name), exec_id, args.primitive_timeout_s)
+                    tol = {s: [st["tolerance_dmm"] for st in m["steps"]] for s, m in msgs.items()}
+                    res = execute(link, pid, n_steps(name), exec_id, args.step_timeout_s, tol)
                     if not res.ok:
                         link.estop()
                         print(f"{name}: {res.status}: {res.detail}; ESTOP sent", flush=True)

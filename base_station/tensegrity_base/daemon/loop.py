@@ -44,7 +44,6 @@ class LoopConfig:
     plan_budget_s: float = 2.0
     max_primitives: int = 80
     step_timeout_s: float = 8.0
-    primitive_timeout_s: float = 40.0
     start_face: str = "0,2,5"
 
 
@@ -120,13 +119,15 @@ class Navigator:
         face = self.face
         pid = self.ids[name]
         self._exec_id = (self._exec_id + 1) & 0xFFFF
+        msgs = load_messages(pid, name, face, self.cfg.step_timeout_s)
         try:
-            self.link.command_each(load_messages(pid, name, face, self.cfg.step_timeout_s), "LOAD_PRIMITIVE")
+            self.link.command_each(msgs, "LOAD_PRIMITIVE")
         except LinkError as exc:
             return False, f"LOAD_PRIMITIVE failed: {exc}"
         drain_events(self.link)
         t_before_exec = time.monotonic()
-        res = execute(self.link, pid, n_steps(name), self._exec_id, self.cfg.primitive_timeout_s)
+        tol = {s: [st["tolerance_dmm"] for st in m["steps"]] for s, m in msgs.items()}
+        res = execute(self.link, pid, n_steps(name), self._exec_id, self.cfg.step_timeout_s, tol)
         latency = res.t_execute - self._last_end if self._last_end is not None else None
         self.log.write("execute", name=name, primitive_id=pid, exec_id=self._exec_id, face=face,
                        latency_s=latency, sim_s=self._sim_s if latency is not None else None,
@@ -148,7 +149,8 @@ class Navigator:
         name, before, res, extra = self._pending
         mean = self.library.by_name(name).mean
         rec: dict[str, Any] = {"name": name, "completed": True, "exec_s": res.t_end - res.t_execute,
-                               "steps_timed_out": res.steps_timed_out, "face_before": extra.get("face_before"),
+                               "steps_timed_out": res.steps_timed_out,
+                               "reached_by_telemetry": res.reached_by_telemetry, "warnings": res.warnings, "face_before": extra.get("face_before"),
                                "collided": bool(extra.get("collided", False))}
         if before is not None and after is not None and before.pose and after.pose:
             pred = compose(before.pose, mean)

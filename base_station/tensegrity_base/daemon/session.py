@@ -12,8 +12,10 @@ from pathlib import Path
 from typing import Any
 
 from tensegrity_base.daemon.loop import LoopConfig, Navigator, Outcome
+from tensegrity_base.daemon.margin import inflate
 from tensegrity_base.daemon.plot import plot_run
 from tensegrity_base.daemon.runlog import RunLog
+from tensegrity_base.errors import InputError
 from tensegrity_base.link.keys import load_key, next_boot_id, write_key
 from tensegrity_base.link.link import LinkError, StrutLink
 from tensegrity_base.link.provision import load_calibration, push_calibration
@@ -38,6 +40,7 @@ class RunSpec:
     discover_timeout_s: float = 8.0
     planner_config: Any = None
     camera: Any = None  # a PoseSource for robot == "udp"
+    plan_margin_m: float = 0.0  # obstacles grown by this for planning (daemon.margin)
     calibration: Path | None = None  # strain calibration to push before ARM (SIL: the reference one)
     plot: bool = True
     on_started: Any = None  # callable(session) for tests: called once the loop is about to start
@@ -63,7 +66,7 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
 
     run_dir = Path(spec.run_dir)
     log = RunLog(run_dir, {"mode": spec.loop.mode, "robot": spec.robot, "course_path": spec.course_path,
-                           "library_path": spec.library_path, "loss": spec.loss, "heartbeat_hz": spec.heartbeat_hz,
+                           "library_path": spec.library_path, "loss": spec.loss, "heartbeat_hz": spec.heartbeat_hz, "plan_margin_m": spec.plan_margin_m,
                            "loop": asdict(spec.loop),
                            "sil": _sil_meta(spec.sil) if spec.sil is not None else None})
     log.save_json("course.json", spec.course.to_dict())
@@ -98,7 +101,7 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
             push_calibration(link, load_calibration(spec.calibration))
             log.write("calibration_pushed", source=str(spec.calibration))
         link.arm(found)
-        planner = make_planner(spec.library, spec.course, spec.planner_config)
+        planner = make_planner(spec.library, inflate(spec.course, spec.plan_margin_m), spec.planner_config)
         nav = Navigator(spec.course, spec.library, planner, link, camera, log, spec.loop, on_done)
         if spec.on_started is not None:
             spec.on_started({"link": link, "robot": robot, "navigator": nav})
@@ -106,6 +109,9 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
         end = {"success": out.success, "reason": out.reason, "ended_by": out.ended_by,
                "primitives": out.primitives, "collisions": out.collisions,
                "distance_to_goal_m": out.distance_to_goal_m}
+    except InputError as exc:  # bad options or files: the CLI prints it plainly (exit 2) after cleanup
+        end = {"success": False, "reason": f"input: {exc}", "ended_by": "input"}
+        raise
     except KeyboardInterrupt:
         end = {"success": False, "reason": "interrupted (Ctrl-C)", "ended_by": "interrupt"}
     except _Terminated:
@@ -119,7 +125,9 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
         try:
             if link is not None and link.struts:
                 t0 = time.monotonic()
-                silent = link.estop()
+                # SPEC ESTOP reasons: 0 operator, 1 planner or dispatcher, 2 pose lost, 3 link, 4 other
+                reason = {"interrupt": 0, "pose": 2, "link": 3, "strut": 3, "exception": 4}.get(end.get("ended_by"), 1)
+                silent = link.estop(reason=reason)
                 log.write("estop", struts=sorted(link.struts), unacknowledged=silent, took_s=time.monotonic() - t0)
                 log.write("stopped", struts=_wait_stopped(link, t0))
                 link.stop_heartbeats()

@@ -1,10 +1,16 @@
 """Run one loaded primitive on the three struts: EXECUTE with a synchronised start, then step
-synchronisation (each strut reports STEP_REACHED; when all three reached step k the base sends
-STEP_ADVANCE k+1 to all struts; STEP_ADVANCE with the step count ends the primitive).
+synchronisation (protocol SPEC section 7): each strut reports STEP_REACHED; when all three reached
+step k the base sends STEP_ADVANCE k+1 to all struts; STEP_ADVANCE with the step count ends the
+primitive (the struts go to HOLDING).
 
-The run ends early, with the reason, when a strut reports a FAULT, shows a fault or ESTOP state in
-its telemetry, goes silent for longer than `lost_after_s`, or the whole primitive overruns its
-timeout. The caller decides what to do then (the daemon sends ESTOP).
+A strut's TELEMETRY (20 Hz while running) carries its step and its two tendon errors; a strut
+whose telemetry shows the current step within tolerance counts as having reached it even if its
+STEP_REACHED was lost (with 20 % loss each way a STEP_REACHED and all its retries are lost about
+once in 10^4). A timed-out step (status 1) counts as reached, as SPEC section 7 says, and is logged.
+
+The run ends early, with the reason, when a strut reports a FAULT, shows FAULT or ESTOP in its
+telemetry (or DISARMED: heartbeat loss, reboot), goes silent for longer than `lost_after_s` (SPEC: link down after 1 s without
+telemetry), or no step completes within the step's timeout plus 1 s. The caller sends ESTOP.
 """
 from __future__ import annotations
 
@@ -17,7 +23,10 @@ from typing import Any
 from tensegrity_base.link.link import LinkError, StrutLink
 
 STRUTS = (0, 1, 2)
-FAULT_STATES = {"FAULT", "ESTOP"}
+FAULT_STATES = {"FAULT", "ESTOP", "DISARMED"}  # a strut in one of these has stopped its motors
+#: FAULT causes after which a strut keeps running (a late control tick, a clamped target): logged
+#: as warnings. Every other cause means the strut stopped its motors, and the primitive is over.
+WARNING_CAUSES = {"LOOP_OVERRUN", "LIMIT_CLAMPED"}
 
 
 @dataclass
@@ -30,13 +39,15 @@ class ExecResult:
     t_execute: float = 0.0
     t_end: float = 0.0
     steps_timed_out: list[tuple[int, int]] = field(default_factory=list)
+    reached_by_telemetry: list[tuple[int, int]] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
         return self.status == "done"
 
 
-def _fault_names(link: StrutLink, flags: int) -> str:
+def fault_names(link: StrutLink, flags: int) -> str:
     names = [f.name for f in link.table.FaultBit if f.value & flags]
     return "|".join(names) if names else f"0x{flags:04x}"
 
@@ -50,58 +61,87 @@ def drain_events(link: StrutLink) -> None:
             return
 
 
-def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, timeout_s: float,
-            start_lead_s: float = 0.04, lost_after_s: float = 0.75, struts: tuple[int, ...] = STRUTS,
+def _telemetry_reached(link: StrutLink, s: int, primitive_id: int, step: int, tol_dmm: int | None,
+                       since: float) -> bool:
+    h = link.health.get(s)
+    if tol_dmm is None or h is None or h.telemetry is None or h.telemetry_rx_t is None or h.telemetry_rx_t < since:
+        return False
+    m = h.telemetry
+    return (h.state == "RUNNING" and m["primitive_id"] == primitive_id and m["step"] == step
+            and all(abs(e) <= tol_dmm for e in m["error_dmm"]))
+
+
+def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_timeout_s: float,
+            tolerances_dmm: dict[int, list[int]] | None = None, start_lead_s: float = 0.04,
+            lost_after_s: float = 1.0, struts: tuple[int, ...] = STRUTS,
             on_step: Callable[[int], Any] | None = None) -> ExecResult:
-    """Start primitive `primitive_id` (already loaded, `steps` target shapes) and see it through."""
+    """Start primitive `primitive_id` (already loaded on every strut, `steps` target shapes) and see
+    it through. tolerances_dmm: per strut, the tolerance of each step (from LOAD_PRIMITIVE)."""
     start_ms = (link.base_time_ms() + int(start_lead_s * 1000.0)) & 0xFFFFFFFF
     t_execute = time.monotonic()
     try:
         link.command(struts, "EXECUTE", {"primitive_id": primitive_id, "exec_id": exec_id, "start_time_ms": start_ms})
     except LinkError as exc:
         return ExecResult("link", str(exc), exec_id, t_execute, time.monotonic())
+    res = ExecResult("running", "", exec_id, t_execute)
     reached: dict[int, set[int]] = {k: set() for k in range(steps)}
-    timed_out: list[tuple[int, int]] = []
     step = 0
-    deadline = t_execute + timeout_s
+    step_since = time.monotonic() + start_lead_s
     while True:
         now = time.monotonic()
         for s in struts:
             h = link.health.get(s)
             if h is None or h.age_s(now) > lost_after_s:
-                return ExecResult("lost", f"strut {s} silent for more than {lost_after_s:.2f} s", exec_id,
-                                  t_execute, now, timed_out)
-            if h.state in FAULT_STATES:
-                return ExecResult("fault", f"strut {s} in state {h.state} (faults {_fault_names(link, h.fault_flags)})",
-                                  exec_id, t_execute, now, timed_out)
-        if now > deadline:
+                return _end(res, "lost", f"strut {s} silent for more than {lost_after_s:.2f} s")
+            if h.state in FAULT_STATES and h.telemetry_rx_t is not None and h.telemetry_rx_t > t_execute:
+                return _end(res, "fault", f"strut {s} in state {h.state} (faults {fault_names(link, h.fault_flags)})")
+        if now > step_since + step_timeout_s + 1.0:
             waiting = sorted(set(struts) - reached[step])
-            return ExecResult("timeout", f"primitive did not finish within {timeout_s:.1f} s (step {step}, "
-                                         f"waiting for strut {', '.join(map(str, waiting))})", exec_id, t_execute,
-                              now, timed_out)
+            return _end(res, "timeout", f"step {step} not reached within {step_timeout_s + 1.0:.1f} s (waiting for "
+                                        f"strut {', '.join(map(str, waiting))})")
+        for s in set(struts) - reached[step]:
+            tol = tolerances_dmm[s][step] if tolerances_dmm else None
+            if _telemetry_reached(link, s, primitive_id, step, tol, step_since):
+                reached[step].add(s)
+                res.reached_by_telemetry.append((s, step))
         try:
-            s, frame = link.events.get(timeout=0.01)
+            s, frame = link.events.get(timeout=0.005)
         except queue.Empty:
-            continue
-        m = frame.message
-        if frame.header.type == "FAULT":
-            return ExecResult("fault", f"strut {s} reported FAULT {_fault_names(link, m['fault_flags'])} "
-                                       f"(tendon {m['tendon']}, value {m['value']})", exec_id, t_execute,
-                              time.monotonic(), timed_out)
-        if frame.header.type != "STEP_REACHED" or m["exec_id"] != exec_id or m["primitive_id"] != primitive_id:
-            continue
-        k = m["step"]
-        if 0 <= k < steps:
-            reached[k].add(s)
-            if m["status"] != 0:
-                timed_out.append((s, k))
+            s, frame = None, None
+        if frame is not None:
+            m = frame.message
+            cause = _cause_name(link, m["cause"]) if frame.header.type == "FAULT" else ""
+            if frame.header.type == "FAULT" and cause in WARNING_CAUSES:
+                res.warnings.append(f"strut {s}: {cause} (value {m['value']})")
+            elif frame.header.type == "FAULT":
+                return _end(res, "fault", f"strut {s} reported FAULT {fault_names(link, m['fault_flags'])} "
+                                          f"(tendon {m['tendon']}, value {m['value']})")
+            if frame.header.type == "STEP_REACHED" and m["exec_id"] == exec_id and m["primitive_id"] == primitive_id:
+                k = m["step"]
+                if 0 <= k < steps:
+                    reached[k].add(s)
+                    if m["status"] != 0:
+                        res.steps_timed_out.append((s, k))
         while step < steps and set(struts) <= reached[step]:
             step += 1
             try:
                 link.command(struts, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": primitive_id, "step": step})
             except LinkError as exc:
-                return ExecResult("link", str(exc), exec_id, t_execute, time.monotonic(), timed_out)
+                return _end(res, "link", str(exc))
+            step_since = time.monotonic()
             if on_step is not None:
                 on_step(step)
         if step >= steps:
-            return ExecResult("done", "", exec_id, t_execute, time.monotonic(), timed_out)
+            return _end(res, "done", "")
+
+
+def _cause_name(link: StrutLink, bit: int) -> str:
+    for f in link.table.FaultBit:
+        if f.value == 1 << bit:
+            return str(f.name)
+    return f"bit {bit}"
+
+
+def _end(res: ExecResult, status: str, detail: str) -> ExecResult:
+    res.status, res.detail, res.t_end = status, detail, time.monotonic()
+    return res

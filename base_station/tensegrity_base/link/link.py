@@ -41,7 +41,10 @@ STRUT_COMMANDS = {"STEP_REACHED", "FAULT", "CONFIG"}
 
 
 class LinkError(RuntimeError):
-    """The link failed: a strut is missing, refused, or did not answer. The message names it."""
+    """The link failed: a strut is missing, refused, or did not answer. The message names it;
+    `struts` (when set) lists the struts that did not answer."""
+
+    struts: list[int]
 
 
 class CommandRejected(LinkError):
@@ -223,8 +226,10 @@ class StrutLink:
                     break
                 if time.monotonic() >= deadline:
                     self._record("link_timeout", command=type_, struts=missing, tries=tries)
-                    raise LinkError(f"strut {', '.join(map(str, missing))} did not acknowledge {type_} within "
+                    err = LinkError(f"strut {', '.join(map(str, missing))} did not acknowledge {type_} within "
                                     f"{timeout_s:.2f} s ({tries} tries)")
+                    err.struts = missing
+                    raise err
                 now = time.monotonic()
                 if now >= next_send:
                     flags = flags_req | (self.table.flags["RETRY"] if tries else 0)
@@ -436,9 +441,8 @@ class StrutLink:
         try:
             self.command(targets, "ESTOP", {"reason": reason}, timeout_s=timeout_s, raise_on_nack=False)
             return []
-        except LinkError:
-            with self._lock:
-                return targets
+        except LinkError as exc:
+            return list(getattr(exc, "struts", targets))
 
 
 def _refusal_text(strut: int, addr: tuple[str, int], code: str) -> str:

@@ -102,11 +102,13 @@ class CollisionChecker:
     """Footprint-against-course checks on a clearance grid (see the module docstring)."""
 
     def __init__(self, course: Course, footprint: Footprint, resolution_m: float = 0.01,
-                 motion_step_m: float = 0.03) -> None:
+                 motion_step_m: float = 0.01, max_disc_radius_m: float = 0.0) -> None:
+        """``max_disc_radius_m``: the largest disc any caller will test (e.g. a swept area's bounding
+        disc); the clearance grid's cutoff is set above it, so such tests can pass at all."""
         self.course = course
         self.footprint = footprint
         self.motion_step_m = motion_step_m
-        cutoff = footprint.cover_reach + 2 * resolution_m + motion_step_m
+        cutoff = max(footprint.cover_reach, max_disc_radius_m) + 2 * resolution_m + motion_step_m
         # pad: one primitive plus the footprint beyond the boundary stays on the grid
         self.grid = ClearanceGrid.build(course, resolution_m, cutoff, pad_m=0.5 + footprint.cover_reach)
         self.margin = self.grid.error + 0.5 * motion_step_m
@@ -173,6 +175,17 @@ class CollisionChecker:
                 self.grid.lookup_unchecked(xb + cb * fc[..., 0] - sb * fc[..., 1],
                                            yb + sb * fc[..., 0] + cb * fc[..., 1]) > fr + self.margin, axis=1)
         return free.reshape(B, P)
+
+    def motion_free(self, x: float, y: float, th: float, k: int, swept: SweptCovers) -> bool:
+        """Whether primitive ``k``'s swept area from one pose is clear (same levels as motions_free)."""
+        c, s = math.cos(th), math.sin(th)
+        kc = swept.coarse_c[k]
+        cx, cy = x + c * kc[:, 0] - s * kc[:, 1], y + s * kc[:, 0] + c * kc[:, 1]
+        if np.all(self.grid.lookup_unchecked(cx, cy) > swept.coarse_r[k] + self.margin):
+            return True
+        fc = swept.fine_c[k]
+        fx, fy = x + c * fc[:, 0] - s * fc[:, 1], y + s * fc[:, 0] + c * fc[:, 1]
+        return bool(np.all(self.grid.lookup_unchecked(fx, fy) > swept.fine_r[k] + self.margin))
 
     def pose_free(self, pose: tuple[float, float, float] | np.ndarray) -> bool:
         """True when the footprint at one pose is clear."""

@@ -28,27 +28,45 @@ class PlannerConfig:
     heuristic: ``grid`` (obstacle-aware Dijkstra distance) or ``euclidean``, in seconds at the fastest
     primitive's speed; primitive_heuristic: also take the larger of that and the library's free-space
     cost-to-go along the path direction (turns, drift; see primitive_heuristic.py).
+    narrow_factor: grid cells where the circumscribed disc does not fit cost this much more to cross in
+    the grid heuristic (1 = plain distance, admissible).
     weight: weighted A* inflation of the heuristic (1 = optimal A* for an admissible heuristic).
+    clearance_cost_s / preferred_clearance_m: extra cost of ending a primitive with the footprint's
+    circumscribed disc closer than ``preferred_clearance_m`` to an obstacle (linear, full cost at
+    contact), so plans keep a margin where there is room; 0 disables it. Costs only grow, so the
+    heuristic stays a lower bound.
     expand_batch: how many of the best open nodes are expanded per vectorised step (1 = textbook A*).
+    early_goal_test: end the search as soon as a generated successor is inside the goal region
+    (False: only when popped, as textbook A*).
+    replan_repair, replan_heading_weight_m_per_rad, replan_max_error_m: re-plans track the last plan
+    from the measured pose, primitive by primitive, and search only from where tracking stops
+    (see Planner.replan).
     """
 
     footprint: str = "reference"
     collision_resolution_m: float = 0.01
-    motion_step_m: float = 0.03
+    motion_step_m: float = 0.01
     heuristic: str = "grid"
     heuristic_resolution_m: float = 0.05
     primitive_heuristic: bool = True
+    narrow_factor: float = 4.0
     pruning: str = "bins"
     xy_bin_m: float = 0.04
     heading_bins: int = 32
     prune_heading_rad: float = math.pi / 16
     weight: float = 2.0
     expand_batch: int = 8
+    early_goal_test: bool = True
     turn_penalty_s: float = 0.0
+    clearance_cost_s: float = 2.0
+    preferred_clearance_m: float = 0.05
     budget_s: float = 2.0
     max_expansions: int = 500_000
     check_every: int = 16
     goal_tolerance_m: float | None = None
+    replan_repair: bool = True
+    replan_heading_weight_m_per_rad: float = 0.1
+    replan_max_error_m: float = 0.15
     log_expansions: bool = False
 
     def __post_init__(self) -> None:
@@ -56,9 +74,12 @@ class PlannerConfig:
             raise InputError(f"planner config: pruning: unknown mode {self.pruning!r} (known: {', '.join(PRUNING_MODES)})")
         if self.heuristic not in HEURISTICS:
             raise InputError(f"planner config: heuristic: unknown {self.heuristic!r} (known: {', '.join(HEURISTICS)})")
-        for name in ("collision_resolution_m", "motion_step_m", "heuristic_resolution_m", "xy_bin_m", "budget_s"):
+        for name in ("collision_resolution_m", "motion_step_m", "heuristic_resolution_m", "xy_bin_m", "budget_s",
+                     "preferred_clearance_m"):
             if not getattr(self, name) > 0:
                 raise InputError(f"planner config: {name}: must be positive, got {getattr(self, name)}")
+        if self.narrow_factor < 1.0:
+            raise InputError(f"planner config: narrow_factor: must be at least 1, got {self.narrow_factor}")
         if self.weight < 1.0:
             raise InputError(f"planner config: weight: must be at least 1, got {self.weight}")
         if self.expand_batch < 1:

@@ -10,6 +10,11 @@ distance up to the 8-connected metric's excess (at most 8 %) and the cell size.
 scipy.sparse.csgraph.dijkstra does the search (C speed; a heapq loop in Python costs about ten
 times as much on a 200 x 200 grid). All sources are the cells whose centre lies within the goal
 tolerance, so the value is a distance to the goal region, not to its centre.
+
+Optionally (``narrow_factor`` > 1) cells where the circumscribed disc would not fit (``wide_radius``)
+cost that factor more to cross. The gap stays open, but the search no longer floods the space in
+front of gaps that the inscribed disc passes and the robot, which rolls sideways to its long axis,
+does not; this gives up admissibility there (the planner is weighted A* anyway).
 """
 from __future__ import annotations
 
@@ -30,7 +35,8 @@ class ObstacleHeuristic:
     """Distance (m) from any point to the goal region around obstacles, on a grid of ``res`` metres."""
 
     def __init__(self, clearance: ClearanceGrid, boundary: Boundary, goal: tuple[float, float], tolerance: float,
-                 inscribed_radius: float, res: float = 0.05, pad_m: float = 1.0) -> None:
+                 inscribed_radius: float, res: float = 0.05, pad_m: float = 1.0,
+                 wide_radius: float | None = None, narrow_factor: float = 1.0) -> None:
         self.res = res
         self.goal = (float(goal[0]), float(goal[1]))
         self.tolerance = float(tolerance)
@@ -39,15 +45,20 @@ class ObstacleHeuristic:
         xs = boundary.xmin + (np.arange(nx) + 0.5) * res
         ys = boundary.ymin + (np.arange(ny) + 0.5) * res
         px, py = np.meshgrid(xs, ys)
-        threshold = inscribed_radius - res / math.sqrt(2.0) - clearance.error
-        free = clearance.lookup(px, py) >= threshold
+        slack = res / math.sqrt(2.0) + clearance.error
+        c = clearance.lookup(px, py)
+        free = c >= inscribed_radius - slack
+        # narrow cells (room for the inscribed but maybe not the circumscribed disc) cost more to cross
+        factor = np.ones_like(c, dtype=float)
+        if wide_radius is not None and narrow_factor != 1.0:
+            factor[c < wide_radius - slack] = narrow_factor
         near_goal = np.hypot(px - self.goal[0], py - self.goal[1]) <= max(tolerance, res / math.sqrt(2.0))
         # the cell holding the goal itself is always a source, so a tolerance below res still works
         gj = min(max(int((self.goal[0] - boundary.xmin) / res), 0), nx - 1)
         gi = min(max(int((self.goal[1] - boundary.ymin) / res), 0), ny - 1)
         near_goal[gi, gj] = True
         self.free = free
-        self.distance, direction = self._solve(free, near_goal & free, res, self.goal, xs, ys)
+        self.distance, direction = self._solve(free, near_goal & free, res, self.goal, xs, ys, factor)
         # what lookup returns: a cell's value is its centre's distance and any point in the cell may
         # be up to half a diagonal closer; padded with inf so look-ups near the boundary need no checks
         self._pad = int(math.ceil(pad_m / res))
@@ -60,7 +71,7 @@ class ObstacleHeuristic:
 
     @staticmethod
     def _solve(free: np.ndarray, sources: np.ndarray, res: float, goal: tuple[float, float],
-               xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+               xs: np.ndarray, ys: np.ndarray, factor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distance (m) of every cell to the nearest source, and the direction (rad, world) in which
         the shortest path leaves the cell (towards the cell a few steps ahead on it)."""
         ny, nx = free.shape
@@ -78,7 +89,8 @@ class ObstacleHeuristic:
                 ok &= free[ii + di, jj] & free[ii, jj + dj]
             rows.append(idx[ii[ok], jj[ok]])
             cols.append(idx[ii[ok] + di, jj[ok] + dj])
-            weights.append(np.full(int(ok.sum()), res * (math.sqrt(2.0) if di and dj else 1.0)))
+            step = res * (math.sqrt(2.0) if di and dj else 1.0)
+            weights.append(step * 0.5 * (factor[ii[ok], jj[ok]] + factor[ii[ok] + di, jj[ok] + dj]))
         n = ny * nx
         graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
                            shape=(n, n)).tocsr()

@@ -11,6 +11,7 @@ time in ``setup_time_s`` (so a benchmark can count it); later calls report 0.
 """
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 
@@ -25,7 +26,7 @@ from tensegrity_base.planner.heuristic import EuclideanHeuristic, ObstacleHeuris
 from tensegrity_base.planner.library import PrimitiveLibrary
 from tensegrity_base.planner.motion import MotionTable, compose
 from tensegrity_base.planner.primitive_heuristic import primitive_cost_table
-from tensegrity_base.planner.result import PlanResult
+from tensegrity_base.planner.result import FailureReason, PlanResult
 from tensegrity_base.planner.search import run_search
 from tensegrity_base.planner.swept import SweptCovers
 
@@ -57,15 +58,16 @@ class Planner:
         self.footprint = footprint or named_footprint(self.config.footprint)
         self.tolerance = (self.config.goal_tolerance_m if self.config.goal_tolerance_m is not None
                           else course.goal_tolerance)
-        self.checker = CollisionChecker(course, self.footprint, self.config.collision_resolution_m,
-                                        self.config.motion_step_m)
         self.motions = MotionTable.build(library, self.footprint.circumscribed_radius,
                                          self.config.motion_step_m, self.config.turn_penalty_s)
         self.swept = swept_covers(self.footprint, self.motions)
+        self.checker = CollisionChecker(course, self.footprint, self.config.collision_resolution_m,
+                                        self.config.motion_step_m, float(self.swept.radius.max()))
         if self.config.heuristic == "grid":
             self.distance: ObstacleHeuristic | EuclideanHeuristic = ObstacleHeuristic(
                 self.checker.grid, course.boundary, course.goal, self.tolerance, self.footprint.inscribed_radius,
-                self.config.heuristic_resolution_m)
+                self.config.heuristic_resolution_m, wide_radius=self.footprint.circumscribed_radius,
+                narrow_factor=self.config.narrow_factor)
         else:
             self.distance = EuclideanHeuristic(course.goal, self.tolerance)
         table = (primitive_cost_table(self.motions.means, self.motions.costs, self.tolerance)
@@ -91,10 +93,93 @@ class Planner:
         self.last_result = result
         return result
 
-    def replan(self, measured_pose: Sequence[float], budget_s: float | None = None) -> PlanResult:
-        """Plan again from a measured pose, reusing the grids and the heuristic (same as ``plan``;
-        named for the daemon's loop, which calls it after every executed primitive)."""
-        return self.plan(measured_pose, budget_s)
+    def replan(self, measured_pose: Sequence[float], budget_s: float | None = None, executed: int = 1
+               ) -> PlanResult:
+        """Plan again from a measured pose after ``executed`` primitives of the last plan ran.
+
+        Reuses the grids and the heuristic and (``config.replan_repair``) the last plan itself: from
+        the measured pose, each step picks the collision-free primitive whose end lands nearest the
+        last plan's next pose (so pose errors are corrected, not accumulated), until the last plan's
+        end or until the tracking error exceeds ``config.replan_max_error_m``; a search then runs
+        from where tracking stopped, which is usually near the goal. If that search fails, or there is
+        no usable last plan, a full search from the measured pose follows within the same budget."""
+        t0 = time.perf_counter()
+        budget = self.config.budget_s if budget_s is None else budget_s
+        pose = np.asarray(measured_pose, dtype=float)
+        if pose.shape != (3,):
+            raise InputError(f"replan: measured pose must be (x, y, heading), got {measured_pose!r}")
+        last = self.last_result
+        if (self.config.replan_repair and last is not None and last.success
+                and 0 <= executed < len(last.primitives) and self.checker.pose_free(pose)):
+            repaired = self._repair(pose, np.asarray(last.poses[executed:], dtype=float), t0, budget)
+            if repaired is not None:
+                self.last_result = repaired
+                return repaired
+        remaining = max(budget - (time.perf_counter() - t0), 0.0)
+        result = self.plan(pose, remaining)
+        result.time_s = time.perf_counter() - t0
+        return result
+
+    def _repair(self, pose: np.ndarray, old: np.ndarray, t0: float, budget: float) -> PlanResult | None:
+        """Track the old poses ``old`` (first = where the robot should be now) from ``pose``."""
+        lam2 = self.config.replan_heading_weight_m_per_rad ** 2
+        max_err2 = self.config.replan_max_error_m ** 2
+        gx, gy = self.course.goal
+        tol2 = self.tolerance ** 2
+        b = self.course.boundary
+        means = self.motions.means.tolist()
+        sw_c, sw_r = self.swept.center.tolist(), (self.swept.radius + self.checker.margin).tolist()
+        grid = self.checker.grid
+        poses, names = [pose], []
+        # plain Python per step: 11 candidates are too few for numpy's per-call overhead to pay off
+        x, y, th = (float(v) for v in pose)
+        for tx, ty, tth in old[1:].tolist():
+            if (x - gx) ** 2 + (y - gy) ** 2 <= tol2 or not (b.xmin <= x <= b.xmax and b.ymin <= y <= b.ymax):
+                break
+            c, s_ = math.cos(th), math.sin(th)
+            ranked = []
+            for k, (dx, dy, dth) in enumerate(means):
+                ex, ey = x + c * dx - s_ * dy, y + s_ * dx + c * dy
+                e2 = (ex - tx) ** 2 + (ey - ty) ** 2
+                da = (th + dth - tth + math.pi) % (2 * math.pi) - math.pi
+                ranked.append((e2 + lam2 * da * da, e2, k, ex, ey, th + dth))
+            ranked.sort()
+            chosen = None
+            for _, e2, k, ex, ey, eth in ranked:
+                if e2 > max_err2:
+                    break
+                cx, cy = x + c * sw_c[k][0] - s_ * sw_c[k][1], y + s_ * sw_c[k][0] + c * sw_c[k][1]
+                if (float(grid.lookup_unchecked(np.array([cx]), np.array([cy]))[0]) > sw_r[k]
+                        or self.checker.motion_free(x, y, th, k, self.swept)):
+                    chosen = (k, ex, ey, eth)
+                    break
+            if chosen is None:
+                break
+            k, x, y, th = chosen
+            th = (th + math.pi) % (2 * math.pi) - math.pi
+            poses.append(np.array([x, y, th]))
+            names.append(self.motions.names[k])
+        end = poses[-1]
+        if (end[0] - gx) ** 2 + (end[1] - gy) ** 2 <= tol2:
+            return self._combined(poses, names, None, t0)
+        tail = run_search(tuple(end), self.course.goal, self.tolerance, self.motions, self.swept,  # type: ignore[arg-type]
+                          self.checker, self.heuristic.seconds, self.config,
+                          max(budget - (time.perf_counter() - t0), 0.0))
+        if not tail.success:
+            return None
+        return self._combined(poses, names, tail, t0)
+
+    def _combined(self, poses: list[np.ndarray], names: list[str], tail: PlanResult | None, t0: float) -> PlanResult:
+        index = {n: i for i, n in enumerate(self.motions.names)}
+        cost = float(sum(self.motions.costs[index[n]] for n in names))
+        out = PlanResult(success=True, reason=FailureReason.NONE,
+                         primitives=names + (tail.primitives if tail else []),
+                         poses=[tuple(float(v) for v in p) for p in poses] + (tail.poses[1:] if tail else []),
+                         cost_s=cost + (tail.cost_s if tail else 0.0),
+                         states_expanded=tail.states_expanded if tail else 0,
+                         states_generated=tail.states_generated if tail else 0)
+        out.time_s = time.perf_counter() - t0
+        return out
 
     def predicted_poses(self, start_pose: Sequence[float], primitive_names: Sequence[str]) -> np.ndarray:
         """Poses (len + 1, 3) reached by applying the named primitives' means from ``start_pose``."""

@@ -5,7 +5,9 @@ Nodes are continuous poses (x, y, heading); near-duplicates are merged by one of
 poses (heading-aware or, as published, position only), kept incrementally in a spatial hash so
 nothing is rebuilt per pop. Successors of a node are generated for all primitives at once: their
 swept areas (swept.py) are checked against the clearance grid in one vectorised call. The goal test is applied when
-a node is popped (so with weight 1, batch 1 and an admissible heuristic the plan is cost-optimal).
+a node is popped (so with weight 1, batch 1 and an admissible heuristic the plan is cost-optimal)
+and, with ``early_goal_test``, also when a successor is generated (the cheapest successor inside the
+goal region ends the search at once: a little cost for a much shorter end game).
 With ``expand_batch`` > 1 the best few open nodes are popped and expanded in one numpy call, which
 amortises numpy's per-call overhead (the dominant cost at this problem size).
 """
@@ -107,6 +109,10 @@ def run_search(start: tuple[float, float, float], goal: tuple[float, float], tol
         best_g[key_of(sx, sy, sth)] = 0.0
     expanded = generated = 0
     batch = config.expand_batch
+    early_goal = config.early_goal_test
+    clearance_cost = config.clearance_cost_s
+    r_circ = checker.footprint.circumscribed_radius
+    inv_pref = 1.0 / config.preferred_clearance_m
     next_check = config.check_every
     while open_heap:
         # pop up to `batch` open nodes (goal-testing each) and expand them together
@@ -145,7 +151,22 @@ def run_search(start: tuple[float, float, float], goal: tuple[float, float], tol
         ex = (nx0[:, None] + c * end_x - s * end_y).ravel()
         ey = (ny0[:, None] + s * end_x + c * end_y).ravel()
         eth = ((nt0[:, None] + end_th + math.pi) % TWO_PI - math.pi).ravel()
+        if early_goal:
+            hit = np.flatnonzero(free & ((ex - gx) ** 2 + (ey - gy) ** 2 <= tol2))
+            if hit.size:
+                gs = [g[nodes[q // P]] + costs[q % P] for q in hit.tolist()]
+                q = int(hit[int(np.argmin(gs))])
+                px.append(float(ex[q]))
+                py.append(float(ey[q]))
+                pth.append(float(eth[q]))
+                g.append(min(gs))
+                parent.append(nodes[q // P])
+                prim.append(q % P)
+                return done(FailureReason.NONE, expanded, generated + 1, len(px) - 1)
         fh = heuristic_s(ex, ey, eth) * weight
+        if clearance_cost:
+            room = checker.grid.lookup_unchecked(ex, ey) - r_circ
+            penalty = (clearance_cost * np.clip(1.0 - room * inv_pref, 0.0, 1.0)).tolist()
         ok = np.flatnonzero(free & np.isfinite(fh))
         if not ok.size:
             continue
@@ -156,7 +177,7 @@ def run_search(start: tuple[float, float, float], goal: tuple[float, float], tol
         exl, eyl, ethl, fhl = ex[ok].tolist(), ey[ok].tolist(), eth[ok].tolist(), fh[ok].tolist()
         for m, q in enumerate(ok.tolist()):
             n, p = nodes[q // P], q % P
-            gn = g[n] + costs[p]
+            gn = g[n] + costs[p] + (penalty[q] if clearance_cost else 0.0)
             if bins:
                 k = (kx[m], ky[m], kt[m])
                 if k in closed_bins or best_g.get(k, math.inf) <= gn:

@@ -47,6 +47,8 @@ class TrackerConfig:
     motion between frames used to prefer the labelling closest to the last valid estimate.
     max_rod_error_m / max_strain_rms_m / max_cap_shift_m: validity thresholds after the optimisation.
     lost_after_frames: after this many invalid frames the tracker forgets the last estimate.
+    track_max_gap_s: the last estimate guides the labelling only if it is at most this old (a robot
+    seen once per primitive has moved too far for a motion prior).
     """
 
     hsv: dict[str, HsvRange] = field(default_factory=default_hsv_ranges)
@@ -57,13 +59,13 @@ class TrackerConfig:
     rod_sigma_m: float = 0.0005
     strain_sigma_m: float = 0.006
     floor_sigma_m: float = 0.001
-    ray_sigma_m: float = 0.008
     motion_sigma_m: float = 0.05
     max_rod_error_m: float = 0.005
     max_strain_rms_m: float = 0.02
     max_cap_shift_m: float = 0.02
     min_confidence: float = 0.05
     lost_after_frames: int = 3
+    track_max_gap_s: float = 0.5
 
 
 def load_tracker_config(path: Path | str | None) -> TrackerConfig:

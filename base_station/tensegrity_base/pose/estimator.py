@@ -63,11 +63,12 @@ class PoseEstimator:
         self.config = TrackerConfig() if config is None else config
         self.geometry = default_geometry() if geometry is None else geometry
         self._last: np.ndarray | None = None
+        self._last_stamp = -np.inf
         self._invalid_run = 0
 
     def reset(self) -> None:
         """Forget the last estimate (the next frame initialises from the image alone)."""
-        self._last, self._invalid_run = None, 0
+        self._last, self._invalid_run, self._last_stamp = None, 0, -np.inf
 
     @property
     def tracking(self) -> bool:
@@ -80,10 +81,12 @@ class PoseEstimator:
         units, strain_mm (9,) tendon lengths in mm (NaN = missing) or None."""
         t0 = time.perf_counter()
         stamp = float(frame) / 30.0 if timestamp_s is None else float(timestamp_s)
+        if self._last is not None and not 0.0 <= stamp - self._last_stamp <= self.config.track_max_gap_s:
+            self._last = None
         out = self._estimate(rgb, depth, strain_mm, frame, stamp)
         out.time_ms = (time.perf_counter() - t0) * 1000.0
         if out.valid:
-            self._last, self._invalid_run = out.endcaps_m.copy(), 0
+            self._last, self._invalid_run, self._last_stamp = out.endcaps_m.copy(), 0, stamp
         else:
             self._invalid_run += 1
             if self._invalid_run >= self.config.lost_after_frames:
@@ -104,14 +107,16 @@ class PoseEstimator:
             return self._invalid(frame, stamp, "depth image is all zero (no depth readings)")
         strain_m = None
         if strain_mm is not None:
-            strain_m = np.asarray(strain_mm, dtype=float).reshape(9) / 1000.0
+            strain_m = np.asarray(strain_mm, dtype=float).ravel() / 1000.0
+            if strain_m.size != 9:
+                raise ValueError(f"strain_mm must hold 9 tendon lengths, got {strain_m.size}")
             if not np.any(np.isfinite(strain_m)):
                 strain_m = None
         candidates = find_candidates(rgb, depth, cam, cfg)
         per_rod = []
         for colour in g.colour_of_rod:
             fits = [fit_sphere(c.points, g.sphere_radius_m, cam.position_world, cam.fx)
-                    for c in candidates.get(colour, [])]
+                    for c in candidates.get(colour, []) if len(c.points)]
             fits = [f for f in fits if f.confidence >= cfg.min_confidence]
             per_rod.append(choose_pair(fits, g.rod_length_m))
         if not any(per_rod):

@@ -3,8 +3,7 @@
 Unknowns: the six centres (18 numbers, world metres). Residuals, each divided by its standard
 deviation: every seen cap against its sphere fit (weighted by the cap's confidence), each rod's
 centre-to-centre length against the fixed rod length, each measured tendon length against the caps'
-distance minus the attachment offset, caps below the floor (z < radius), and for a cap seen only as
-a few pixels without usable depth, its distance from the viewing ray through those pixels. The Jacobian is
+distance minus the attachment offset, and caps below the floor (z < radius). The Jacobian is
 analytic. Failures are returned, not printed: the caller turns them into an invalid pose.
 """
 from __future__ import annotations
@@ -17,9 +16,6 @@ from scipy.optimize import least_squares
 from tensegrity_base.pose.config import TrackerConfig
 from tensegrity_base.pose.geometry import RobotGeometry
 from tensegrity_base.pose.register import CapFit
-
-# cap -> (ray origin (3,), unit direction (3,)) in world metres, for caps seen without depth
-Rays = dict[int, tuple[np.ndarray, np.ndarray]]
 
 
 @dataclass(frozen=True)
@@ -44,11 +40,8 @@ class JointProblem:
     """Residuals and Jacobian of one frame's joint optimisation."""
 
     def __init__(self, fits: tuple[CapFit | None, ...], strain_m: np.ndarray | None,
-                 geometry: RobotGeometry, config: TrackerConfig, rays: Rays | None = None):
+                 geometry: RobotGeometry, config: TrackerConfig):
         self.g, self.cfg = geometry, config
-        self.rays = dict(rays or {})
-        self.ray_caps = sorted(self.rays)
-        self.ray_proj = {c: np.eye(3) - np.outer(u, u) for c, (_, u) in self.rays.items()}
         self.seen = [i for i, f in enumerate(fits) if f is not None]
         self.targets = np.array([fits[i].centre for i in self.seen]).reshape(-1, 3)
         conf = np.array([max(fits[i].confidence, config.min_confidence) for i in self.seen])
@@ -70,8 +63,7 @@ class JointProblem:
         td, _ = _distance_terms(x, self.tendons) if len(self.tendons) else (np.zeros(0), None)
         strain = (td - self.g.tendon_offset_m - self.strain) / self.cfg.strain_sigma_m
         floor = np.minimum(x[:, 2] - self.g.sphere_radius_m, 0.0) / self.cfg.floor_sigma_m
-        ray = [self.ray_proj[c] @ (x[c] - self.rays[c][0]) / self.cfg.ray_sigma_m for c in self.ray_caps]
-        return np.concatenate([cap, rod, strain, floor, *ray])
+        return np.concatenate([cap, rod, strain, floor])
 
     def jacobian(self, flat: np.ndarray) -> np.ndarray:
         x = flat.reshape(6, 3)
@@ -94,20 +86,16 @@ class JointProblem:
         for i in np.flatnonzero(below):
             floor[i, 3 * i + 2] = 1.0 / self.cfg.floor_sigma_m
         rows.append(floor)
-        for c in self.ray_caps:
-            block = np.zeros((3, 18))
-            block[:, 3 * c:3 * c + 3] = self.ray_proj[c] / self.cfg.ray_sigma_m
-            rows.append(block)
         return np.vstack(rows)
 
 
 def initial_guess(fits: tuple[CapFit | None, ...], strain_m: np.ndarray | None, geometry: RobotGeometry,
                   previous: np.ndarray | None = None, exclude: dict[int, np.ndarray] | None = None,
-                  exclude_radius_m: float = 0.05, rays: Rays | None = None) -> np.ndarray:
+                  exclude_radius_m: float = 0.05) -> np.ndarray:
     """Starting caps (6, 3): seen caps at their fits; an unseen cap at the point of the sphere of rod
     length around its partner that best matches the strain lengths (or the previous estimate, or
     straight away from the other caps). `exclude` {cap: point} skips candidates near that point
-    (used to look for a second, mirror placement). A cap with a ray is sought on its ray."""
+    (used to look for a second, mirror placement)."""
     x = np.full((6, 3), np.nan)
     for i, f in enumerate(fits):
         if f is not None:
@@ -125,13 +113,7 @@ def initial_guess(fits: tuple[CapFit | None, ...], strain_m: np.ndarray | None, 
             if not seen[partner]:
                 x[me] = previous[me] if previous is not None else centroid
                 continue
-            if rays and me in rays:
-                o, u = rays[me]
-                ts = np.linspace(0.2, 6.0, 2000)
-                along = o + ts[:, None] * u
-                cand = along[np.abs(np.linalg.norm(along - x[partner], axis=1) - geometry.rod_length_m) < 0.01]
-            else:
-                cand = x[partner] + geometry.rod_length_m * dirs
+            cand = x[partner] + geometry.rod_length_m * dirs
             cand = cand[cand[:, 2] >= geometry.sphere_radius_m - 0.005]
             if exclude and me in exclude:
                 cand = cand[np.linalg.norm(cand - exclude[me], axis=1) > exclude_radius_m]
@@ -156,13 +138,12 @@ def initial_guess(fits: tuple[CapFit | None, ...], strain_m: np.ndarray | None, 
 
 
 def solve(fits: tuple[CapFit | None, ...], strain_m: np.ndarray | None, geometry: RobotGeometry,
-          config: TrackerConfig, previous: np.ndarray | None = None, start: np.ndarray | None = None,
-          rays: Rays | None = None) -> JointResult:
+          config: TrackerConfig, previous: np.ndarray | None = None, start: np.ndarray | None = None) -> JointResult:
     """Optimise the six caps (from `start`, default initial_guess); ok is False (with a reason) on
     optimiser failure or inconsistency."""
-    problem = JointProblem(fits, strain_m, geometry, config, rays)
+    problem = JointProblem(fits, strain_m, geometry, config)
     if start is None:
-        x0 = initial_guess(fits, strain_m, geometry, previous, rays=rays)
+        x0 = initial_guess(fits, strain_m, geometry, previous)
     else:
         x0 = np.asarray(start, float)
     nan_caps = np.full((6, 3), np.nan)

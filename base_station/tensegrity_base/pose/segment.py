@@ -29,7 +29,7 @@ def colour_masks(rgb: np.ndarray, config: TrackerConfig) -> dict[str, np.ndarray
 @dataclass
 class CapCandidate:
     """World points (N, 3) of one colour blob cluster, believed to be one end cap; pixel_uv (2,) is
-    the mean pixel of its blob(s) (a blob whose pixels have no depth keeps only this)."""
+    the mean pixel (u, v) of its blob(s)."""
 
     colour: str
     points: np.ndarray
@@ -55,24 +55,30 @@ def _blob_points(ys: np.ndarray, xs: np.ndarray, depth: np.ndarray, camera: Came
 
 def find_candidates(rgb: np.ndarray, depth: np.ndarray, camera: CameraModel,
                     config: TrackerConfig) -> dict[str, list[CapCandidate]]:
-    """Cap candidates per colour, largest first: blobs with depth, merged when closer than
-    config.merge_radius_m, then blobs without any depth reading (points empty)."""
+    """Cap candidates per colour: blobs with depth, merged when closer than config.merge_radius_m,
+    largest first. Blobs without any depth reading are dropped."""
     out: dict[str, list[CapCandidate]] = {}
     for colour, mask in colour_masks(rgb, config).items():
-        count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        # Label only the bounding box of the mask's pixels: the robot covers a few percent of the
+        # image, and labelling the whole frame three times was most of the estimator's time.
+        bx, by, bw, bh = cv2.boundingRect(mask)
+        if bw == 0 or bh == 0:
+            out[colour] = []
+            continue
+        _, labels, stats, _ = cv2.connectedComponentsWithStats(mask[by:by + bh, bx:bx + bw], connectivity=8)
+        stats[:, cv2.CC_STAT_LEFT] += bx
+        stats[:, cv2.CC_STAT_TOP] += by
         clusters: list[CapCandidate] = []
-        depthless: list[CapCandidate] = []
         for k in np.argsort(-stats[1:, cv2.CC_STAT_AREA]) + 1:
             area = int(stats[k, cv2.CC_STAT_AREA])
             if area < config.min_blob_px:
                 break
             x0, y0 = stats[k, cv2.CC_STAT_LEFT], stats[k, cv2.CC_STAT_TOP]
             w, h = stats[k, cv2.CC_STAT_WIDTH], stats[k, cv2.CC_STAT_HEIGHT]
-            ys, xs = np.nonzero(labels[y0:y0 + h, x0:x0 + w] == k)
+            ys, xs = np.nonzero(labels[y0 - by:y0 - by + h, x0 - bx:x0 - bx + w] == k)
             pts = _blob_points(ys + y0, xs + x0, depth, camera, config.depth_gate_m)
             uv = np.array([xs.mean() + x0, ys.mean() + y0])
             if len(pts) == 0:
-                depthless.append(CapCandidate(colour, pts, area, uv))
                 continue
             for cl in clusters:
                 if np.linalg.norm(cl.centroid - pts.mean(axis=0)) < config.merge_radius_m:
@@ -82,5 +88,5 @@ def find_candidates(rgb: np.ndarray, depth: np.ndarray, camera: CameraModel,
                     break
             else:
                 clusters.append(CapCandidate(colour, pts, area, uv))
-        out[colour] = sorted(clusters, key=lambda c: -c.pixels) + depthless
+        out[colour] = sorted(clusters, key=lambda c: -c.pixels)
     return out

@@ -5,8 +5,9 @@ Poses are (x_m, y_m, heading_rad) in the world frame; a primitive's change (dx_m
 dtheta_rad) is in the body frame at the primitive's start (planner frame: x = forward roll, y =
 left). The noise is drawn per primitive (sil.noise) and added in the world frame. The plant also
 tracks the ground face (the three lowest end caps) and whether the robot's footprint touched an
-obstacle anywhere along the move (checked at interpolated poses by a `collides(pose)` callable the
-caller supplies, normally the planner's collision checker).
+obstacle anywhere along the move (checked at interpolated poses by a `collides(pose, face)`
+callable the caller supplies, normally sil.contact; the start face's shape for the first half of
+the move, the end face's for the second).
 """
 from __future__ import annotations
 
@@ -60,7 +61,7 @@ class PrimitivePlant:
 
     motions: primitive name -> (dx_m, dy_m, dtheta_rad) library mean, body frame.
     next_face: (primitive name, face) -> face after it (gait tables).
-    collides: pose -> True if the footprint at that pose touches an obstacle or leaves the course.
+    collides: (pose, face) -> True if the robot there touches an obstacle or leaves the course.
     """
 
     def __init__(
@@ -71,7 +72,7 @@ class PrimitivePlant:
         noise: NoiseModel,
         rng: np.random.Generator,
         next_face: Callable[[str, str], str],
-        collides: Callable[[Pose], bool] | None = None,
+        collides: Callable[[Pose, str], bool] | None = None,
         samples_per_move: int = 8,
     ):
         self._pose: Pose = (float(start[0]), float(start[1]), wrap_angle(float(start[2])))
@@ -106,16 +107,16 @@ class PrimitivePlant:
             ex, ey, eth = self._noise.draw(self._rng)
             after = (predicted[0] + ex, predicted[1] + ey, wrap_angle(predicted[2] + eth))
             collided = False
+            face_after = self._next_face(name, self._face)
             if self._collides is not None:
                 dth = wrap_angle(after[2] - before[2])
                 for k in range(1, self._samples + 1):
                     f = k / self._samples
                     p = (before[0] + f * (after[0] - before[0]), before[1] + f * (after[1] - before[1]),
                          wrap_angle(before[2] + f * dth))
-                    if self._collides(p):
+                    if self._collides(p, self._face if f <= 0.5 else face_after):
                         collided = True
                         break
-            face_after = self._next_face(name, self._face)
             step = PlantStep(name, before, after, predicted, self._face, face_after, collided)
             self._pose, self._face = after, face_after
             self.collisions += int(collided)

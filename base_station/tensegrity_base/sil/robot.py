@@ -15,6 +15,7 @@ import numpy as np
 from tensegrity_base.errors import InputError
 from tensegrity_base.gaits import next_face_after
 from tensegrity_base.sil.camera import RenderCamera, TruthCamera
+from tensegrity_base.sil.contact import contact
 from tensegrity_base.sil.launcher import StrutSilProcesses, find_strut_sil
 from tensegrity_base.sil.noise import NoiseModel
 from tensegrity_base.sil.plant import PrimitivePlant
@@ -54,7 +55,7 @@ class SilRobot:
         rng = np.random.default_rng(opts.seed)
         motions = {p.name: tuple(p.mean) for p in library.primitives}
         self.plant = PrimitivePlant(course.start, opts.start_face, motions, opts.noise, rng, next_face_after,
-                                    collides=course.contains_collision)
+                                    collides=lambda pose, face: contact(course, pose, face))
         cam_rng = np.random.default_rng(opts.seed + 1)
         if opts.camera == "truth":
             self.camera: Any = TruthCamera(self.plant, cam_rng)

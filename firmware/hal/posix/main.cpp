@@ -45,6 +45,7 @@ const char kUsage[] =
     "                       on 127.0.0.1:PORT (line protocol in firmware/README.md)\n"
     "  --plant-init-mm A,B  built-in plant: initial lengths of motor 0 / motor 1 tendons (200,200)\n"
     "  --plant-noise        built-in plant: +-1 count sensor noise\n"
+    "  --plant-speed F      built-in plant: motor speed x F (default 1; the SIL demo runs faster)\n"
     "  --plant-polarity A,B built-in plant: motor wiring polarity, +1 or -1 each (1,1)\n"
     "  --loss P             drop each datagram with probability P (both directions, default 0)\n"
     "  --delay-ms D         add D ms one-way delay (both directions, default 0)\n"
@@ -116,13 +117,18 @@ int main(int argc, char **argv)
         {"loss", required_argument, nullptr, 'l'},     {"delay-ms", required_argument, nullptr, 'd'},
         {"jitter-ms", required_argument, nullptr, 'j'}, {"seed", required_argument, nullptr, 'S'},
         {"console", no_argument, nullptr, 'C'},        {"duration-s", required_argument, nullptr, 'D'},
-        {"status-file", required_argument, nullptr, 'F'}, {"help", no_argument, nullptr, 'h'},
+        {"status-file", required_argument, nullptr, 'F'}, {"plant-speed", required_argument, nullptr, 'V'}, {"help", no_argument, nullptr, 'h'},
         {nullptr, 0, nullptr, 0}};
+    float plant_speed = 1.0f;  // built-in plant motor speed multiplier (--plant-speed)
     int o;
     while ((o = getopt_long(argc, argv, "h", opts, nullptr)) != -1) {
         uint32_t u = 0;
         float f = 0.0f;
         switch (o) {
+        case 'V':
+            if (!tg::parse_float(optarg, &f) || f <= 0.0f || f > 20.0f) return fail("--plant-speed must be in (0, 20], got", optarg);
+            plant_speed = f;
+            break;
         case 'i':
             if (!tg::parse_uint(optarg, &u) || u > 2) return fail("--strut-id must be 0, 1 or 2, got", optarg);
             strut_id = (int)u;
@@ -214,6 +220,7 @@ int main(int argc, char **argv)
         ps.polarity[0] = pol0;
         ps.polarity[1] = pol1;
         ps.noise = noise;
+        ps.no_load_rpm *= plant_speed;
         ps.seed = imp.seed + (uint32_t)strut_id;
         int8_t emap[3] = {-1, -1, -1};
         for (int m = 0; m < 2; ++m) emap[w->motor_sensor[m]] = (int8_t)m;

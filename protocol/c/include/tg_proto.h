@@ -23,6 +23,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "tg_blake2s.h"
 #include "tg_proto_gen.h"
 
 #ifdef __cplusplus
@@ -59,6 +60,18 @@ typedef struct tg_frame {
 /* Zeroes *frame and sets header.type (convenience before filling the message fields). */
 void tg_frame_clear(tg_frame_t *frame, uint8_t type);
 
+/* ---- keys ------------------------------------------------------------------------------- */
+
+/* A robot key prepared for frame MACs: BLAKE2s-64's state after the key block. Prepare it once
+ * (tg_key_init) and use the *_prepared calls: every MAC then costs one BLAKE2s compression less
+ * (about a quarter of a TELEMETRY decode on the SAMD21). The receiver does this by itself. */
+typedef struct tg_key {
+    tg_blake2s_prekeyed_t mac;
+} tg_key_t;
+
+/* Prepares key (TG_KEY_BYTES bytes). TG_ERR_BAD_FIELD when either pointer is NULL. */
+TG_WUR tg_status_t tg_key_init(tg_key_t *prepared, const uint8_t key[TG_KEY_BYTES]);
+
 /* ---- encode ------------------------------------------------------------------------------ */
 
 /* Sizing pass: the frame's size on the wire (30 + payload bytes) without writing anything.
@@ -73,6 +86,10 @@ TG_WUR tg_status_t tg_frame_size(const tg_frame_t *frame, size_t *size_out);
 TG_WUR tg_status_t tg_encode_frame(const tg_frame_t *frame, const uint8_t key[TG_KEY_BYTES],
                                    uint32_t table_hash, uint8_t *out, size_t cap, size_t *len_out);
 
+/* tg_encode_frame with a prepared key. */
+TG_WUR tg_status_t tg_encode_frame_prepared(const tg_frame_t *frame, const tg_key_t *key, uint32_t table_hash,
+                                            uint8_t *out, size_t cap, size_t *len_out);
+
 /* ---- decode (SPEC section 2, steps 1-8) -------------------------------------------------- */
 
 /* Decodes the datagram buf[0 .. len) received by a node built with table_hash (normally
@@ -83,6 +100,10 @@ TG_WUR tg_status_t tg_encode_frame(const tg_frame_t *frame, const uint8_t key[TG
  * not be acted on. Step 9 (replay) is tg_replay_check / tg_replay_accept, or use tg_receive. */
 TG_WUR tg_status_t tg_decode_frame(const uint8_t *buf, size_t len, const uint8_t key[TG_KEY_BYTES],
                                    uint32_t table_hash, tg_frame_t *out);
+
+/* tg_decode_frame with a prepared key. */
+TG_WUR tg_status_t tg_decode_frame_prepared(const uint8_t *buf, size_t len, const tg_key_t *key, uint32_t table_hash,
+                                            tg_frame_t *out);
 
 /* ---- replay guard (SPEC section 4, decode step 9) ---------------------------------------- */
 
@@ -110,15 +131,17 @@ TG_WUR tg_status_t tg_replay_accept(tg_replay_guard_t *guard, const tg_header_t 
 
 typedef struct tg_receiver {
     uint8_t key[TG_KEY_BYTES];
+    tg_key_t prepared_key; /* key, prepared by tg_receiver_init */
     uint32_t table_hash;
     tg_replay_guard_t guard;
     uint32_t counts[TG_STATUS_COUNT]; /* counts[TG_OK]: frames accepted; counts[e]: failures e */
 } tg_receiver_t;
 
-/* Copies the key; a fresh replay guard; counters zero. TG_ERR_BAD_FIELD when key is NULL. */
+/* Copies and prepares the key; a fresh replay guard; counters zero. TG_ERR_BAD_FIELD when key is NULL. */
 TG_WUR tg_status_t tg_receiver_init(tg_receiver_t *rx, const uint8_t key[TG_KEY_BYTES], uint32_t table_hash);
 
-/* tg_decode_frame, then tg_replay_accept; counts the outcome. TG_OK: *out may be acted on. */
+/* tg_decode_frame (with the prepared key), then tg_replay_accept; counts the outcome.
+ * TG_OK: *out may be acted on. */
 TG_WUR tg_status_t tg_receive(tg_receiver_t *rx, const uint8_t *buf, size_t len, tg_frame_t *out);
 
 /* ---- sequence numbers (SPEC section 5, RFC 1982 serial arithmetic on 16 bits) ------------ */

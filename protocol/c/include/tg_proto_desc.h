@@ -40,7 +40,7 @@ typedef struct tg_field_desc {
     uint8_t nsub;                     /* STRUCT: number of record fields */
 } tg_field_desc_t;
 
-typedef struct tg_msg_desc {
+typedef struct tg_msg_desc_s {
     const char *name;             /* "TELEMETRY" */
     uint8_t id;                   /* TG_MSG_TELEMETRY */
     uint8_t nfields;

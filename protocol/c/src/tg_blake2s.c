@@ -107,6 +107,41 @@ tg_status_t tg_blake2s_init(tg_blake2s_t *s, size_t digest_len, const void *key,
     return TG_OK;
 }
 
+tg_status_t tg_blake2s_prekey(tg_blake2s_prekeyed_t *pk, size_t digest_len, const void *key, size_t key_len)
+{
+    tg_blake2s_t s;
+    tg_status_t st;
+    if (pk == NULL || key_len < 1u) {
+        return TG_ERR_BAD_FIELD;
+    }
+    st = tg_blake2s_init(&s, digest_len, key, key_len);
+    if (st != TG_OK) {
+        return st;
+    }
+    /* exactly what update does when the first message byte arrives: the key block is not the last */
+    tg_b2s_count(&s, TG_BLAKE2S_BLOCK_BYTES);
+    tg_b2s_compress(&s, s.buf, 0);
+    memcpy(pk->h, s.h, sizeof pk->h);
+    pk->digest_len = s.digest_len;
+    memset(&s, 0, sizeof s); /* the key was in s.buf */
+    return TG_OK;
+}
+
+tg_status_t tg_blake2s_init_prekeyed(tg_blake2s_t *s, const tg_blake2s_prekeyed_t *pk)
+{
+    if (s == NULL || pk == NULL || pk->digest_len < 1u || pk->digest_len > TG_BLAKE2S_MAX_DIGEST_BYTES) {
+        return TG_ERR_BAD_FIELD;
+    }
+    memcpy(s->h, pk->h, sizeof s->h);
+    s->t[0] = TG_BLAKE2S_BLOCK_BYTES;
+    s->t[1] = 0;
+    s->buf_len = 0;
+    s->digest_len = pk->digest_len;
+    s->finished = 0;
+    s->prekeyed = 1;
+    return TG_OK;
+}
+
 tg_status_t tg_blake2s_update(tg_blake2s_t *s, const void *in, size_t len)
 {
     const uint8_t *p = (const uint8_t *)in;
@@ -140,6 +175,9 @@ tg_status_t tg_blake2s_final(tg_blake2s_t *s, void *out, size_t out_cap)
     }
     if (out_cap < s->digest_len) {
         return TG_ERR_BUFFER_TOO_SMALL;
+    }
+    if (s->prekeyed && s->t[0] == TG_BLAKE2S_BLOCK_BYTES && s->t[1] == 0u && s->buf_len == 0u) {
+        return TG_ERR_BAD_FIELD; /* empty message: the key block would have had to be the last block */
     }
     tg_b2s_count(s, s->buf_len);
     memset(s->buf + s->buf_len, 0, TG_BLAKE2S_BLOCK_BYTES - s->buf_len);

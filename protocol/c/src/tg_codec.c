@@ -42,18 +42,22 @@ void tg_frame_clear(tg_frame_t *frame, uint8_t type)
     frame->header.type = type;
 }
 
-/* ---- scalars between the wire and C struct members (memcpy: members may be unaligned) ---- */
+/* ---- scalars between the wire and C struct members ---------------------------------------
+ * p always points at a member of the scalar's own C type (descriptor offsets come from offsetof
+ * and records are sizeof apart), so typed access is aligned and alias-correct; it avoids a
+ * memcpy call per field on the M0+. */
 
 static uint32_t tg_scalar_load(const uint8_t *p, uint8_t type)
 {
+    const void *q = p;
     switch (type) {
-    case TG_FT_U8: return *p;
-    case TG_FT_I8: { int8_t v; memcpy(&v, p, 1); return (uint32_t)(uint8_t)v; }
-    case TG_FT_U16: { uint16_t v; memcpy(&v, p, 2); return v; }
-    case TG_FT_I16: { int16_t v; memcpy(&v, p, 2); return (uint32_t)(uint16_t)v; }
-    case TG_FT_U32: { uint32_t v; memcpy(&v, p, 4); return v; }
-    case TG_FT_I32: { int32_t v; memcpy(&v, p, 4); return (uint32_t)v; }
-    case TG_FT_F32: { float f; uint32_t v; memcpy(&f, p, 4); memcpy(&v, &f, 4); return v; }
+    case TG_FT_U8: return *(const uint8_t *)q;
+    case TG_FT_I8: return (uint32_t)(uint8_t) * (const int8_t *)q;
+    case TG_FT_U16: return *(const uint16_t *)q;
+    case TG_FT_I16: return (uint32_t)(uint16_t) * (const int16_t *)q;
+    case TG_FT_U32: return *(const uint32_t *)q;
+    case TG_FT_I32: return (uint32_t) * (const int32_t *)q;
+    case TG_FT_F32: { uint32_t v; memcpy(&v, q, 4); return v; } /* the float's bits */
     default: return 0u;
     }
 }
@@ -68,14 +72,15 @@ static int32_t tg_sign(uint32_t v, unsigned bits)
 
 static void tg_scalar_store(uint8_t *p, uint8_t type, uint32_t v)
 {
+    void *q = p;
     switch (type) {
-    case TG_FT_U8: *p = (uint8_t)v; break;
-    case TG_FT_I8: { int8_t s = (int8_t)tg_sign(v, 8); memcpy(p, &s, 1); break; }
-    case TG_FT_U16: { uint16_t s = (uint16_t)v; memcpy(p, &s, 2); break; }
-    case TG_FT_I16: { int16_t s = (int16_t)tg_sign(v, 16); memcpy(p, &s, 2); break; }
-    case TG_FT_U32: memcpy(p, &v, 4); break;
-    case TG_FT_I32: { int32_t s = tg_sign(v, 32); memcpy(p, &s, 4); break; }
-    case TG_FT_F32: { float f; memcpy(&f, &v, 4); memcpy(p, &f, 4); break; }
+    case TG_FT_U8: *(uint8_t *)q = (uint8_t)v; break;
+    case TG_FT_I8: *(int8_t *)q = (int8_t)tg_sign(v, 8); break;
+    case TG_FT_U16: *(uint16_t *)q = (uint16_t)v; break;
+    case TG_FT_I16: *(int16_t *)q = (int16_t)tg_sign(v, 16); break;
+    case TG_FT_U32: *(uint32_t *)q = v; break;
+    case TG_FT_I32: *(int32_t *)q = tg_sign(v, 32); break;
+    case TG_FT_F32: memcpy(q, &v, 4); break; /* the float's bits */
     default: break;
     }
 }
@@ -141,14 +146,14 @@ static void tg_get_fields(tg_cursor_t *c, const tg_field_desc_t *fields, uint8_t
 
 /* ---- MAC (SPEC section 4) ---------------------------------------------------------------- */
 
-/* mac = BLAKE2s(digest 8, key) over table_hash (LE u32) || frame[0 .. n). */
-static tg_status_t tg_mac(const uint8_t key[TG_KEY_BYTES], uint32_t table_hash, const uint8_t *frame, size_t n,
+/* mac = BLAKE2s(digest 8, key) over table_hash (LE u32) || frame[0 .. n), n >= 22 (never empty). */
+static tg_status_t tg_mac(const tg_key_t *key, uint32_t table_hash, const uint8_t *frame, size_t n,
                           uint8_t mac[TG_MAC_BYTES])
 {
     tg_blake2s_t s;
     uint8_t th[4] = {(uint8_t)table_hash, (uint8_t)(table_hash >> 8), (uint8_t)(table_hash >> 16),
                      (uint8_t)(table_hash >> 24)};
-    tg_status_t st = tg_blake2s_init(&s, TG_MAC_BYTES, key, TG_KEY_BYTES);
+    tg_status_t st = tg_blake2s_init_prekeyed(&s, &key->mac);
     if (st == TG_OK) {
         st = tg_blake2s_update(&s, th, sizeof th);
     }
@@ -159,6 +164,14 @@ static tg_status_t tg_mac(const uint8_t key[TG_KEY_BYTES], uint32_t table_hash, 
         st = tg_blake2s_final(&s, mac, TG_MAC_BYTES);
     }
     return st;
+}
+
+tg_status_t tg_key_init(tg_key_t *prepared, const uint8_t key[TG_KEY_BYTES])
+{
+    if (prepared == NULL || key == NULL) {
+        return TG_ERR_BAD_FIELD;
+    }
+    return tg_blake2s_prekey(&prepared->mac, TG_MAC_BYTES, key, TG_KEY_BYTES);
 }
 
 /* ---- encode ------------------------------------------------------------------------------ */
@@ -212,6 +225,17 @@ tg_status_t tg_frame_size(const tg_frame_t *frame, size_t *size_out)
 tg_status_t tg_encode_frame(const tg_frame_t *frame, const uint8_t key[TG_KEY_BYTES], uint32_t table_hash,
                             uint8_t *out, size_t cap, size_t *len_out)
 {
+    tg_key_t k;
+    tg_status_t st = tg_key_init(&k, key);
+    if (st == TG_OK) {
+        st = tg_encode_frame_prepared(frame, &k, table_hash, out, cap, len_out);
+    }
+    return st;
+}
+
+tg_status_t tg_encode_frame_prepared(const tg_frame_t *frame, const tg_key_t *key, uint32_t table_hash,
+                                     uint8_t *out, size_t cap, size_t *len_out)
+{
     tg_cursor_t c;
     size_t size = 0;
     uint8_t mac[TG_MAC_BYTES];
@@ -249,6 +273,17 @@ static uint16_t tg_rd16(const uint8_t *p) { return (uint16_t)(p[0] | (p[1] << 8)
 
 tg_status_t tg_decode_frame(const uint8_t *buf, size_t len, const uint8_t key[TG_KEY_BYTES], uint32_t table_hash,
                             tg_frame_t *out)
+{
+    tg_key_t k;
+    tg_status_t st = tg_key_init(&k, key);
+    if (st == TG_OK) {
+        st = tg_decode_frame_prepared(buf, len, &k, table_hash, out);
+    }
+    return st;
+}
+
+tg_status_t tg_decode_frame_prepared(const uint8_t *buf, size_t len, const tg_key_t *key, uint32_t table_hash,
+                                     tg_frame_t *out)
 {
     tg_cursor_t c;
     const tg_msg_desc_t *d;

@@ -11,6 +11,10 @@
 
 #include "tg_proto.h"
 
+/* Forced inline: at -Os gcc would call these per byte; inlining them makes a TELEMETRY decode
+ * about 10 % faster on the M0+ for about 450 B of flash (protocol/bench/decode_cost.py). */
+#define TG_CUR_FN static inline __attribute__((always_inline))
+
 typedef struct tg_cursor {
     uint8_t *wbuf;       /* writer: destination (NULL: sizing pass) */
     const uint8_t *rbuf; /* reader: source */
@@ -20,7 +24,7 @@ typedef struct tg_cursor {
     tg_status_t overrun; /* the error a limit overrun sets (BUFFER_TOO_SMALL / LENGTH_MISMATCH) */
 } tg_cursor_t;
 
-static inline void tg_cur_writer(tg_cursor_t *c, uint8_t *buf, size_t cap)
+TG_CUR_FN void tg_cur_writer(tg_cursor_t *c, uint8_t *buf, size_t cap)
 {
     c->wbuf = buf;
     c->rbuf = NULL;
@@ -30,7 +34,7 @@ static inline void tg_cur_writer(tg_cursor_t *c, uint8_t *buf, size_t cap)
     c->overrun = TG_ERR_BUFFER_TOO_SMALL;
 }
 
-static inline void tg_cur_reader(tg_cursor_t *c, const uint8_t *buf, size_t len, tg_status_t overrun)
+TG_CUR_FN void tg_cur_reader(tg_cursor_t *c, const uint8_t *buf, size_t len, tg_status_t overrun)
 {
     c->wbuf = NULL;
     c->rbuf = buf;
@@ -40,7 +44,7 @@ static inline void tg_cur_reader(tg_cursor_t *c, const uint8_t *buf, size_t len,
     c->overrun = overrun;
 }
 
-static inline void tg_cur_fail(tg_cursor_t *c, tg_status_t e)
+TG_CUR_FN void tg_cur_fail(tg_cursor_t *c, tg_status_t e)
 {
     if (c->status == TG_OK) {
         c->status = e;
@@ -48,7 +52,7 @@ static inline void tg_cur_fail(tg_cursor_t *c, tg_status_t e)
 }
 
 /* true when n more bytes fit; sets the overrun error otherwise. */
-static inline int tg_cur_room(tg_cursor_t *c, size_t n)
+TG_CUR_FN int tg_cur_room(tg_cursor_t *c, size_t n)
 {
     if (c->status != TG_OK) {
         return 0;
@@ -61,7 +65,7 @@ static inline int tg_cur_room(tg_cursor_t *c, size_t n)
 }
 
 /* Writes the n low bytes of v, little-endian. */
-static inline void tg_cur_put(tg_cursor_t *c, uint32_t v, size_t n)
+TG_CUR_FN void tg_cur_put(tg_cursor_t *c, uint32_t v, size_t n)
 {
     if (!tg_cur_room(c, n)) {
         return;
@@ -74,7 +78,7 @@ static inline void tg_cur_put(tg_cursor_t *c, uint32_t v, size_t n)
     c->pos += n;
 }
 
-static inline void tg_cur_put_bytes(tg_cursor_t *c, const uint8_t *src, size_t n)
+TG_CUR_FN void tg_cur_put_bytes(tg_cursor_t *c, const uint8_t *src, size_t n)
 {
     if (!tg_cur_room(c, n)) {
         return;
@@ -88,7 +92,7 @@ static inline void tg_cur_put_bytes(tg_cursor_t *c, const uint8_t *src, size_t n
 }
 
 /* Reads n bytes little-endian; 0 after an error. */
-static inline uint32_t tg_cur_get(tg_cursor_t *c, size_t n)
+TG_CUR_FN uint32_t tg_cur_get(tg_cursor_t *c, size_t n)
 {
     uint32_t v = 0;
     if (!tg_cur_room(c, n)) {
@@ -101,7 +105,7 @@ static inline uint32_t tg_cur_get(tg_cursor_t *c, size_t n)
     return v;
 }
 
-static inline void tg_cur_get_bytes(tg_cursor_t *c, uint8_t *dst, size_t n)
+TG_CUR_FN void tg_cur_get_bytes(tg_cursor_t *c, uint8_t *dst, size_t n)
 {
     if (!tg_cur_room(c, n)) {
         return;

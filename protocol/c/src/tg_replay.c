@@ -42,6 +42,9 @@ tg_status_t tg_receiver_init(tg_receiver_t *rx, const uint8_t key[TG_KEY_BYTES],
     }
     memset(rx, 0, sizeof(*rx));
     memcpy(rx->key, key, TG_KEY_BYTES);
+    if (tg_key_init(&rx->prepared_key, key) != TG_OK) {
+        return TG_ERR_BAD_FIELD;
+    }
     rx->table_hash = table_hash;
     tg_replay_init(&rx->guard);
     return TG_OK;
@@ -53,7 +56,7 @@ tg_status_t tg_receive(tg_receiver_t *rx, const uint8_t *buf, size_t len, tg_fra
     if (rx == NULL) {
         return TG_ERR_BAD_FIELD;
     }
-    st = tg_decode_frame(buf, len, rx->key, rx->table_hash, out);
+    st = tg_decode_frame_prepared(buf, len, &rx->prepared_key, rx->table_hash, out);
     if (st == TG_OK) {
         st = tg_replay_accept(&rx->guard, &out->header);
     }

@@ -305,7 +305,14 @@ static void put_scalar(FILE *out, uint8_t type, const uint8_t *p)
         } else if (isinf(f)) {
             fputs(f > 0.0f ? "Infinity" : "-Infinity", out);
         } else {
-            fprintf(out, "%.9g", (double)f);
+            /* "%.9g" round-trips every binary32; ".0" keeps a whole value a JSON float, so that
+             * -0.0 keeps its sign (a reader takes "-0" for the integer 0) and 5.0 reads as 5.0 */
+            char num[32];
+            snprintf(num, sizeof num, "%.9g", (double)f);
+            fputs(num, out);
+            if (strpbrk(num, ".e") == NULL) {
+                fputs(".0", out);
+            }
         }
         break;
     }

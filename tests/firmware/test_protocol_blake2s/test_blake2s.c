@@ -111,6 +111,32 @@ static void test_bad_arguments_are_errors(void)
     TEST_ASSERT_EQUAL_INT(TG_ERR_BAD_FIELD, tg_blake2s_final(&s, out, 16));
 }
 
+/* A prekeyed start gives the same digest as a keyed init, for every message length 1..200;
+ * an empty message cannot be finished from a prekeyed state (the key block is then the last). */
+static void test_prekeyed_equals_keyed(void)
+{
+    tg_blake2s_prekeyed_t pk;
+    fill_kat();
+    TEST_ASSERT_EQUAL_INT(TG_OK, tg_blake2s_prekey(&pk, 8, test_key, 32));
+    for (size_t len = 1; len <= 200u; len++) {
+        uint8_t a[8], b[8];
+        tg_blake2s_t s;
+        TEST_ASSERT_EQUAL_INT(TG_OK, tg_blake2s(a, 8, test_key, 32, kat_input, len));
+        TEST_ASSERT_EQUAL_INT(TG_OK, tg_blake2s_init_prekeyed(&s, &pk));
+        TEST_ASSERT_EQUAL_INT(TG_OK, tg_blake2s_update(&s, kat_input, len));
+        TEST_ASSERT_EQUAL_INT(TG_OK, tg_blake2s_final(&s, b, sizeof b));
+        TEST_ASSERT_EQUAL_MEMORY(a, b, 8);
+    }
+    {
+        tg_blake2s_t s;
+        uint8_t out[8];
+        TEST_ASSERT_EQUAL_INT(TG_OK, tg_blake2s_init_prekeyed(&s, &pk));
+        TEST_ASSERT_EQUAL_INT(TG_ERR_BAD_FIELD, tg_blake2s_final(&s, out, sizeof out));
+    }
+    TEST_ASSERT_EQUAL_INT(TG_ERR_BAD_FIELD, tg_blake2s_prekey(&pk, 8, test_key, 0));
+    TEST_ASSERT_EQUAL_INT(TG_ERR_BAD_FIELD, tg_blake2s_prekey(&pk, 0, test_key, 32));
+}
+
 int main(void)
 {
     (void)UNITY_BEGIN();
@@ -119,5 +145,6 @@ int main(void)
     RUN_TEST(test_digest_len_8_is_not_truncation);
     RUN_TEST(test_incremental_equals_one_shot);
     RUN_TEST(test_bad_arguments_are_errors);
+    RUN_TEST(test_prekeyed_equals_keyed);
     return UNITY_END();
 }

@@ -243,6 +243,27 @@ static void test_frame_size_limits(void)
     TEST_ASSERT_EQUAL_UINT(TG_LOAD_PRIMITIVE_MAX_FRAME_BYTES, len);
 }
 
+/* A prepared key (tg_key_init) encodes and decodes exactly as the raw key does. */
+static void test_prepared_key_matches_raw_key(void)
+{
+    tg_key_t prepared;
+    TEST_ASSERT_EQUAL_INT(TG_ERR_BAD_FIELD, tg_key_init(&prepared, NULL));
+    TEST_ASSERT_EQUAL_INT(TG_OK, tg_key_init(&prepared, key));
+    for (unsigned m = 0; m < TG_MSG_COUNT; m++) {
+        tg_frame_t f, out;
+        uint8_t a[TG_MAX_FRAME_BYTES], b[TG_MAX_FRAME_BYTES];
+        size_t la = 0, lb = 0;
+        random_frame(&f, &tg_msg_descs[m], 0);
+        TEST_ASSERT_EQUAL_INT(TG_OK, tg_encode_frame(&f, key, TG_TABLE_HASH, a, sizeof a, &la));
+        TEST_ASSERT_EQUAL_INT(TG_OK, tg_encode_frame_prepared(&f, &prepared, TG_TABLE_HASH, b, sizeof b, &lb));
+        TEST_ASSERT_EQUAL_UINT(la, lb);
+        TEST_ASSERT_EQUAL_MEMORY(a, b, la);
+        TEST_ASSERT_EQUAL_INT(TG_OK, tg_decode_frame_prepared(a, la, &prepared, TG_TABLE_HASH, &out));
+        a[la - 1u] ^= 4u;
+        TEST_ASSERT_EQUAL_INT(TG_ERR_BAD_MAC, tg_decode_frame_prepared(a, la, &prepared, TG_TABLE_HASH, &out));
+    }
+}
+
 static void test_names_round_trip(void)
 {
     for (unsigned s = 0; s < TG_STATUS_COUNT; s++) {
@@ -286,6 +307,7 @@ int main(void)
     RUN_TEST(test_encode_into_too_small_buffer_fails_cleanly);
     RUN_TEST(test_encode_rejects_what_the_decoder_would);
     RUN_TEST(test_frame_size_limits);
+    RUN_TEST(test_prepared_key_matches_raw_key);
     RUN_TEST(test_names_round_trip);
     return UNITY_END();
 }

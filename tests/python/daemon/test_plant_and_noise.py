@@ -7,6 +7,7 @@ import pytest
 from tensegrity_base.course import course_from_dict
 from tensegrity_base.gaits import next_face_after
 from tensegrity_base.planner.library import load_library
+from tensegrity_base.sil.contact import contact
 from tensegrity_base.sil.noise import PRESETS, noise_model
 from tensegrity_base.sil.plant import PrimitivePlant, compose, relative
 
@@ -68,8 +69,8 @@ def test_plant_reports_contact_with_an_obstacle_on_the_way():
                                "obstacles": [{"type": "box", "center": [0.75, 1.0], "size": [0.1, 1.0], "yaw": 0}],
                                "start": [0.5, 1.0, 0.0], "goal": {"position": [2.5, 1.0], "tolerance": 0.33}})
     plant = PrimitivePlant(course.start, "0,2,5", motions(), noise_model("none"), np.random.default_rng(0),
-                           next_face_after, collides=course.contains_collision)
-    assert not course.contains_collision(course.start)
+                           next_face_after, collides=lambda p, f: contact(course, p, f))
+    assert not contact(course, course.start, "0,2,5")
     steps = [plant.apply("roll_120_140") for _ in range(3)]
     assert any(s.collided for s in steps)
     assert plant.collisions >= 1

@@ -98,3 +98,22 @@ def test_cli_writes_camera_json_and_reports_error(tmp_path):
     cv2.imwrite(str(blank), np.full((480, 640, 3), 128, np.uint8))
     r = subprocess.run(cmd[:4] + [str(blank), "--out", str(out)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "no tag36h11 AprilTag found" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_opencv_fallback_without_pupil_apriltags(monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_pupil(name, *args, **kwargs):
+        if name == "pupil_apriltags":
+            raise ImportError("pupil_apriltags blocked for this test")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_pupil)
+    truth = default_overhead_camera((0.0, 0.0), height_m=2.4, tilt_rad=0.2)
+    rgb, depth = render_frame(truth, None, scene=Scene(decals=[tag_decal(9, TAG_SIZE, (0.1, 0.0), 2.0)]),
+                              rng=np.random.default_rng(4))
+    cal = calibrate_from_image(rgb, truth, TAG_SIZE, (0.1, 0.0), 2.0, depth=depth)
+    assert cal.tag_id == 9 and cal.reprojection_rms_px < 0.5
+    assert _floor_error(cal.camera, truth) < 0.02

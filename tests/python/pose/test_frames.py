@@ -125,3 +125,14 @@ def test_open_source_names_the_kinds(tmp_path):
         open_source("webcam")
     with pytest.raises(InputError, match="needs a|is needed"):
         open_source("realsense")
+
+
+def test_realsense_without_pyrealsense2_says_how_to_install(tmp_path, camera):
+    try:
+        import pyrealsense2  # noqa: F401
+        pytest.skip("pyrealsense2 is installed; this test covers the missing-driver message")
+    except ImportError:
+        pass
+    save_camera(camera, tmp_path / "cam.json")
+    with pytest.raises(InputError, match=r"needs pyrealsense2: pip install 'tensegrity-base\[realsense\]'"):
+        open_source("realsense", tmp_path / "cam.json")

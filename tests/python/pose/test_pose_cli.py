@@ -54,3 +54,16 @@ def test_bad_input_exits_2_with_a_plain_message(tmp_path, frames):
     bad.write_text(json.dumps({"version": 99}))
     r = _pose(folder, "--camera", bad)
     assert r.returncode == 2 and "field 'version' is 99" in r.stderr
+
+
+def test_a_damaged_later_frame_is_reported_and_the_run_goes_on(tmp_path, camera):
+    import cv2
+
+    folder = tmp_path / "frames"
+    write_synthetic_folder(folder, camera, [endcaps_at_pose(0, 0, 0)] * 3, rng=np.random.default_rng(1))
+    cv2.imwrite(str(folder / "depth" / "000001.png"), np.zeros((camera.height, camera.width), np.uint16))
+    r = _pose(folder, "--json")
+    assert r.returncode == 2
+    docs = [json.loads(line) for line in r.stdout.splitlines()]
+    assert [d["valid"] for d in docs] == [True, False, True]
+    assert "all-zero depth" in docs[1]["reason"] and "all-zero depth" in r.stderr

@@ -81,6 +81,27 @@ def test_random_python_frames_decode_and_encode_identically_in_c(table, tg_proto
         assert e.out.strip() == wire.hex(), fj["header"]["type"]
 
 
+SPECIAL_F32 = [0.0, -0.0, 1.0, -3.25, 0.1, 1e-45, 1.1754942e-38, 3.4028234663852886e38, -3.4028234663852886e38,
+               16777217.0, 1e20, math.inf, -math.inf, math.nan]
+
+
+def test_special_floats_survive_both_ways(tg_proto, key, same_json):
+    """-0.0 keeps its sign, subnormals, FLT_MAX, infinities and NaN print and read back as the same f32."""
+    entries = [{"param": 1, "index": i, "value": v} for i, v in enumerate(SPECIAL_F32)]
+    fj = {"header": {"type": "CONFIG", "src": 0, "dst": 1, "seq": 1, "ack_seq": 0, "flags": 0, "boot_id": 1,
+                     "counter": 1}, "message": {"op": 0, "entries": entries}}
+    wire = encode(Frame.from_json(fj), key)
+    r = tg_proto.decode(wire.hex())
+    assert r.rc == 0, r.err
+    got = [e["value"] for e in json.loads(r.out)["message"]["entries"]]
+    for want, v in zip(SPECIAL_F32, got, strict=True):
+        assert isinstance(v, float), (want, v)
+        assert (math.isnan(want) and math.isnan(v)) or struct.pack("<f", want) == struct.pack("<f", v), (want, v)
+    assert same_json(json.loads(r.out), decode(wire, key).to_json()) is None
+    e = tg_proto.encode(json.loads(r.out))  # what C printed, read back by C
+    assert e.out.strip() == wire.hex()
+
+
 def _corrupt(rng: random.Random, wire: bytes, key: bytes, table_hash: int) -> bytes:
     b = bytearray(wire)
     kind = rng.randrange(5)

@@ -11,8 +11,10 @@ Placement (fixed seeds, printed by the scripts that use this module):
   and 62 boxes.
 * Obstacles: 0.4 m x 0.27 m boxes (robot_3bar.json ``obstacle_size_m``), centre uniform, yaw
   uniform in [0, pi), rejected and redrawn unless the box lies inside the boundary and is at least
-  ``KEEP_OUT_M`` from the start and goal positions (the reference footprint's circumscribed radius,
-  0.19 m, plus 5 cm), so start and goal footprints are free at any heading. Boxes may overlap.
+  ``KEEP_OUT_M`` = 0.4 m from the start and goal positions: the reference footprint's circumscribed
+  radius (0.19 m) plus the largest shift of a turn in place (cw: 0.17 m) plus 4 cm, so the robot can
+  turn in place at the start whatever its heading (with only the paper's rule, obstacles off the start
+  footprint, a box 0.25 m ahead of a robot facing the wall traps it). Boxes may overlap.
 * Solvable by construction: a whole course is redrawn unless a disc of radius ``PASSAGE_RADIUS_M``
   (the circumscribed radius plus 1 cm, so the footprint at any heading fits inside it) can travel
   from start to goal: cells of 2.5 cm whose exact clearance exceeds that radius plus half a cell
@@ -29,12 +31,13 @@ from typing import Any
 
 import numpy as np
 from scipy import ndimage
+
 from tensegrity_base.course import Box, Course, course_from_dict
 from tensegrity_base.planner.collision import ClearanceGrid
 
 BOX_SIZE_M = (0.4, 0.27)
 GOAL_TOLERANCE_M = 0.1
-KEEP_OUT_M = 0.24
+KEEP_OUT_M = 0.4
 PASSAGE_RADIUS_M = 0.2
 CORNER_M = 0.5
 DENSITY_PER_M2 = 4 / (4.0 * 1.6)

@@ -1,0 +1,110 @@
+#!/usr/bin/env python3
+"""SIL statistics of the navigation daemon: many closed-loop and open-loop runs on one course, with
+and without datagram loss, each a full `tensegrity-base run --robot sil` (three strut-sil processes,
+the primitive-level plant, the SIL camera), seeds 0..N-1.
+
+Prints, per configuration: success rate, collision rate, short-of-goal rate, mean primitives,
+time from a primitive's end to the next EXECUTE (median, p95, pooled over all runs), and the
+heartbeat check (telemetry frames showing a running motor more than 350 ms after the last
+heartbeat that left the base station). Writes everything to --out as JSON.
+
+    .venv/bin/python base_station/bench_sil/run_trials.py --trials 50 --jobs 3 --out runs/bench_sil.json
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str]) -> dict:
+    run_dir = runs / f"{cfg['name']}-seed{seed:03d}"
+    cmd = [sys.executable, "-m", "tensegrity_base.cli", "run", "--robot", "sil", "--mode", cfg["mode"],
+           "--loss", str(cfg["loss"]), "--seed", str(seed), "--log", str(run_dir), "--no-plot", "--json", *extra]
+    t0 = time.monotonic()
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
+    wall = time.monotonic() - t0
+    records = [json.loads(x) for x in (run_dir / "log.jsonl").read_text().splitlines() if x.strip()]
+    end = next((x for x in reversed(records) if x["kind"] == "end"), {})
+    lat = [x["latency_s"] - (x.get("sim_s") or 0.0) for x in records
+           if x["kind"] == "execute" and x.get("latency_s") is not None]
+    health = next((x for x in reversed(records) if x["kind"] == "health"), {}).get("struts", {})
+    return {"seed": seed, "rc": r.returncode, "wall_s": wall, "success": bool(end.get("success")),
+            "ended_by": end.get("ended_by"), "reason": end.get("reason"), "primitives": end.get("primitives", 0),
+            "collisions": end.get("collisions", 0), "latencies_s": lat,
+            "motor_without_heartbeat": sum(h.get("motor_without_heartbeat", 0) for h in health.values()),
+            "max_motor_heartbeat_gap_s": max([h.get("max_motor_heartbeat_gap_s", 0.0) for h in health.values()] or [0]),
+            "loss_rate_seen": float(np.mean([h.get("loss_rate", 0.0) for h in health.values()])) if health else None}
+
+
+def summarize(rows: list[dict]) -> dict:
+    n = len(rows)
+    lat = [v for r in rows for v in r["latencies_s"]]
+    return {"trials": n, "success_rate": sum(r["success"] for r in rows) / n,
+            "collision_rate": sum(r["ended_by"] == "collision" for r in rows) / n,
+            "short_of_goal_rate": sum((not r["success"]) and r["ended_by"] != "collision" for r in rows) / n,
+            "mean_primitives": float(np.mean([r["primitives"] for r in rows])),
+            "end_to_execute_median_s": float(np.median(lat)) if lat else None,
+            "end_to_execute_p95_s": float(np.percentile(lat, 95)) if lat else None,
+            "motor_without_heartbeat_frames": sum(r["motor_without_heartbeat"] for r in rows),
+            "max_motor_heartbeat_gap_s": max(r["max_motor_heartbeat_gap_s"] for r in rows),
+            "mean_wall_s": float(np.mean([r["wall_s"] for r in rows])),
+            "reasons": sorted({str(r["reason"]) for r in rows if not r["success"]})[:10]}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--trials", type=int, default=50, help="runs per configuration (seeds 0..N-1)")
+    ap.add_argument("--jobs", type=int, default=2, help="runs at the same time (each is 4 processes)")
+    ap.add_argument("--configs", default="closed,open,closed-loss20",
+                    help="comma list of closed, open, closed-loss20, open-loss20")
+    ap.add_argument("--runs-dir", default="runs/bench_sil", help="where the run folders go")
+    ap.add_argument("--out", default="runs/bench_sil.json", help="JSON results")
+    ap.add_argument("run_args", nargs=argparse.REMAINDER,
+                    help="after --: options passed to every `tensegrity-base run` (e.g. --sil-camera truth)")
+    a = ap.parse_args()
+    extra = [x for x in a.run_args if x != "--"]
+    table = {"closed": {"mode": "closed", "loss": 0.0}, "open": {"mode": "open", "loss": 0.0},
+             "closed-loss20": {"mode": "closed", "loss": 0.2}, "open-loss20": {"mode": "open", "loss": 0.2}}
+    cfgs = []
+    for name in a.configs.split(","):
+        if name not in table:
+            ap.error(f"--configs: unknown {name!r} (known: {', '.join(table)})")
+        cfgs.append({"name": name, **table[name]})
+    runs = Path(a.runs_dir)
+    runs.mkdir(parents=True, exist_ok=True)
+    jobs = [(c, s) for c in cfgs for s in range(a.trials)]
+    results: dict[str, list] = {c["name"]: [] for c in cfgs}
+    with ThreadPoolExecutor(max_workers=a.jobs) as pool, tqdm(total=len(jobs), desc="SIL trials") as bar:
+        futures = {pool.submit(one_trial, c, s, runs, extra): c["name"] for c, s in jobs}
+        for f in futures:
+            results[futures[f]].append(f.result())
+            bar.update(1)
+    out = {"version": 1, "run_args": extra, "trials": a.trials,
+           "configs": {k: {"summary": summarize(v), "runs": v} for k, v in results.items()}}
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.out).write_text(json.dumps(out, indent=1))
+    print(f"{'config':<15} {'n':>4} {'success':>8} {'collide':>8} {'short':>6} {'prims':>6} "
+          f"{'lat med':>8} {'lat p95':>8} {'hb viol':>7}")
+    for k, v in out["configs"].items():
+        s = v["summary"]
+        med = "-" if s["end_to_execute_median_s"] is None else f"{s['end_to_execute_median_s'] * 1e3:.0f} ms"
+        p95 = "-" if s["end_to_execute_p95_s"] is None else f"{s['end_to_execute_p95_s'] * 1e3:.0f} ms"
+        print(f"{k:<15} {s['trials']:>4} {s['success_rate']:>8.0%} {s['collision_rate']:>8.0%} "
+              f"{s['short_of_goal_rate']:>6.0%} {s['mean_primitives']:>6.1f} {med:>8} {p95:>8} "
+              f"{s['motor_without_heartbeat_frames']:>7}")
+    print(f"results: {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,44 @@
+"""Options shared by the sub-commands: robot file, time step, dtype, device, threads, terrain."""
+from __future__ import annotations
+
+import argparse
+
+import torch
+
+from tensegrity_base.errors import InputError
+from tensegrity_sim.model import RobotModel, SimParams
+from tensegrity_sim.robot import load_robot
+from tensegrity_sim.terrain import Terrain, parse_terrain
+
+
+def add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", default="open_source_platform",
+                   help="robot description: a built-in platform name or a path to a robot JSON file")
+    p.add_argument("--dt", type=float, default=0.01,
+                   help="simulation time step in s (the contact values were identified at 0.01 s)")
+    p.add_argument("--dtype", choices=("float64", "float32"), default="float64", help="tensor precision")
+    p.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
+    p.add_argument("--threads", type=int, default=1, help="CPU threads for torch (default 1)")
+    p.add_argument("--terrain", default="flat",
+                   help="flat | incline:DEG[:AZ_DEG] | step:EDGE_X_M:DROP_M | patches:MU_SCALE:X0:X1:Y0:Y1[,...]")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a physics parameter (friction, restitution, baumgarte, friction_damping, "
+                        "stiffness_actuated, stiffness_passive, damping_actuated, damping_passive); repeatable")
+
+
+def setup(args) -> tuple[RobotModel, SimParams, Terrain]:
+    if not 0 < args.dt <= 0.05:
+        raise InputError(f"--dt must be in (0, 0.05] s, got {args.dt}")
+    torch.set_num_threads(max(1, args.threads))
+    dtype = torch.float64 if args.dtype == "float64" else torch.float32
+    model = RobotModel.build(load_robot(args.robot), dtype=dtype, device=args.device)
+    overrides = {}
+    for item in args.param:
+        name, _, value = item.partition("=")
+        if name not in SimParams.names():
+            raise InputError(f"--param {item!r}: unknown parameter {name!r}; known: {', '.join(SimParams.names())}")
+        try:
+            overrides[name] = float(value)
+        except ValueError:
+            raise InputError(f"--param {item!r}: value {value!r} is not a number") from None
+    return model, SimParams.from_robot(model, **overrides), parse_terrain(args.terrain)

@@ -1,0 +1,96 @@
+"""`tensegrity-sim primitives` and `tensegrity-sim validate`."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import torch
+from tqdm import tqdm
+
+from tensegrity_base.errors import InputError
+from tensegrity_base.planner.library import load_library, save_library
+from tensegrity_sim.cli_common import add_common, setup
+from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
+from tensegrity_sim.rest import rest_states
+from tensegrity_sim.validation import HEADER, PUBLISHED_TABLES, compare, load_published
+
+
+def register(sub) -> None:
+    p = sub.add_parser("primitives", help="simulate every primitive and write a primitive library",
+                       description="Simulate the 11 Table I primitives from settled rest states on each ground "
+                                   "face, over perturbed starts and parameters, and write the planner's library "
+                                   "format (SE(2) mean and covariance in the planner frame).")
+    add_common(p)
+    p.add_argument("--out", required=True, help="library JSON to write")
+    p.add_argument("--samples", type=int, default=8, help="perturbed runs per ground face and primitive")
+    p.add_argument("--seed", type=int, default=0, help="seed of the torch.Generator for perturbations")
+    p.add_argument("--only", default="", help="comma-separated primitive names (default: all 11)")
+    p.add_argument("--compare", default=str(PUBLISHED_TABLES),
+                   help="published primitive_tables.json to compare against ('' to skip)")
+    p.set_defaults(func=run_primitives)
+
+    v = sub.add_parser("validate", help="compare a library with the published one",
+                       description="Print per-primitive differences between LIBRARY and the authors' published "
+                                   "library, against the issue's criteria (rolls: forward within 25 %, heading "
+                                   "within 6 deg; turns: the published direction).")
+    v.add_argument("library", help="library JSON in our format")
+    v.add_argument("--platform", default=None, help="published build to compare with (default: the library's)")
+    v.add_argument("--published", default=str(PUBLISHED_TABLES), help="published primitive_tables.json")
+    v.add_argument("--json", action="store_true", help="print the comparison as JSON")
+    v.set_defaults(func=run_validate)
+
+
+def run_primitives(args) -> int:
+    model, params, terrain = setup(args)
+    names = [n for n in args.only.split(",") if n] or all_primitive_names()
+    unknown = [n for n in names if n not in all_primitive_names()]
+    if unknown:
+        raise InputError(f"--only: unknown primitive(s) {unknown}; known: {', '.join(all_primitive_names())}")
+    if args.samples < 1:
+        raise InputError(f"--samples must be at least 1, got {args.samples}")
+    gen = torch.Generator().manual_seed(args.seed)
+    pert = Perturbation(samples=args.samples)
+    print(f"settling rest states ({model.desc.platform}, dt = {args.dt} s, {terrain.describe()}) ...")
+    rest = rest_states(model, params, args.dt, terrain)
+    print(f"rest faces: {', '.join(rest)}")
+    results = []
+    with tqdm(total=len(names), unit="primitive") as bar:
+        for name in names:
+            bar.set_postfix_str(name)
+            results.append(simulate_primitive(model, params, rest, name, terrain, args.dt, pert, gen))
+            bar.update(1)
+    lib = build_library(model.desc.platform, results, params, args.dt, terrain, pert)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    save_library(lib, args.out)
+    print(f"\n{'primitive':13s} {'dx m':>7s} {'dy m':>7s} {'dth deg':>8s} {'sd dx':>6s} {'sd dth':>6s} "
+          f"{'dur s':>6s} {'timeouts':>8s}")
+    for prim, res in zip(lib.primitives, results, strict=True):
+        sd = [math.sqrt(max(prim.cov[i][i], 0.0)) for i in range(3)]
+        print(f"{prim.name:13s} {prim.mean[0]:+7.3f} {prim.mean[1]:+7.3f} {math.degrees(prim.mean[2]):+8.1f} "
+              f"{sd[0]:6.3f} {math.degrees(sd[2]):6.1f} {prim.duration_s:6.2f} {int(res.timed_out.sum()):8d}")
+    print(f"wrote {args.out} ({len(lib.primitives)} primitives, {results[0].delta.shape[0]} samples each)")
+    if args.compare:
+        _print_comparison(lib, load_published(model.desc.platform, Path(args.compare)))
+    return 0
+
+
+def _print_comparison(lib, published) -> list:
+    rows = compare(lib, published)
+    print("\nagainst the published library (planner frame):\n" + HEADER)
+    for r in rows:
+        print(r.row())
+    print(f"{sum(r.passed for r in rows)} of {len(rows)} within the issue's criteria")
+    return rows
+
+
+def run_validate(args) -> int:
+    lib = load_library(args.library)
+    published = load_published(args.platform or lib.platform, Path(args.published))
+    if args.json:
+        rows = compare(lib, published)
+        print(json.dumps([{"name": r.name, "sim": r.sim, "published": r.published, "forward_error": r.forward_error,
+                           "heading_error_deg": r.heading_error_deg, "passed": r.passed} for r in rows], indent=1))
+    else:
+        _print_comparison(lib, published)
+    return 0

@@ -1,0 +1,131 @@
+"""Primitive-library generation: every Table I primitive from settled rest states on each ground
+face, over perturbed starts and parameters, summarised as an SE(2) mean and covariance.
+
+SE(2) changes are measured in the planner frame of the start pose (x forward roll, y left, theta
+ccw; `states.se2_pose`), between the settled start and the pose `settle_s` after the last target
+shape was reached. Samples from every face are pooled: by the ground-face symmetry each face's
+re-mapped gait is the same motion.
+"""
+from __future__ import annotations
+
+import datetime as dt_
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from tensegrity_base.gaits import PRIMITIVE_NAMES, gait_targets_mm, primitive_info, step_tolerances_mm
+from tensegrity_base.planner.library import Primitive, PrimitiveLibrary
+from tensegrity_sim import __version__
+from tensegrity_sim.model import RobotModel, SimParams, State
+from tensegrity_sim.physics import end_caps
+from tensegrity_sim.rest import face_of
+from tensegrity_sim.rollout import run_gait
+from tensegrity_sim.states import move_se2, se2_delta, se2_pose, state_from_caps
+from tensegrity_sim.terrain import Terrain
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """Spread of starts and parameters: relative sigma of mu, beta, stiffness; absolute sigma of
+    epsilon; cap jitter sigma (m) of the start state; each sample also starts at a random yaw."""
+
+    samples: int = 8
+    rel_friction: float = 0.1
+    abs_restitution: float = 0.05
+    rel_baumgarte: float = 0.1
+    rel_stiffness: float = 0.1
+    cap_jitter_m: float = 0.002
+
+
+@dataclass
+class PrimitiveSamples:
+    name: str
+    delta: np.ndarray         # (N, 3) dx, dy, dtheta per sample
+    duration_s: np.ndarray    # (N,)
+    max_cap_height_m: np.ndarray
+    timed_out: np.ndarray
+    start_faces: list[str]
+    end_faces: list[str]
+
+
+def perturbed_params(params: SimParams, n: int, pert: Perturbation, gen: torch.Generator) -> SimParams:
+    """n parameter sets (each field (n,)) around `params`; sample 0 is the nominal set."""
+    def noisy(t: torch.Tensor, sigma: float, rel: bool) -> torch.Tensor:
+        z = torch.randn(n, generator=gen, dtype=t.dtype)
+        z[0] = 0.0
+        base = t.expand(n)
+        return base * (1 + sigma * z) if rel else base + sigma * z
+
+    return params.replace(
+        friction=noisy(params.friction, pert.rel_friction, True).clamp(min=0.05),
+        restitution=noisy(params.restitution, pert.abs_restitution, False).clamp(-1, 1),
+        baumgarte=noisy(params.baumgarte, pert.rel_baumgarte, True).clamp(0, 1),
+        friction_damping=params.friction_damping.expand(n).clone(),
+        stiffness_actuated=noisy(params.stiffness_actuated, pert.rel_stiffness, True),
+        stiffness_passive=noisy(params.stiffness_passive, pert.rel_stiffness, True),
+        damping_actuated=params.damping_actuated.expand(n).clone(),
+        damping_passive=params.damping_passive.expand(n).clone(),
+    )
+
+
+def perturbed_starts(model: RobotModel, rest: State, n: int, pert: Perturbation, gen: torch.Generator) -> State:
+    """n copies of a rest state (B = 1): random yaw about its centre, caps jittered (sample 0 exact)."""
+    s = rest.repeat(n)
+    yaw = torch.rand(n, generator=gen, dtype=model.dtype) * 2 * math.pi
+    yaw[0] = 0.0
+    z = torch.zeros(n, dtype=model.dtype)
+    s = move_se2(s, z, z, yaw)
+    caps = end_caps(model, s)
+    jitter = torch.randn(caps.shape, generator=gen, dtype=model.dtype) * pert.cap_jitter_m
+    jitter[0] = 0.0
+    jitter[..., 2] = jitter[..., 2].clamp(min=0.0)  # never push a cap into the floor
+    return state_from_caps(model, caps + jitter, rest=s.rest)
+
+
+def simulate_primitive(model: RobotModel, params: SimParams, rest: dict[str, State], name: str,
+                       terrain: Terrain, dt: float, pert: Perturbation, gen: torch.Generator,
+                       settle_s: float = 1.0, progress=None) -> PrimitiveSamples:
+    """Run `name` from every rest face with `pert.samples` perturbed starts and parameters each."""
+    faces = list(rest)
+    n = pert.samples
+    starts = State.cat([perturbed_starts(model, rest[f], n, pert, gen) for f in faces])
+    p = perturbed_params(params, n * len(faces), pert, gen)
+    targets = torch.tensor([gait_targets_mm(name, f) for f in faces for _ in range(n)], dtype=model.dtype)
+    tol = torch.tensor(step_tolerances_mm(name), dtype=model.dtype)
+    with torch.no_grad():
+        res = run_gait(model, p, starts, targets, tol, terrain, dt, settle_s=settle_s, progress=progress)
+        d = se2_delta(se2_pose(end_caps(model, starts)), se2_pose(end_caps(model, res.state)))
+    return PrimitiveSamples(name, d.cpu().numpy(), res.done_time_s.cpu().numpy(),
+                            res.max_cap_height_m.cpu().numpy(), res.timed_out.cpu().numpy(),
+                            [f for f in faces for _ in range(n)], face_of(model, res.state))
+
+
+def to_primitive(s: PrimitiveSamples) -> Primitive:
+    """Library entry: mean (dx, dy, dtheta) with dtheta averaged on the circle, covariance, duration."""
+    d = s.delta.copy()
+    th = math.atan2(np.sin(d[:, 2]).mean(), np.cos(d[:, 2]).mean())
+    d[:, 2] = th + np.arctan2(np.sin(d[:, 2] - th), np.cos(d[:, 2] - th))
+    mean = d.mean(axis=0)
+    cov = np.cov(d, rowvar=False) if len(d) > 1 else np.zeros((3, 3))
+    info = primitive_info(s.name)
+    dur = s.duration_s[np.isfinite(s.duration_s)]
+    return Primitive(s.name, info.gait, info.ranges_mm, tuple(float(v) for v in mean),  # type: ignore[arg-type]
+                     tuple(tuple(float(v) for v in row) for row in cov),
+                     float(dur.mean()) if len(dur) else float("nan"), float(s.max_cap_height_m.max()), len(d))
+
+
+def build_library(platform: str, samples: list[PrimitiveSamples], params: SimParams, dt: float,
+                  terrain: Terrain, pert: Perturbation) -> PrimitiveLibrary:
+    source = {
+        "kind": "simulated", "from": f"tensegrity-sim primitives on {terrain.describe()}",
+        "generator": f"tensegrity_sim {__version__}", "generated": dt_.date.today().isoformat(),
+        "params": {**params.as_dict(), "dt_s": dt, "samples_per_face": pert.samples,
+                   "faces": sorted(set(samples[0].start_faces)), "perturbation": pert.__dict__},
+    }
+    return PrimitiveLibrary(platform, tuple(to_primitive(s) for s in samples), source)
+
+
+def all_primitive_names() -> list[str]:
+    return list(PRIMITIVE_NAMES)

@@ -1,0 +1,180 @@
+"""System identification: whole-trajectory rollouts from the measured start under the recorded
+target shapes, loss at the end of each gait cycle, Adam with parameter bounds, batched over runs.
+
+The loss is the mean squared end-cap position error (m^2) at every frame that ends a gait cycle.
+Parameters are optimised in box-normalised coordinates z = (x - lo) / (hi - lo), clipped to [0, 1]
+after each Adam step (projected Adam), so one learning rate suits all of them.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+import torch
+
+from tensegrity_base.errors import InputError
+from tensegrity_base.gaits import face_from_cap_heights, gait_targets_mm, step_tolerances_mm
+from tensegrity_sim.controller import PidConfig, TendonPid, motor_commands
+from tensegrity_sim.dataset import Run
+from tensegrity_sim.model import RobotModel, SimParams
+from tensegrity_sim.physics import end_caps, step, tendon_lengths
+from tensegrity_sim.rollout import run_gait
+from tensegrity_sim.states import equilibrium_rest, state_from_caps
+from tensegrity_sim.terrain import Terrain
+
+#: Bounds: robot_3bar.json identified_contact_parameters.sysid_ranges, plus tendon ranges of ours.
+BOUNDS: dict[str, tuple[float, float]] = {
+    "friction": (0.2, 1.3), "restitution": (-1.0, 1.0), "baumgarte": (0.0, 1.0), "friction_damping": (0.5, 1.0),
+    "stiffness_actuated": (1e4, 2e5), "stiffness_passive": (100.0, 2000.0),
+    "damping_actuated": (10.0, 2000.0), "damping_passive": (10.0, 2000.0),
+}
+
+
+def _schedule(runs: list[Run], dt: float, model: RobotModel):
+    """Targets per sim step (N, B, 6) mm and checkpoints [(sim step, run, frame)] at cycle ends."""
+    horizon = max(float(r.times[-1] - r.times[0]) for r in runs)
+    n = int(math.ceil(horizon / dt - 1e-9))
+    targets = torch.zeros(n, len(runs), 6, dtype=model.dtype)
+    checks = []
+    for b, r in enumerate(runs):
+        t_rel = r.times - r.times[0]
+        idx = np.clip(np.searchsorted(t_rel, np.arange(n) * dt, side="right") - 1, 0, len(t_rel) - 1)
+        targets[:, b] = torch.as_tensor(r.targets_mm[idx], dtype=model.dtype)
+        for f in r.cycle_ends():
+            k = int(round(t_rel[f] / dt))
+            if 0 < k <= n:
+                checks.append((k, b, f))
+    return targets, sorted(checks)
+
+
+def start_states(model: RobotModel, params: SimParams, runs: list[Run], start_velocity: str = "diff"):
+    """Start states from each run's first frame: velocities by finite difference of the first two
+    frames ('diff') or zero ('zero'), actuated rest lengths from the static prestress balance."""
+    caps0 = torch.as_tensor(np.stack([r.caps[0] for r in runs]), dtype=model.dtype)
+    vel = None
+    if start_velocity == "diff":
+        dts = torch.as_tensor([r.times[1] - r.times[0] for r in runs], dtype=model.dtype).view(-1, 1, 1)
+        vel = (torch.as_tensor(np.stack([r.caps[1] for r in runs]), dtype=model.dtype) - caps0) / dts
+    state = state_from_caps(model, caps0, vel_caps=vel)
+    return replace(state, rest=equilibrium_rest(model, params, state).detach())
+
+
+def rollout_loss(model: RobotModel, params: SimParams, runs: list[Run], terrain: Terrain, dt: float,
+                 start_velocity: str = "diff") -> torch.Tensor:
+    """Mean squared cap error (m^2) over all cycle-end frames of `runs` (one batch element per run)."""
+    targets, checks = _schedule(runs, dt, model)
+    if not checks:
+        raise InputError("sysid: no gait cycle ends inside the runs (need 'step' to wrap or a last frame)")
+    state = start_states(model, params, runs, start_velocity)
+    pid = TendonPid(PidConfig.from_dict(model.desc.pid), len(runs), dt, model.dtype)
+    recorded = {(b, f): torch.as_tensor(runs[b].caps[f], dtype=model.dtype) for _, b, f in checks}
+    errs = []
+    ci = 0
+    for k in range(1, targets.shape[0] + 1):
+        lengths = tendon_lengths(model, end_caps(model, state))[:, :6] * 1000.0
+        u = pid.update(targets[k - 1], lengths)
+        state = step(model, params, state, motor_commands(u, model.dir_flip), terrain, dt)
+        while ci < len(checks) and checks[ci][0] == k:
+            _, b, f = checks[ci]
+            errs.append(((end_caps(model, state)[b] - recorded[(b, f)]) ** 2).mean())
+            ci += 1
+    return torch.stack(errs).mean()
+
+
+@dataclass
+class SysIdResult:
+    names: list[str]
+    initial: dict[str, float]
+    final: dict[str, float]
+    losses: list[float]
+    history: list[dict[str, float]]
+    holdout_loss_initial: float | None = None
+    holdout_loss_final: float | None = None
+
+
+def identify(model: RobotModel, params: SimParams, runs: list[Run], fit: list[str], terrain: Terrain,
+             dt: float, iters: int = 30, lr: float = 0.05, holdout: list[Run] | None = None,
+             progress=None) -> SysIdResult:
+    """Projected Adam on `fit` parameters; returns the loss curve and identified values."""
+    for name in fit:
+        if name not in BOUNDS:
+            raise InputError(f"sysid: cannot fit {name!r}; fittable: {', '.join(BOUNDS)}")
+    lo = torch.tensor([BOUNDS[n][0] for n in fit], dtype=model.dtype)
+    hi = torch.tensor([BOUNDS[n][1] for n in fit], dtype=model.dtype)
+    x0 = torch.stack([getattr(params, n).detach().reshape(()) for n in fit])
+    z = ((x0 - lo) / (hi - lo)).clamp(0, 1).clone().requires_grad_(True)
+    opt = torch.optim.Adam([z], lr=lr)
+
+    def with_values(x: torch.Tensor) -> SimParams:
+        return params.replace(**{n: x[i] for i, n in enumerate(fit)})
+
+    losses, history = [], []
+    best = (float("inf"), x0)
+    for _ in range(iters):
+        opt.zero_grad()
+        x = lo + z * (hi - lo)
+        loss = rollout_loss(model, with_values(x), runs, terrain, dt)
+        loss.backward()
+        losses.append(float(loss.detach()))
+        history.append({n: float(x[i]) for i, n in enumerate(fit)})
+        if float(loss) < best[0]:
+            best = (float(loss), x.detach().clone())
+        opt.step()
+        with torch.no_grad():
+            z.clamp_(0, 1)
+        if progress is not None:
+            progress(float(loss))
+    with torch.no_grad():
+        x = lo + z * (hi - lo)
+        final_loss = float(rollout_loss(model, with_values(x), runs, terrain, dt))
+        losses.append(final_loss)
+        history.append({n: float(x[i]) for i, n in enumerate(fit)})
+        if final_loss > best[0]:
+            x = best[1]
+        res = SysIdResult(fit, {n: float(x0[i]) for i, n in enumerate(fit)},
+                          {n: float(x[i]) for i, n in enumerate(fit)}, losses, history)
+        if holdout:
+            res.holdout_loss_initial = float(rollout_loss(model, params, holdout, terrain, dt))
+            res.holdout_loss_final = float(rollout_loss(model, with_values(x), holdout, terrain, dt))
+    return res
+
+
+def synthetic_runs(model: RobotModel, hidden: SimParams, starts, primitives: list[str], terrain: Terrain,
+                   dt: float, frame_dt: float = 0.1, name: str = "synthetic") -> list[Run]:
+    """Record runs (frames every frame_dt s) of `primitives` from each start state, with `hidden` params.
+
+    starts: a State of B start states; run b executes primitives[b % len(primitives)]. The recorded
+    target/step come from the gait sequencer, exactly as a strut would log them.
+    """
+    runs = []
+    with torch.no_grad():
+        for b in range(starts.batch):
+            s0 = starts.index(slice(b, b + 1))
+            prim = primitives[b % len(primitives)]
+            face = face_from_cap_heights(end_caps(model, s0)[0, :, 2].tolist())
+            tg = torch.tensor([gait_targets_mm(prim, face)], dtype=model.dtype)
+            tol = torch.tensor(step_tolerances_mm(prim), dtype=model.dtype)
+            every = max(1, round(frame_dt / dt))
+            res = run_gait(model, hidden, s0, tg, tol, terrain, dt, settle_s=0.5, record_every=1)
+            caps = torch.cat((end_caps(model, s0).unsqueeze(0), res.caps))[:: every, 0]
+            times = np.arange(caps.shape[0]) * every * dt
+            steps = _replay_steps(model, torch.cat((end_caps(model, s0).unsqueeze(0), res.caps))[:, 0], tg[0], tol)
+            steps = steps[:: every]
+            targets = tg[0][torch.as_tensor(np.minimum(steps, tg.shape[1] - 1))].numpy()
+            steps = np.where(steps >= tg.shape[1], tg.shape[1] - 1, steps)
+            runs.append(Run(f"{name}_{b:02d}_{prim}", model.desc.platform, times, caps.numpy(), targets, steps,
+                            camera="synthetic (simulator)", terrain=terrain.describe(),
+                            notes=f"hidden parameters {hidden.as_dict()}"))
+    return runs
+
+
+def _replay_steps(model, caps_seq, targets, tol) -> np.ndarray:
+    """Step index per recorded sample, re-derived from the sampled lengths like the sequencer does."""
+    steps, k = [], 0
+    for c in caps_seq:
+        lengths = tendon_lengths(model, c.unsqueeze(0))[0, :6] * 1000
+        if k < targets.shape[0] and bool(((targets[k] - lengths).abs() <= tol).all()):
+            k += 1
+        steps.append(k)
+    return np.asarray(steps)

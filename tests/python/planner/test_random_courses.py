@@ -1,0 +1,26 @@
+"""The benchmark's random course generator: reproducible, and placed by its stated rules."""
+from __future__ import annotations
+
+import numpy as np
+from tensegrity_base.planner.random_courses import KEEP_OUT_M, disc_can_pass, rect_set, square_set
+
+
+def test_same_seed_same_courses_and_rules_hold():
+    a, rej_a = rect_set(6, 5, seed=11)
+    b, rej_b = rect_set(6, 5, seed=11)
+    assert [c.to_dict() for c in a] == [c.to_dict() for c in b] and rej_a == rej_b
+    for c in a:
+        assert len(c.obstacles) == 6 and c.goal_tolerance == 0.1
+        assert c.start[:2] == (0.3, 0.8) and c.goal == (3.7, 0.8)
+        pts = np.array([c.start[:2], c.goal])
+        for o in c.obstacles:
+            assert o.distance(pts).min() >= KEEP_OUT_M
+            corners = o.corners()
+            assert corners[:, 0].min() >= 0 and corners[:, 0].max() <= 4 and corners[:, 1].max() <= 1.6
+        assert disc_can_pass(c)
+
+
+def test_square_sets_scale_obstacles_with_area():
+    courses, _ = square_set(6.0, 2, seed=3)
+    assert all(len(c.obstacles) == round(36 * 4 / 6.4) for c in courses)
+    assert courses[0].goal == (5.5, 5.5)
