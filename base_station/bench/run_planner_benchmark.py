@@ -32,10 +32,11 @@ PAPER = {  # shared/reference/README.md, Tables IV-VI: success, primitives, stat
 }
 SUBSETS = {"3 primitive types": "0,9,10", "7 primitive types": "0,1,4,5,8,9,10", "11 primitive types": None}
 VARIANTS = [  # (label, extra bench-plan options): each differs from the default in one choice
-    ("default (bins, grid+primitive heuristic, w=2, batch 8)", []),
+    ("default (bins, grid+primitive heuristic, narrow x10, w=3, batch 8)", []),
+    ("narrow factor 1 (plain inscribed-radius grid distance)", ["--narrow-factor", "1"]),
     ("weight 1 (optimal A*)", ["--weight", "1"]),
     ("weight 1.5", ["--weight", "1.5"]),
-    ("weight 3", ["--weight", "3"]),
+    ("weight 2", ["--weight", "2"]),
     ("batch 1 (textbook pop order)", ["--batch", "1"]),
     ("pruning radius (paper's rule, heading-aware)", ["--pruning", "radius"]),
     ("pruning radius_xy (paper's rule as published)", ["--pruning", "radius_xy"]),
@@ -61,12 +62,13 @@ def fmt_row(label: str, s: dict, paper: tuple | None, extra: str = "") -> str:
     fails = ", ".join(f"{k} {v}" for k, v in sorted(s["failures"].items())) or "-"
     return (f"| {label} | {s['courses']} | {s['success_rate']:.2f} | {s['mean_primitives']:.1f} | "
             f"{s['mean_states_expanded']:.0f} | {1000 * s['median_time_s']:.1f} | {1000 * s['p95_time_s']:.1f} | "
-            f"{1000 * s['max_time_s']:.0f} | {1000 * s['median_replan_time_s']:.2f} | {fails} | {p}{extra} |")
+            f"{1000 * s['max_time_s']:.0f} | {1000 * s['median_cpu_time_s']:.1f} | {1000 * s['p95_cpu_time_s']:.1f} | "
+            f"{1000 * s['median_replan_time_s']:.2f} | {1000 * s['median_replan_cpu_time_s']:.2f} | {fails} | {p}{extra} |")
 
 
-HEADER = ("| row | courses | success | primitives | states expanded | median ms | p95 ms | max ms | "
-          "median re-plan ms | failures | paper: success / prims / states / s |\n"
-          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+HEADER = ("| row | courses | success | primitives | states expanded | median ms | p95 ms | max ms | median CPU ms | "
+          "p95 CPU ms | median re-plan ms | median re-plan CPU ms | failures | paper: success / prims / states / s |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 
 
 def plot(results: dict, path: Path) -> None:
@@ -80,6 +82,7 @@ def plot(results: dict, path: Path) -> None:
     areas = [a for _, a in rows]
     ax.plot(areas, [1000 * results[r]["median_time_s"] for r, _ in rows], "o-", label="ours, median")
     ax.plot(areas, [1000 * results[r]["p95_time_s"] for r, _ in rows], "s--", label="ours, p95")
+    ax.plot(areas, [1000 * results[r]["median_cpu_time_s"] for r, _ in rows], "x-.", label="ours, median CPU time")
     ax.plot(areas, [1000 * PAPER[r][3] for r, _ in rows], "^:", color="gray", label="paper (mean)")
     ax.set_xlabel("course area (m$^2$): 4 x 1.6 (4 boxes), then squares of 4, 6, 8, 10 m")
     ax.set_ylabel("planning time per plan (ms)")
@@ -98,8 +101,8 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=course_sets.BASE_SEED, help="base seed of the course sets")
     ap.add_argument("--library", type=Path, default=default_library_path(), help="primitive library")
     ap.add_argument("--out", type=Path, default=HERE / "results", help="folder for the table, plot and JSON")
-    ap.add_argument("--variant-limit", type=int, default=50,
-                    help="courses per set for the design-variant rows (default 50, to keep the run in minutes)")
+    ap.add_argument("--variant-limit", type=int, default=30,
+                    help="courses per set for the design-variant rows (default 30, to keep the run in minutes)")
     ap.add_argument("--no-variants", action="store_true", help="only the paper's rows")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)

@@ -1,6 +1,141 @@
-"""`tensegrity-sim sysid` and `tensegrity-sim import-runs` (filled in by the sysid module)."""
+"""`tensegrity-sim sysid`, `import-runs` and `synth-runs`."""
 from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from tqdm import tqdm
+
+from tensegrity_base.errors import InputError
+from tensegrity_sim.cli_common import add_common, setup
+from tensegrity_sim.dataset import import_authors, load_runs, save_runs
+from tensegrity_sim.rest import rest_states
+from tensegrity_sim.sysid import BOUNDS, drop_runs, identify
 
 
 def register(sub) -> None:
-    return None
+    p = sub.add_parser("sysid", help="identify contact (and tendon) parameters from recorded runs",
+                       description="Roll out every recorded run from its measured start under its recorded "
+                                   "target shapes, take the mean squared end-cap error at the end of each gait "
+                                   "cycle, and fit the chosen parameters with bounded Adam (batched over runs). "
+                                   "Writes loss_curve.png and identified.json into --report.")
+    add_common(p)
+    p.add_argument("dataset", help="recorded runs in our format (see `import-runs`)")
+    p.add_argument("--fit", default="friction,restitution,baumgarte",
+                   help=f"comma-separated parameters to fit, from: {', '.join(BOUNDS)}")
+    p.add_argument("--iters", type=int, default=30, help="Adam iterations")
+    p.add_argument("--lr", type=float, default=0.05, help="Adam learning rate in box-normalised units")
+    p.add_argument("--holdout", default="", help="comma-separated run names kept out of the fit for validation "
+                                                 "(default: the last run when there are at least two)")
+    p.add_argument("--checkpoints", choices=("cycle", "frames"), default="cycle",
+                   help="loss at gait-cycle ends (the paper's) or at every frame")
+    p.add_argument("--start-velocity", choices=("diff", "zero"), default="diff",
+                   help="start velocity from the first two frames, or zero (runs that start at rest)")
+    p.add_argument("--report", required=True, help="folder for loss_curve.png and identified.json")
+    p.set_defaults(func=run_sysid)
+
+    i = sub.add_parser("import-runs", help="convert the authors' processed runs to our dataset format",
+                       description="Read the authors' processed runs (frames with time, rod_01_end_pt1 .. "
+                                   "rod_45_end_pt2 in decimetres, target_gaits, controls) into one dataset file.")
+    i.add_argument("files", nargs="+", help="the authors' per-run JSON files")
+    i.add_argument("--out", required=True, help="dataset JSON to write")
+    i.add_argument("--robot", default="open_source_platform", help="robot file name recorded with each run")
+    i.add_argument("--ranges", default="100,100", help="RANGE_mm A,B used to turn target_gaits into mm")
+    i.set_defaults(func=run_import)
+
+    s = sub.add_parser("synth-runs", help="write synthetic drop-test runs made with given (hidden) parameters",
+                       description="Drop the settled robot from the given heights with the motors holding "
+                                   "its rest shape and record every step: a dataset to try `sysid` on.")
+    add_common(s)
+    s.add_argument("--out", required=True, help="dataset JSON to write")
+    s.add_argument("--heights", default="0.02,0.03,0.04,0.05", help="drop heights in m, comma-separated")
+    s.add_argument("--seconds", type=float, default=0.4, help="recorded time per run (s)")
+    s.set_defaults(func=run_synth)
+
+
+def run_sysid(args) -> int:
+    model, params, terrain = setup(args)
+    runs = load_runs(args.dataset)
+    names = [r.name for r in runs]
+    hold = [n for n in args.holdout.split(",") if n] or (names[-1:] if len(runs) > 1 else [])
+    missing = [n for n in hold if n not in names]
+    if missing:
+        raise InputError(f"--holdout: no run named {missing} in {args.dataset}; runs: {names}")
+    fit_runs = [r for r in runs if r.name not in hold]
+    held = [r for r in runs if r.name in hold]
+    if not fit_runs:
+        raise InputError("--holdout leaves no run to fit")
+    fit = [f for f in args.fit.split(",") if f]
+    bar = tqdm(total=args.iters, unit="iter")
+
+    def tick(loss: float) -> None:
+        bar.set_postfix_str(f"loss {loss:.3e} m^2")
+        bar.update(1)
+
+    res = identify(model, params, fit_runs, fit, terrain, args.dt, args.iters, args.lr, held, tick,
+                   args.start_velocity, args.checkpoints)
+    bar.close()
+    out = Path(args.report)
+    out.mkdir(parents=True, exist_ok=True)
+    _plot(res, out / "loss_curve.png")
+    report = {"version": 1, "kind": "tensegrity-sysid-report", "robot": model.desc.platform, "dt_s": args.dt,
+              "dataset": str(args.dataset), "fit_runs": [r.name for r in fit_runs], "holdout_runs": hold,
+              "checkpoints": args.checkpoints, "initial": res.initial, "identified": res.final,
+              "bounds": {n: BOUNDS[n] for n in fit}, "loss_initial_m2": res.losses[0], "loss_best_m2": res.best_loss,
+              "loss_curve_m2": res.losses, "holdout_loss_initial_m2": res.holdout_loss_initial,
+              "holdout_loss_identified_m2": res.holdout_loss_final}
+    (out / "identified.json").write_text(json.dumps(report, indent=1))
+    print(f"{'parameter':18s} {'initial':>10s} {'identified':>10s}")
+    for n in fit:
+        print(f"{n:18s} {res.initial[n]:10.4f} {res.final[n]:10.4f}")
+    print(f"loss {res.losses[0]:.3e} -> {res.best_loss:.3e} m^2 (fit runs)")
+    if held:
+        print(f"held-out loss {res.holdout_loss_initial:.3e} -> {res.holdout_loss_final:.3e} m^2 ({', '.join(hold)})")
+    print(f"wrote {out / 'identified.json'} and {out / 'loss_curve.png'}")
+    return 0
+
+
+def _plot(res, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    a.semilogy(res.losses, marker=".")
+    a.set_xlabel("iteration")
+    a.set_ylabel("loss (mean squared cap error, m$^2$)")
+    a.set_title("sysid loss")
+    for n in res.names:
+        b.plot([h[n] for h in res.history], label=n)
+    b.set_xlabel("iteration")
+    b.set_title("parameters")
+    b.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def run_import(args) -> int:
+    try:
+        ranges = tuple(int(v) for v in args.ranges.split(","))
+        assert len(ranges) == 2
+    except (ValueError, AssertionError):
+        raise InputError(f"--ranges must be two integers A,B, got {args.ranges!r}") from None
+    runs = [import_authors(f, args.robot, ranges) for f in args.files]
+    save_runs(runs, args.out)
+    print(f"wrote {args.out}: {len(runs)} run(s), {sum(len(r.times) for r in runs)} frames")
+    return 0
+
+
+def run_synth(args) -> int:
+    model, params, terrain = setup(args)
+    try:
+        heights = [float(h) for h in args.heights.split(",")]
+    except ValueError:
+        raise InputError(f"--heights must be numbers in m, got {args.heights!r}") from None
+    rests = list(rest_states(model, params, args.dt, terrain).values())
+    runs = drop_runs(model, params, rests, heights, terrain, args.dt, args.seconds)
+    save_runs(runs, args.out)
+    print(f"wrote {args.out}: {len(runs)} drop run(s) made with {params.as_dict()}")
+    return 0

@@ -31,8 +31,9 @@ BOUNDS: dict[str, tuple[float, float]] = {
 }
 
 
-def _schedule(runs: list[Run], dt: float, model: RobotModel):
-    """Targets per sim step (N, B, 6) mm and checkpoints [(sim step, run, frame)] at cycle ends."""
+def _schedule(runs: list[Run], dt: float, model: RobotModel, checkpoints: str = "cycle"):
+    """Targets per sim step (N, B, 6) mm and checkpoints [(sim step, run, frame)]: the frames that
+    end a gait cycle ('cycle', the paper's loss) or every frame ('frames')."""
     horizon = max(float(r.times[-1] - r.times[0]) for r in runs)
     n = int(math.ceil(horizon / dt - 1e-9))
     targets = torch.zeros(n, len(runs), 6, dtype=model.dtype)
@@ -41,7 +42,7 @@ def _schedule(runs: list[Run], dt: float, model: RobotModel):
         t_rel = r.times - r.times[0]
         idx = np.clip(np.searchsorted(t_rel, np.arange(n) * dt, side="right") - 1, 0, len(t_rel) - 1)
         targets[:, b] = torch.as_tensor(r.targets_mm[idx], dtype=model.dtype)
-        for f in r.cycle_ends():
+        for f in (r.cycle_ends() if checkpoints == "cycle" else range(1, len(r.times))):
             k = int(round(t_rel[f] / dt))
             if 0 < k <= n:
                 checks.append((k, b, f))
@@ -61,9 +62,9 @@ def start_states(model: RobotModel, params: SimParams, runs: list[Run], start_ve
 
 
 def rollout_loss(model: RobotModel, params: SimParams, runs: list[Run], terrain: Terrain, dt: float,
-                 start_velocity: str = "diff") -> torch.Tensor:
-    """Mean squared cap error (m^2) over all cycle-end frames of `runs` (one batch element per run)."""
-    targets, checks = _schedule(runs, dt, model)
+                 start_velocity: str = "diff", checkpoints: str = "cycle") -> torch.Tensor:
+    """Mean squared cap error (m^2) over the checkpoint frames of `runs` (one batch element per run)."""
+    targets, checks = _schedule(runs, dt, model, checkpoints)
     if not checks:
         raise InputError("sysid: no gait cycle ends inside the runs (need 'step' to wrap or a last frame)")
     state = start_states(model, params, runs, start_velocity)
@@ -89,13 +90,14 @@ class SysIdResult:
     final: dict[str, float]
     losses: list[float]
     history: list[dict[str, float]]
+    best_loss: float = float("nan")
     holdout_loss_initial: float | None = None
     holdout_loss_final: float | None = None
 
 
 def identify(model: RobotModel, params: SimParams, runs: list[Run], fit: list[str], terrain: Terrain,
              dt: float, iters: int = 30, lr: float = 0.05, holdout: list[Run] | None = None,
-             progress=None) -> SysIdResult:
+             progress=None, start_velocity: str = "diff", checkpoints: str = "cycle") -> SysIdResult:
     """Projected Adam on `fit` parameters; returns the loss curve and identified values."""
     for name in fit:
         if name not in BOUNDS:
@@ -114,29 +116,29 @@ def identify(model: RobotModel, params: SimParams, runs: list[Run], fit: list[st
     for _ in range(iters):
         opt.zero_grad()
         x = lo + z * (hi - lo)
-        loss = rollout_loss(model, with_values(x), runs, terrain, dt)
+        loss = rollout_loss(model, with_values(x), runs, terrain, dt, start_velocity, checkpoints)
         loss.backward()
         losses.append(float(loss.detach()))
-        history.append({n: float(x[i]) for i, n in enumerate(fit)})
-        if float(loss) < best[0]:
-            best = (float(loss), x.detach().clone())
+        history.append({n: float(x[i].detach()) for i, n in enumerate(fit)})
+        if float(loss.detach()) < best[0]:
+            best = (float(loss.detach()), x.detach().clone())
         opt.step()
         with torch.no_grad():
             z.clamp_(0, 1)
         if progress is not None:
-            progress(float(loss))
+            progress(float(loss.detach()))
     with torch.no_grad():
         x = lo + z * (hi - lo)
-        final_loss = float(rollout_loss(model, with_values(x), runs, terrain, dt))
+        final_loss = float(rollout_loss(model, with_values(x), runs, terrain, dt, start_velocity, checkpoints))
         losses.append(final_loss)
         history.append({n: float(x[i]) for i, n in enumerate(fit)})
-        if final_loss > best[0]:
-            x = best[1]
+        if final_loss > best[0]:  # keep the best iterate (contact losses are not convex)
+            final_loss, x = best
         res = SysIdResult(fit, {n: float(x0[i]) for i, n in enumerate(fit)},
-                          {n: float(x[i]) for i, n in enumerate(fit)}, losses, history)
+                          {n: float(x[i]) for i, n in enumerate(fit)}, losses, history, final_loss)
         if holdout:
-            res.holdout_loss_initial = float(rollout_loss(model, params, holdout, terrain, dt))
-            res.holdout_loss_final = float(rollout_loss(model, with_values(x), holdout, terrain, dt))
+            res.holdout_loss_initial = float(rollout_loss(model, params, holdout, terrain, dt, start_velocity, checkpoints))
+            res.holdout_loss_final = float(rollout_loss(model, with_values(x), holdout, terrain, dt, start_velocity, checkpoints))
     return res
 
 
@@ -178,3 +180,32 @@ def _replay_steps(model, caps_seq, targets, tol) -> np.ndarray:
             k += 1
         steps.append(k)
     return np.asarray(steps)
+
+
+def drop_runs(model: RobotModel, hidden: SimParams, rests: list, heights_m: list[float], terrain: Terrain,
+              dt: float, seconds: float = 0.4) -> list[Run]:
+    """Synthetic drop tests: each rest shape lifted by a height, released at rest with the motors
+    holding the rest shape, recorded every step. The start is rebuilt from the first frame exactly
+    as `rollout_loss` rebuilds it, so the hidden parameters reproduce the runs exactly."""
+    runs = []
+    rest_mm = np.asarray(gait_targets_mm("roll_100_100")[-1])
+    n = int(round(seconds / dt))
+    with torch.no_grad():
+        for b, h in enumerate(heights_m):
+            caps0 = (end_caps(model, rests[b % len(rests)])[0] + torch.tensor([0.0, 0.0, h], dtype=model.dtype))
+            seed = Run("seed", model.desc.platform, np.array([0.0, dt]), np.stack([caps0.numpy()] * 2),
+                       np.tile(rest_mm, (2, 1)), np.zeros(2, dtype=int))
+            state = start_states(model, hidden, [seed], "zero")
+            pid = TendonPid(PidConfig.from_dict(model.desc.pid), 1, dt, model.dtype)
+            target = torch.as_tensor(rest_mm, dtype=model.dtype).view(1, 6)
+            frames = [caps0.numpy()]
+            for _ in range(n):
+                lengths = tendon_lengths(model, end_caps(model, state))[:, :6] * 1000.0
+                state = step(model, hidden, state, motor_commands(pid.update(target, lengths), model.dir_flip),
+                             terrain, dt)
+                frames.append(end_caps(model, state)[0].numpy())
+            runs.append(Run(f"drop_{b:02d}_{1000 * h:.0f}mm", model.desc.platform, np.arange(n + 1) * dt,
+                            np.stack(frames), np.tile(rest_mm, (n + 1, 1)), np.zeros(n + 1, dtype=int),
+                            camera="synthetic (simulator)", terrain=terrain.describe(),
+                            notes=f"drop test; hidden parameters {hidden.as_dict()}"))
+    return runs

@@ -129,7 +129,7 @@ def teleop(args: argparse.Namespace) -> int:
                     exec_id += 1
                     pid = library.names.index(name)
                     msgs = load_messages(pid, name, face, args.step_timeout_s)
-                    link.command_each(msgs, "LOAD_PRIMITIVE")
+                    link.command_when_free(None, "LOAD_PRIMITIVE", messages=msgs)
                     drain_events(link)
                     tol = {s: [st["tolerance_dmm"] for st in m["steps"]] for s, m in msgs.items()}
                     res = execute(link, pid, n_steps(name), exec_id, args.step_timeout_s, tol)

@@ -121,7 +121,7 @@ class Navigator:
         self._exec_id = (self._exec_id + 1) & 0xFFFF
         msgs = load_messages(pid, name, face, self.cfg.step_timeout_s)
         try:
-            self.link.command_each(msgs, "LOAD_PRIMITIVE")
+            self.link.command_when_free(None, "LOAD_PRIMITIVE", messages=msgs)
         except LinkError as exc:
             return False, f"LOAD_PRIMITIVE failed: {exc}"
         drain_events(self.link)

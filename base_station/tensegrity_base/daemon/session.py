@@ -132,7 +132,7 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
                 log.write("stopped", struts=_wait_stopped(link, t0))
                 link.stop_heartbeats()
                 health = {s: h.as_dict() for s, h in link.health.items()}
-                log.write("health", struts=health, dropped=dict(link.dropped))
+                log.write("health", struts=health, dropped={**link.dropped, "heartbeat_tx": link.heartbeats_dropped})
         finally:
             if robot is not None and hasattr(robot, "plant"):
                 end.setdefault("truth_pose", list(robot.plant.pose))

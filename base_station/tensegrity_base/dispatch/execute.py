@@ -80,7 +80,8 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
     start_ms = (link.base_time_ms() + int(start_lead_s * 1000.0)) & 0xFFFFFFFF
     t_execute = time.monotonic()
     try:
-        link.command(struts, "EXECUTE", {"primitive_id": primitive_id, "exec_id": exec_id, "start_time_ms": start_ms})
+        link.command_when_free(struts, "EXECUTE", {"primitive_id": primitive_id, "exec_id": exec_id,
+                                                   "start_time_ms": start_ms})
     except LinkError as exc:
         return ExecResult("link", str(exc), exec_id, t_execute, time.monotonic())
     res = ExecResult("running", "", exec_id, t_execute)

@@ -1,6 +1,6 @@
 """The UDP link from the base station to the three struts.
 
-One socket, one receive thread, one heartbeat thread. What it does (protocol/SPEC.md):
+One socket, one receive thread, one heartbeat process (link.heartbeat: immune to the GIL). What it does (protocol/SPEC.md):
   - discovery: wait for HELLO from each expected strut, check its protocol version, table hash and
     key (a wrong key shows as frames failing the MAC), answer it, and remember its address;
   - heartbeats to every known strut at `heartbeat_hz` (>= 10 Hz; struts stop their motors 250 ms
@@ -34,6 +34,7 @@ from tensegrity_protocol.replay import ReplayGuard
 from tensegrity_protocol.table import HEADER_STRUCT, default_table
 
 from tensegrity_base.link.health import StrutHealth
+from tensegrity_base.link.heartbeat import start_heartbeat_process
 
 BASE_NODE = 0
 ALL_STRUTS = 15
@@ -111,8 +112,6 @@ class StrutLink:
         self.port = self._sock.getsockname()[1]
         self._lock = threading.Lock()
         self._send_lock = threading.Lock()
-        self._counter = 0
-        self._seq = 0
         self._t0 = time.monotonic()
         self._guard = ReplayGuard()
         self.struts: dict[int, StrutInfo] = {}
@@ -121,14 +120,12 @@ class StrutLink:
         self._last_delivered_seq: dict[int, int] = {}
         self._pending: list[_Pending] = []
         self.events: queue.Queue[tuple[int, Frame]] = queue.Queue()
-        self.last_heartbeat_t: dict[int, float] = {}  # per strut: last heartbeat that left (not dropped)
         self.dropped = {"tx": 0, "rx": 0}
-        self._heartbeats_on = threading.Event()
         self._stop = threading.Event()
+        self._hb_proc, self._shared = start_heartbeat_process(self._sock, key, boot_id, self._t0, heartbeat_hz,
+                                                              self.loss, None if seed is None else seed + 1)
         self._rx = threading.Thread(target=self._rx_loop, name="link-rx", daemon=True)
-        self._hb = threading.Thread(target=self._hb_loop, name="link-heartbeat", daemon=True)
         self._rx.start()
-        self._hb.start()
 
     # ------------------------------------------------------------------ basics
     def base_time_ms(self) -> int:
@@ -142,20 +139,19 @@ class StrutLink:
         self.close()
 
     def close(self) -> None:
-        self._heartbeats_on.clear()
+        self._shared.enabled.clear()
+        self._shared.stop.set()
         self._stop.set()
-        self._hb.join(timeout=1.0)
+        self._hb_proc.join(timeout=1.0)
+        if self._hb_proc.is_alive():
+            self._hb_proc.kill()
         self._rx.join(timeout=1.0)
         self._sock.close()
 
     def _next_header(self, type_: str, dst: int, flags: int = 0, seq: int | None = None) -> Header:
-        with self._lock:
-            self._counter += 1
-            if seq is None:
-                self._seq = (self._seq + 1) & 0xFFFF
-                seq = self._seq
-            return Header(type=type_, src=BASE_NODE, dst=dst, seq=seq, ack_seq=0, flags=flags,
-                          boot_id=self.boot_id, counter=self._counter)
+        seq, counter = self._shared.next_ids(seq=seq)
+        return Header(type=type_, src=BASE_NODE, dst=dst, seq=seq, ack_seq=0, flags=flags,
+                      boot_id=self.boot_id, counter=counter)
 
     def _sendto(self, data: bytes, addr: tuple[str, int]) -> bool:
         if self.loss > 0.0 and self._rng.random() < self.loss:
@@ -197,6 +193,35 @@ class StrutLink:
         """Send each strut its own `type_` command (message per strut) and wait for all answers."""
         return self._command(messages, type_, timeout_s, raise_on_nack, shared_dst=None)
 
+    def command_when_free(self, struts: Iterable[int] | None, type_: str, message: dict[str, Any] | None = None,
+                          messages: dict[int, dict[str, Any]] | None = None, busy_s: float = 0.5) -> None:
+        """A command that a strut may refuse with BUSY for a moment after a primitive ended (it
+        leaves RUNNING on its next control tick after the final STEP_ADVANCE): re-sent, as a new
+        command, to the struts that said BUSY (only them) until `busy_s` has passed."""
+        todo = dict(messages) if messages is not None else {s: dict(message or {}) for s in sorted(set(struts or []))}
+        deadline = time.monotonic() + busy_s
+        while True:
+            if messages is not None or len(todo) == 1:
+                answers = self.command_each(todo, type_, raise_on_nack=False)
+            else:
+                answers = self.command(sorted(todo), type_, next(iter(todo.values())), raise_on_nack=False)
+            busy = []
+            for s, f in sorted(answers.items()):
+                if f.header.type != "NACK":
+                    continue
+                code = self._nack_name(f.message["error"])
+                if code != "BUSY" or time.monotonic() > deadline:
+                    raise CommandRejected(s, type_, code, f.message["detail"])
+                busy.append(s)
+            if not busy:
+                return
+            self._record("busy_retry", command=type_, struts=busy)
+            todo = {s: todo[s] for s in busy}
+            time.sleep(0.01)
+
+    def _nack_name(self, err: int) -> str:
+        return self.table.NackCode(err).name if err in self.table.NackCode._value2member_map_ else str(err)
+
     def _command(self, messages: dict[int, dict[str, Any]], type_: str, timeout_s: float, raise_on_nack: bool,
                  shared_dst: int | None) -> dict[int, Frame]:
         """Re-sent with RETRY to the struts still silent every retry_s. Returns the answer frame per
@@ -205,15 +230,14 @@ class StrutLink:
             if s not in self.struts:
                 raise LinkError(f"strut {s} has not been discovered")
         flags_req = self.table.flags["ACK_REQ"]
+        seqs: dict[int, int] = {}
+        shared_seq = None
+        for s in sorted(messages):
+            if shared_dst is None or shared_seq is None:
+                shared_seq = self._shared.next_ids()[0]  # one seq per frame sent (its counter is unused)
+            seqs[s] = shared_seq
+        pend = _Pending(type_, seqs, set(messages), {}, threading.Event())
         with self._lock:
-            seqs: dict[int, int] = {}
-            shared_seq = None
-            for s in sorted(messages):
-                if shared_dst is None or shared_seq is None:
-                    self._seq = (self._seq + 1) & 0xFFFF
-                    shared_seq = self._seq
-                seqs[s] = shared_seq
-            pend = _Pending(type_, seqs, set(messages), {}, threading.Event())
             self._pending.append(pend)
         deadline = time.monotonic() + timeout_s
         next_send = 0.0
@@ -249,38 +273,25 @@ class StrutLink:
         if raise_on_nack:
             for s, f in sorted(pend.answers.items()):
                 if f.header.type == "NACK":
-                    err = f.message["error"]
-                    code = self.table.NackCode(err).name if err in self.table.NackCode._value2member_map_ else str(err)
-                    raise CommandRejected(s, type_, code, f.message["detail"])
+                    raise CommandRejected(s, type_, self._nack_name(f.message["error"]), f.message["detail"])
         return pend.answers
 
     # ------------------------------------------------------------------ heartbeats
     def start_heartbeats(self) -> None:
-        self._heartbeats_on.set()
+        """Heartbeats to every discovered strut, from the heartbeat process (link.heartbeat)."""
+        self._shared.enabled.set()
 
     def stop_heartbeats(self) -> None:
-        self._heartbeats_on.clear()
+        self._shared.enabled.clear()
 
-    def _hb_loop(self) -> None:
-        period = 1.0 / self.heartbeat_hz
-        next_t = time.monotonic()
-        while not self._stop.is_set():
-            now = time.monotonic()
-            if now < next_t:
-                time.sleep(min(period, next_t - now))
-                continue
-            next_t += period
-            if next_t < now:
-                next_t = now + period
-            if not self._heartbeats_on.is_set():
-                continue
-            for s in list(self.struts):
-                try:
-                    _, sent = self._send(s, "HEARTBEAT", {"base_time_ms": self.base_time_ms()}, dst=ALL_STRUTS)
-                except (LinkError, OSError):
-                    continue
-                if sent:
-                    self.last_heartbeat_t[s] = time.monotonic()
+    @property
+    def last_heartbeat_t(self) -> dict[int, float]:
+        """Per strut: when its last heartbeat left the base (time.monotonic(), not dropped)."""
+        return {s: self._shared.last_sent[s] for s in range(3) if self._shared.last_sent[s] > 0}
+
+    @property
+    def heartbeats_dropped(self) -> int:
+        return int(self._shared.dropped.value)
 
     # ------------------------------------------------------------------ receive
     def _rx_loop(self) -> None:
@@ -361,6 +372,7 @@ class StrutLink:
                          m["table_hash"], m["boot_id"], m["capabilities"])
         old = self.struts.get(strut)
         self.struts[strut] = info
+        self._shared.set_address(strut, addr)
         self.refusals.pop(strut, None)
         if old is None or old.boot_id != info.boot_id or old.addr != addr:
             self._last_delivered_seq.pop(strut, None)

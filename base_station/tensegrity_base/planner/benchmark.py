@@ -1,7 +1,8 @@
 """Run the planner over course sets and summarise, as `tensegrity-base bench-plan` reports it.
 
 Every course gets a fresh :class:`Planner`, so ``time_s`` per course counts building the clearance
-grid and the obstacle heuristic plus the search (what the paper's per-plan time measures). What
+grid and the obstacle heuristic plus the search (what the paper's per-plan time measures);
+``cpu_time_s`` is the same span in process CPU time, which a busy shared machine inflates less. What
 depends only on the library and footprint (swept covers, the free-space cost table) is prepared once
 before the clock starts and reported as ``library_prep_s``. Failures are counted, never dropped:
 ``mean_primitives`` is over successes, everything else over all courses.
@@ -48,20 +49,22 @@ def _percentile(values: list[float], q: float) -> float:
 
 def run_course(library: PrimitiveLibrary, course: Course, config: PlannerConfig, replan: bool,
                rng: np.random.Generator) -> dict[str, Any]:
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     planner = Planner(library, course, config)
     result = planner.plan()
-    total = time.perf_counter() - t0
+    total, cpu = time.perf_counter() - t0, time.process_time() - c0
     row: dict[str, Any] = {"course": course.name or course.source, "success": result.success,
                            "reason": result.reason.value, "primitives": len(result.primitives),
                            "cost_s": result.cost_s, "states_expanded": result.states_expanded,
-                           "time_s": total, "search_time_s": result.time_s, "setup_time_s": result.setup_time_s}
+                           "time_s": total, "cpu_time_s": cpu, "search_time_s": result.time_s, "setup_time_s": result.setup_time_s}
     if replan and result.success and result.primitives:
         prim = library.by_name(result.primitives[0])
         pose = _noisy_step(rng, np.asarray(result.poses[0]), np.asarray(prim.mean), np.asarray(prim.cov))
         if planner.checker.pose_free(pose):
+            c1 = time.process_time()
             again = planner.replan(pose)
             row.update({"replan_success": again.success, "replan_time_s": again.time_s,
+                        "replan_cpu_time_s": time.process_time() - c1,
                         "replan_states_expanded": again.states_expanded})
     return row
 
@@ -84,11 +87,14 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "p95_time_s": _percentile(times, 95),
         "max_time_s": max(times) if times else float("nan"),
         "median_search_time_s": _percentile([r["search_time_s"] for r in rows], 50),
+        "median_cpu_time_s": _percentile([r["cpu_time_s"] for r in rows], 50),
+        "p95_cpu_time_s": _percentile([r["cpu_time_s"] for r in rows], 95),
         "failures": reasons,
         "replan_count": len(replans),
         "replan_success_rate": (sum(r["replan_success"] for r in replans) / len(replans)) if replans else float("nan"),
         "median_replan_time_s": _percentile([r["replan_time_s"] for r in replans], 50),
         "p95_replan_time_s": _percentile([r["replan_time_s"] for r in replans], 95),
+        "median_replan_cpu_time_s": _percentile([r["replan_cpu_time_s"] for r in replans], 50),
     }
 
 

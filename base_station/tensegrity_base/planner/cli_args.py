@@ -38,6 +38,9 @@ def add_planner_arguments(parser: argparse.ArgumentParser) -> None:
                         help="do not combine the distance heuristic with the library's free-space cost-to-go table")
     parser.add_argument("--footprint", choices=("reference", "rectangle"), default=None,
                         help="robot footprint: reference (end-cap hull, default) or rectangle (paper's 0.33 x 0.15 m)")
+    parser.add_argument("--narrow-factor", type=float, default=None,
+                        help="cost factor of grid cells too narrow for the circumscribed disc in the heuristic "
+                             "(1 = plain distance)")
     parser.add_argument("--batch", type=int, default=None, help="open nodes expanded per vectorised step")
     parser.add_argument("--goal-tolerance", type=float, default=None,
                         help="goal tolerance in metres, overriding the course's")
@@ -48,7 +51,7 @@ def config_from_args(args: argparse.Namespace) -> PlannerConfig:
     base = load_config(args.config) if args.config else PlannerConfig()
     changes: dict[str, object] = {}
     for arg, field in (("budget_s", "budget_s"), ("weight", "weight"), ("pruning", "pruning"),
-                       ("heuristic", "heuristic"), ("footprint", "footprint"), ("batch", "expand_batch"),
+                       ("heuristic", "heuristic"), ("footprint", "footprint"), ("batch", "expand_batch"), ("narrow_factor", "narrow_factor"),
                        ("goal_tolerance", "goal_tolerance_m")):
         value = getattr(args, arg, None)
         if value is not None:

@@ -49,12 +49,12 @@ class PlannerConfig:
     heuristic: str = "grid"
     heuristic_resolution_m: float = 0.05
     primitive_heuristic: bool = True
-    narrow_factor: float = 4.0
+    narrow_factor: float = 10.0
     pruning: str = "bins"
     xy_bin_m: float = 0.04
     heading_bins: int = 32
     prune_heading_rad: float = math.pi / 16
-    weight: float = 2.0
+    weight: float = 3.0
     expand_batch: int = 8
     early_goal_test: bool = True
     turn_penalty_s: float = 0.0
@@ -65,8 +65,8 @@ class PlannerConfig:
     check_every: int = 16
     goal_tolerance_m: float | None = None
     replan_repair: bool = True
-    replan_heading_weight_m_per_rad: float = 0.1
-    replan_max_error_m: float = 0.15
+    replan_heading_weight_m_per_rad: float = 0.3
+    replan_max_error_m: float = 0.25
     log_expansions: bool = False
 
     def __post_init__(self) -> None:

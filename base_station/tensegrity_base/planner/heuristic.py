@@ -11,8 +11,8 @@ scipy.sparse.csgraph.dijkstra does the search (C speed; a heapq loop in Python c
 times as much on a 200 x 200 grid). All sources are the cells whose centre lies within the goal
 tolerance, so the value is a distance to the goal region, not to its centre.
 
-Optionally (``narrow_factor`` > 1) cells where the circumscribed disc would not fit (``wide_radius``)
-cost that factor more to cross. The gap stays open, but the search no longer floods the space in
+Optionally (``narrow_factor`` > 1) cells whose centre has less clearance than ``wide_radius`` (the
+planner passes the circumscribed radius plus the collision margin) cost that factor more to cross. The gap stays open, but the search no longer floods the space in
 front of gaps that the inscribed disc passes and the robot, which rolls sideways to its long axis,
 does not; this gives up admissibility there (the planner is weighted A* anyway).
 """
@@ -51,7 +51,7 @@ class ObstacleHeuristic:
         # narrow cells (room for the inscribed but maybe not the circumscribed disc) cost more to cross
         factor = np.ones_like(c, dtype=float)
         if wide_radius is not None and narrow_factor != 1.0:
-            factor[c < wide_radius - slack] = narrow_factor
+            factor[c < wide_radius] = narrow_factor
         near_goal = np.hypot(px - self.goal[0], py - self.goal[1]) <= max(tolerance, res / math.sqrt(2.0))
         # the cell holding the goal itself is always a source, so a tolerance below res still works
         gj = min(max(int((self.goal[0] - boundary.xmin) / res), 0), nx - 1)

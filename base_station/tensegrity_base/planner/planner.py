@@ -66,7 +66,7 @@ class Planner:
         if self.config.heuristic == "grid":
             self.distance: ObstacleHeuristic | EuclideanHeuristic = ObstacleHeuristic(
                 self.checker.grid, course.boundary, course.goal, self.tolerance, self.footprint.inscribed_radius,
-                self.config.heuristic_resolution_m, wide_radius=self.footprint.circumscribed_radius,
+                self.config.heuristic_resolution_m, wide_radius=self.footprint.circumscribed_radius + self.checker.margin,
                 narrow_factor=self.config.narrow_factor)
         else:
             self.distance = EuclideanHeuristic(course.goal, self.tolerance)
@@ -110,7 +110,7 @@ class Planner:
             raise InputError(f"replan: measured pose must be (x, y, heading), got {measured_pose!r}")
         last = self.last_result
         if (self.config.replan_repair and last is not None and last.success
-                and 0 <= executed < len(last.primitives) and self.checker.pose_free(pose)):
+                and 0 <= executed < len(last.primitives)):
             repaired = self._repair(pose, np.asarray(last.poses[executed:], dtype=float), t0, budget)
             if repaired is not None:
                 self.last_result = repaired
@@ -147,7 +147,7 @@ class Planner:
             chosen = None
             for _, e2, k, ex, ey, eth in ranked:
                 if e2 > max_err2:
-                    break
+                    continue
                 cx, cy = x + c * sw_c[k][0] - s_ * sw_c[k][1], y + s_ * sw_c[k][0] + c * sw_c[k][1]
                 if (float(grid.lookup_unchecked(np.array([cx]), np.array([cy]))[0]) > sw_r[k]
                         or self.checker.motion_free(x, y, th, k, self.swept)):

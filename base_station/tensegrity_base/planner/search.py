@@ -81,7 +81,10 @@ def run_search(start: tuple[float, float, float], goal: tuple[float, float], tol
 
     log: list[tuple[float, float, float]] | None = [] if config.log_expansions else None
     px, py, pth, g, parent, prim = [sx], [sy], [sth], [0.0], [-1], [-1]
-    if not checker.pose_free(np.array([sx, sy, sth])):
+    # the grid check is conservative; a start it doubts is judged by exact geometry (a measured pose
+    # near an obstacle must not end the run while motions away from the obstacle are still free)
+    if not checker.pose_free(np.array([sx, sy, sth])) and checker.course.contains_collision(
+            (sx, sy, sth), checker.footprint):
         return done(FailureReason.START_IN_COLLISION)
     weight = config.weight
     h0 = float(heuristic_s(np.array([sx]), np.array([sy]), np.array([sth]))[0])

@@ -56,5 +56,9 @@ class RenderCamera:
         x, y, h = self.plant.pose
         face = self.plant.face
         est = self._glue.measure(x, y, h, face)
-        return PoseReading(t, est.valid, est.pose, est.face, est.confidence, (x, y, h), est.estimate_s,
+        # The frame shows the plant at the moment drawing finished (the robot is at rest while the
+        # loop asks for a pose), so that is its capture time: drawing is the simulator's cost, and a
+        # real camera delivers frames without it. Age then counts only the estimator's time.
+        t_capture = t + est.render_s
+        return PoseReading(t_capture, est.valid, est.pose, est.face, est.confidence, (x, y, h), est.estimate_s,
                            sim_s=est.render_s, reason=est.reason)

@@ -63,6 +63,7 @@ bool UdpDatagram::hold(bool outgoing, const uint8_t *buf, size_t len)
             h.used = true;
             h.outgoing = outgoing;
             h.due_us = due();
+            h.order = ++order_;
             h.len = (uint16_t)len;
             memcpy(h.data, buf, len);
             return true;
@@ -92,15 +93,14 @@ bool UdpDatagram::hook_send(const uint8_t *buf, size_t len)
 
 size_t UdpDatagram::hook_recv(uint8_t *buf, size_t cap)
 {
-    // Delivered delayed datagrams first.
+    // Delivered delayed datagrams first, oldest first (a fixed delay must not reorder).
     uint64_t now = clock_->now64_us();
-    for (Held &h : q_) {
-        if (h.used && !h.outgoing && h.due_us <= now) {
-            h.used = false;
-            if (h.len > cap) return 0;
-            memcpy(buf, h.data, h.len);
-            return h.len;
-        }
+    Held *h = next_due(false, now);
+    if (h != nullptr) {
+        h->used = false;
+        if (h->len > cap) return 0;
+        memcpy(buf, h->data, h->len);
+        return h->len;
     }
     for (int guard = 0; guard < 16; ++guard) {
         uint8_t tmp[kMaxDatagram + 1];
@@ -120,14 +120,22 @@ size_t UdpDatagram::hook_recv(uint8_t *buf, size_t cap)
     return 0;
 }
 
+UdpDatagram::Held *UdpDatagram::next_due(bool outgoing, uint64_t now)
+{
+    Held *best = nullptr;
+    for (Held &h : q_) {
+        if (!h.used || h.outgoing != outgoing || h.due_us > now) continue;
+        if (best == nullptr || h.due_us < best->due_us || (h.due_us == best->due_us && h.order < best->order)) best = &h;
+    }
+    return best;
+}
+
 void UdpDatagram::hook_service(uint32_t)
 {
     uint64_t now = clock_->now64_us();
-    for (Held &h : q_) {
-        if (h.used && h.outgoing && h.due_us <= now) {
-            raw_send(h.data, h.len);
-            h.used = false;
-        }
+    for (Held *h = next_due(true, now); h != nullptr; h = next_due(true, now)) {
+        raw_send(h->data, h->len);
+        h->used = false;
     }
 }
 

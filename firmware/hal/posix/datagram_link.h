@@ -38,12 +38,14 @@ private:
         bool used;
         bool outgoing;
         uint64_t due_us;
+        uint32_t order;
         uint16_t len;
         uint8_t data[kMaxDatagram];
     };
     bool drop();
     uint64_t due();
     bool hold(bool outgoing, const uint8_t *buf, size_t len);
+    Held *next_due(bool outgoing, uint64_t now);
     void raw_send(const uint8_t *buf, size_t len);
 
     PosixClock *clock_;
@@ -54,6 +56,7 @@ private:
     unsigned char base_[32] = {};  // struct sockaddr_in
     Held q_[kQueue] = {};
     uint32_t dropped_ = 0;
+    uint32_t order_ = 0;
 };
 
 // In-memory datagrams for tests: push() queues an inbound datagram, sent() holds the outbound.

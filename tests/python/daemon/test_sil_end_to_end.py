@@ -183,7 +183,7 @@ def test_twenty_percent_loss_each_way_still_reaches_the_goal_with_heartbeats_kep
     assert r.returncode == 0, r.stdout + r.stderr
     records = read_records(run)
     health = last(records, "health")
-    assert health["dropped"]["tx"] > 20 and health["dropped"]["rx"] > 20
+    assert health["dropped"]["heartbeat_tx"] > 50 and health["dropped"]["tx"] > 5 and health["dropped"]["rx"] > 20
     for s in ("0", "1", "2"):
         h = health["struts"][s]
         assert 0.1 < h["loss_rate"] < 0.3  # the struts' frames really were lost at about 20 %

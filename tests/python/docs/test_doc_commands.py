@@ -1,4 +1,4 @@
-"""Every shell command shown in a code block of docs/ and hardware/ exists in this repository.
+"""Every shell command shown in a code block of docs/, hardware/ or the top README exists in this repository.
 
 For each command in a ```bash (or sh, shell, console) block:
   * `tensegrity-base X`, `tensegrity-sim X`, `tensegrity-proto X`: the CLI is installed, X is a
@@ -25,7 +25,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[3]
-DOC_FILES = sorted({*ROOT.glob("docs/**/*.md"), *ROOT.glob("hardware/**/*.md")})
+DOC_FILES = sorted(p for p in {ROOT / "README.md", *ROOT.glob("docs/**/*.md"), *ROOT.glob("hardware/**/*.md")}
+                   if p.is_file())
 SHELL_LANGS = {"bash", "sh", "shell", "console"}
 CLIS = {"tensegrity-base", "tensegrity-sim", "tensegrity-proto"}
 ALLOWED_TOOLS = {"cd", "cp", "mv", "ls", "cat", "mkdir", "source", "export", "echo", "git", "apt-get"}
@@ -84,7 +85,12 @@ def split_commands(lang: str, start: int, lines: list[str], path: Path) -> list[
         lexer = shlex.shlex(text, posix=True, punctuation_chars=True)
         lexer.whitespace_split = True
         lexer.commenters = "#"
-        words, current, skip_next = list(lexer), [], False
+        try:
+            words = list(lexer)
+        except ValueError as exc:  # unbalanced quotes: report the line instead of crashing the collection
+            out.append(DocCommand(path, n, (f"<unparseable shell: {exc}>", text)))
+            continue
+        current, skip_next = [], False
         for w in [*words, ";"]:
             if skip_next:
                 skip_next = False
@@ -247,3 +253,16 @@ def test_splitting_handles_continuations_comments_and_chains(tmp_path):
     cmds = [c.tokens for lang, s, lines in code_blocks(fake) for c in split_commands(lang, s, lines, fake)]
     assert cmds == [("python", "hardware/bom.py", "--format", "csv"), ("cd", "/tmp"),
                     ("bash", "scripts/test.sh", "-k", "planner")]
+
+
+def test_commands_listed_as_planned_really_are_missing():
+    # docs/README.md lists planned commands in prose; once one exists the guides should show it
+    text = (ROOT / "docs" / "README.md").read_text()
+    section = text.split("## Planned commands", 1)[1] if "## Planned commands" in text else ""
+    planned = re.findall(r"`(tensegrity-(?:base|sim|proto)) ([a-z][\w-]*)`", section)
+    stale = []
+    for exe, sub in planned:
+        tool = _venv_tool(exe)
+        if tool.exists() and _help((str(tool),))[0] == 0 and sub in _subcommands(_help((str(tool),))[1]):
+            stale.append(f"{exe} {sub}")
+    assert not stale, f"these now exist; show them in the guides' code blocks and drop them from the list: {stale}"

@@ -2,9 +2,9 @@
 
 The struts are provisioned over the protocol (CONFIG with the reference calibration), armed, loaded
 with the published forward roll (robot_3bar.json gaits_normalised.roll, RANGE 100 mm) and run
-through it with the step-synchronisation rule of protocol/SPEC.md section 7. Then the base station
-dies in the middle of a move and the struts must stop their motors within 250 ms of the last
-heartbeat.
+through it with the step-synchronisation rule of protocol/SPEC.md section 7, on a clean loopback and on one
+with 5 % loss and 8 ms delay each way (strut-sil --loss / --delay-ms). Then the base station dies
+in the middle of a move and the struts must stop their motors within 250 ms of the last heartbeat.
 """
 from __future__ import annotations
 
@@ -22,8 +22,10 @@ STEP_RE = re.compile(rb"step_start exec=(\d+) prim=(\d+) step=(\d+) t_ms=(\d+)")
 DONE_RE = re.compile(rb"primitive_done exec=(\d+) prim=(\d+) t_ms=(\d+)")
 
 
-# A clean loopback, and one that drops 5 % of the datagrams each way and delays them by 5-10 ms.
-LINKS = {"clean": [], "lossy": ["--loss", "0.05", "--delay-ms", "5", "--jitter-ms", "5", "--seed", "3"]}
+# A clean loopback, and one that drops 5 % of the datagrams each way and delays them by 8 ms. No
+# jitter: jitter reorders a sender's datagrams and the replay guard then drops the older one by
+# design (SPEC section 4), which loses stream frames such as the LOG events this test reads.
+LINKS = {"clean": [], "lossy": ["--loss", "0.05", "--delay-ms", "8", "--seed", "3"]}
 
 
 @pytest.fixture(params=sorted(LINKS))
@@ -160,4 +162,5 @@ def test_three_struts_roll_in_lockstep_then_stop_when_base_dies(robot, sil_base)
     sil_base.stop_struts(procs)
     for i in range(3):
         status = (tmp / f"status{i}.txt").read_text()
-        assert "rx_bad_mac 0" in status and "rx_replay 0" in status, status
+        assert "rx_bad_mac 0" in status, status
+        assert "rx_replay 0" in status, status
