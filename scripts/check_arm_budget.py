@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Cross-compiles the portable C/C++ code for the SAMD21 (Cortex-M0+, no FPU) and enforces its budget.
 
-Builds every source listed by the parts' `arm_sources.txt` files (protocol/c, firmware/core) with
+Builds every source listed by the parts' `arm_sources.txt` files (protocol/c, firmware/core, and the
+RAM probes in scripts/arm_probes that count the board build's static core state) with
 arm-none-eabi-gcc -mcpu=cortex-m0plus -mthumb -Os and newlib-nano, warnings as errors, then:
   - reports flash (text + data) and static RAM (data + bss) from arm-none-eabi-size;
   - fails when either exceeds the budget in firmware/budget.json (the one place it is written);
@@ -20,7 +21,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-PARTS = ["protocol/c", "firmware/core"]
+PARTS = ["protocol/c", "firmware/core", "scripts/arm_probes"]
 CFLAGS = ["-mcpu=cortex-m0plus", "-mthumb", "-Os", "-ffunction-sections", "-fdata-sections",
           "-Wall", "-Wextra", "-Werror", "-Wdouble-promotion", "-Wfloat-conversion",
           "-fsingle-precision-constant", "--specs=nano.specs", "-DTG_TARGET_ARM=1"]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -104,10 +105,12 @@ def main() -> int:
     ap.add_argument("--variant-limit", type=int, default=30,
                     help="courses per set for the design-variant rows (default 30, to keep the run in minutes)")
     ap.add_argument("--no-variants", action="store_true", help="only the paper's rows")
+    ap.add_argument("--work-dir", type=Path, default=Path(tempfile.gettempdir()) / "tensegrity_planner_bench",
+                    help="where the generated course sets and raw bench-plan JSON go (default: a temp folder)")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    work = args.out / "work"
-    work.mkdir(exist_ok=True)
+    work = args.work_dir
+    work.mkdir(parents=True, exist_ok=True)
 
     t0 = time.perf_counter()
     sets = course_sets.paper_sets(args.count, args.seed)

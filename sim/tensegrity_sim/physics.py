@@ -68,16 +68,27 @@ def _jacobian(offsets: torch.Tensor, select: torch.Tensor) -> torch.Tensor:
     return torch.einsum("bpij,pr->bpirj", blk, select).reshape(b, p, 3, 18)
 
 
+def _rows(dirs: torch.Tensor, offsets: torch.Tensor, rod: torch.Tensor) -> torch.Tensor:
+    """Generalised rows (B,P,K,18) of d^T v_point for K directions d (B,P,K,3) at points `offsets`
+    (B,P,3) on rods `rod` (P,) long: the rod's block is [d, r x d], zeros elsewhere."""
+    b, p, k = dirs.shape[:3]
+    blk = torch.cat((dirs, torch.linalg.cross(offsets.unsqueeze(2).expand_as(dirs), dirs)), dim=-1)
+    out = dirs.new_zeros(b, p, k, 3, 6)
+    out[:, torch.arange(p, device=dirs.device), :, rod] = blk.permute(1, 0, 2, 3)
+    return out.reshape(b, p, k, 18)
+
+
 def _mass_matrix(model: RobotModel, axes: torch.Tensor) -> torch.Tensor:
     """Block-diagonal generalised mass (B,18,18); world inertia I_perp (1 - a a^T) + I_ax a a^T."""
     b = axes.shape[0]
     eye = torch.eye(3, dtype=axes.dtype, device=axes.device)
     aa = axes.unsqueeze(-1) * axes.unsqueeze(-2)
     inertia = model.inertia_perp * eye + (model.inertia_axial - model.inertia_perp) * aa
-    mr = torch.zeros(b, 3, 6, 6, dtype=axes.dtype, device=axes.device)
-    mr[:, :, :3, :3] = model.mass * eye
-    mr[:, :, 3:, 3:] = inertia
-    return torch.einsum("brij,rs->brisj", mr, eye).reshape(b, 18, 18), inertia
+    m = axes.new_zeros(b, 3, 6, 3, 6)
+    for r in range(3):
+        m[:, r, :3, r, :3] = model.mass * eye
+        m[:, r, 3:, r, 3:] = inertia[:, r]
+    return m.reshape(b, 18, 18), inertia
 
 
 def contact_spheres(model: RobotModel, axes: torch.Tensor, pos: torch.Tensor, cap_offs: torch.Tensor,
@@ -117,7 +128,6 @@ def step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Te
     `ground=False` removes the ground (momentum tests); `gravity` in m/s^2.
     """
     b, dtype = state.batch, state.pos.dtype
-    eye3 = torch.eye(3, dtype=dtype, device=state.pos.device)
     # Winches: rest length follows the winding, between 0 and the fully unwound length.
     cmd = motor_cmd.clamp(-1.0, 1.0)
     rest_act = state.rest[:, :6] + cmd * model.dir_flip * (model.winch_speed * dt)
@@ -125,8 +135,6 @@ def step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Te
     rest = torch.cat((rest_act, state.rest[:, 6:]), dim=1)
 
     axes, cap_offs, caps = cap_geometry(model, state)
-    sel_caps = eye3[model.cap_rod]
-    j_caps = _jacobian(cap_offs, sel_caps)                                   # (B,6,3,18)
     d = caps[:, model.pair_j] - caps[:, model.pair_i]
     dist = d.norm(dim=-1)
     u = d / dist.unsqueeze(-1)
@@ -134,8 +142,9 @@ def step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Te
     k, c = params.tendon_stiffness(), params.tendon_damping()
     taut = (stretch > 0).to(dtype)
     tension = k * stretch * taut                                             # (B,9) N, spring part
-    j_rel = j_caps[:, model.pair_j] - j_caps[:, model.pair_i]                # (B,9,3,18)
-    g_rows = torch.einsum("bti,btia->bta", u, j_rel)                         # (B,9,18)
+    rod_i, rod_j = model.cap_rod[model.pair_i], model.cap_rod[model.pair_j]
+    g_rows = (_rows(u.unsqueeze(2), cap_offs[:, model.pair_j], rod_j)
+              - _rows(u.unsqueeze(2), cap_offs[:, model.pair_i], rod_i)).squeeze(2)  # (B,9,18)
 
     mass, inertia = _mass_matrix(model, axes)
     v = torch.cat((state.vel, state.omega), dim=-1).reshape(b, 18)
@@ -171,7 +180,7 @@ def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: 
     # floor (tendons anchored on the cap surfaces stop a rod spinning about its own axis), and
     # with tendons through the cap centres the axial spin is then never excited.
     frame = _tangent_frame(normal)                                             # (B,C,3,3)
-    jc = (frame @ _jacobian(offs, select)).reshape(b, 3 * ncon, 18)
+    jc = _rows(frame, offs, select.argmax(-1)).reshape(b, 3 * ncon, 18)
     sol = torch.cholesky_solve(torch.cat((rhs, jc.transpose(1, 2)), dim=-1), chol)
     v_free, y = sol[..., 0], sol[..., 1:]
     dmat = jc @ y                                                              # (B,3C,3C)
@@ -187,7 +196,7 @@ def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: 
     reg = REG * dmat.diagonal(dim1=1, dim2=2).mean(-1)
     eye_c = torch.eye(3 * ncon, dtype=dtype, device=state.pos.device)
     d_reg = dmat + reg.view(b, 1, 1) * eye_c
-    eye_blk = torch.eye(ncon, dtype=dtype, device=state.pos.device)
+    idx = torch.arange(ncon, device=state.pos.device)
     active = gap < 0
     slide = torch.zeros_like(active)
     direction = torch.zeros_like(vt)
@@ -195,11 +204,11 @@ def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: 
     for it in range(max(passes, 1)):
         stick = active & ~slide
         row_eq = torch.stack((active, stick, stick), dim=-1).reshape(b, 3 * ncon)
-        blk = torch.zeros(b, ncon, 3, 3, dtype=dtype, device=state.pos.device)
         slide_w = (slide & active).to(dtype) * mu * gam
-        blk[..., 1, 0] = -slide_w * direction[..., 0]
-        blk[..., 2, 0] = -slide_w * direction[..., 1]
-        fixed = eye_c + torch.einsum("bkij,kl->bkilj", blk, eye_blk).reshape(b, 3 * ncon, 3 * ncon)
+        fixed = eye_c.expand(b, 3 * ncon, 3 * ncon).clone()
+        fv = fixed.view(b, ncon, 3, ncon, 3)
+        fv[:, idx, 1, idx, 0] = -slide_w * direction[..., 0]
+        fv[:, idx, 2, idx, 0] = -slide_w * direction[..., 1]
         system = torch.where(row_eq.unsqueeze(-1), d_reg, fixed)
         target = torch.where(row_eq, rhs_c, torch.zeros_like(rhs_c)).unsqueeze(-1)
         lu, piv = torch.linalg.lu_factor(system)

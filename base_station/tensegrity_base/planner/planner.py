@@ -86,12 +86,35 @@ class Planner:
         start = tuple(float(v) for v in (start_pose if start_pose is not None else self.course.start))
         if len(start) != 3:
             raise InputError(f"plan: start pose must be (x, y, heading), got {start_pose!r}")
+        t0 = time.perf_counter()
+        budget = self.config.budget_s if budget_s is None else budget_s
         result = run_search(start, self.course.goal, self.tolerance, self.motions, self.swept, self.checker,  # type: ignore[arg-type]
-                            self.heuristic.seconds, self.config,
-                            self.config.budget_s if budget_s is None else budget_s)
+                            self.heuristic.seconds, self.config, budget)
+        if result.reason is FailureReason.GOAL_UNREACHABLE and result.states_generated == 0:
+            result = self._escape(np.asarray(start), result, t0, budget)
         result.setup_time_s = self._take_setup_time()
         self.last_result = result
         return result
+
+    def _escape(self, start: np.ndarray, failed: PlanResult, t0: float, budget: float) -> PlanResult:
+        """The start is so close to an obstacle that the conservative grid check blocks every motion:
+        check the first motion by exact geometry instead (poses 1 cm apart), and search on from the
+        end of each motion found free, cheapest first."""
+        order = np.argsort(self.motions.costs)
+        for k in order.tolist():
+            poses = compose(start[None, :], np.concatenate([np.zeros((1, 3)), self.motions.samples[k]]))
+            if any(self.course.contains_collision(p, self.footprint) for p in poses):
+                continue
+            end = poses[-1]
+            rest = run_search(tuple(end), self.course.goal, self.tolerance, self.motions, self.swept,  # type: ignore[arg-type]
+                              self.checker, self.heuristic.seconds, self.config,
+                              max(budget - (time.perf_counter() - t0), 0.0))
+            if rest.success:
+                out = self._combined([start, end], [self.motions.names[k]], rest, t0)
+                return out
+            if rest.reason is FailureReason.BUDGET_EXCEEDED:
+                return rest
+        return failed
 
     def replan(self, measured_pose: Sequence[float], budget_s: float | None = None, executed: int = 1
                ) -> PlanResult:

@@ -34,17 +34,19 @@ def test_replan_from_a_noisy_pose_is_valid_and_reuses_the_setup(plan_is_valid, l
 
 
 def test_repeated_replans_walk_the_robot_to_the_goal(plan_is_valid, library):
-    # closed loop on predictions with a fixed bias per step: the planner keeps finding valid plans
+    # closed loop on predictions with zero-mean execution noise (1 cm, 2 degrees per primitive,
+    # seeded): after every primitive the planner re-plans from the noisy pose and reaches the goal
     c = load_course(DEFAULT)
     planner = Planner(library, c)
     result = planner.plan()
-    for _ in range(60):
+    rng = np.random.default_rng(3)
+    for _ in range(80):
         if len(result.primitives) == 0:
             break
-        pose = _after_first_primitive(library, result, (0.01, 0.01), math.radians(2.0))
-        if planner.course.contains_collision(pose, planner.footprint):
-            break
+        pose = _after_first_primitive(library, result, rng.normal(0.0, 0.01, 2), rng.normal(0.0, math.radians(2.0)))
+        assert not planner.course.contains_collision(pose, planner.footprint)
         result = planner.replan(pose)
         assert result.success
         plan_is_valid(c, library, result, planner.footprint, c.goal_tolerance)
+    assert len(result.primitives) == 0
     assert math.hypot(result.poses[-1][0] - c.goal[0], result.poses[-1][1] - c.goal[1]) <= c.goal_tolerance
