@@ -20,7 +20,7 @@ fi
 RUN=runs/demo-$(date +%Y%m%d-%H%M%S)
 echo "demo: closed-loop SIL run on the default course -> $RUN"
 status=0
-.venv/bin/tensegrity-base run --robot sil --camera sim --tendon-speed 4 --log "$RUN" "$@" || status=$?
+.venv/bin/tensegrity-base run --robot sil --camera sim --tendon-speed 3 --log "$RUN" "$@" || status=$?
 .venv/bin/tensegrity-base report "$RUN"
 echo "demo: run folder $RUN (log.jsonl, trajectory.png, summary.json)"
 exit $status

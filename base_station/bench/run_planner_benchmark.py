@@ -33,13 +33,13 @@ PAPER = {  # shared/reference/README.md, Tables IV-VI: success, primitives, stat
 }
 SUBSETS = {"3 primitive types": "0,9,10", "7 primitive types": "0,1,4,5,8,9,10", "11 primitive types": None}
 VARIANTS = [  # (label, extra bench-plan options): each differs from the default in one choice
-    ("default (bins, grid+primitive heuristic, narrow x10, w=3, batch 8)", []),
+    ("default (radius pruning, grid+primitive heuristic, narrow x10, w=3, batch 8)", []),
     ("narrow factor 1 (plain inscribed-radius grid distance)", ["--narrow-factor", "1"]),
     ("weight 1 (optimal A*)", ["--weight", "1"]),
     ("weight 1.5", ["--weight", "1.5"]),
     ("weight 2", ["--weight", "2"]),
     ("batch 1 (textbook pop order)", ["--batch", "1"]),
-    ("pruning radius (paper's rule, heading-aware)", ["--pruning", "radius"]),
+    ("pruning bins (hashed x, y, heading)", ["--pruning", "bins"]),
     ("pruning radius_xy (paper's rule as published)", ["--pruning", "radius_xy"]),
     ("grid heuristic only (no primitive table)", ["--no-primitive-heuristic"]),
     ("euclidean heuristic + primitive table", ["--heuristic", "euclidean"]),

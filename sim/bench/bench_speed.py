@@ -13,7 +13,6 @@ import json
 import time
 
 import torch
-
 from tensegrity_sim.model import RobotModel, SimParams
 from tensegrity_sim.physics import step
 from tensegrity_sim.rest import rest_states

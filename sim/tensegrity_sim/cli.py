@@ -11,7 +11,7 @@ from tensegrity_base.errors import InputError
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from tensegrity_sim import cli_primitives, cli_sysid
+    from tensegrity_sim import cli_primitives, cli_rollout, cli_sysid
 
     parser = argparse.ArgumentParser(prog="tensegrity-sim", description=(
         "Offline tool of the 3-bar tensegrity robot: differentiable simulator, system identification, "
@@ -20,6 +20,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     cli_primitives.register(sub)
     cli_sysid.register(sub)
+    cli_rollout.register(sub)
     return parser
 
 

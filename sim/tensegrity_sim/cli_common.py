@@ -4,8 +4,8 @@ from __future__ import annotations
 import argparse
 
 import torch
-
 from tensegrity_base.errors import InputError
+
 from tensegrity_sim.model import RobotModel, SimParams
 from tensegrity_sim.robot import load_robot
 from tensegrity_sim.terrain import Terrain, parse_terrain

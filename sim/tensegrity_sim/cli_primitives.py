@@ -6,10 +6,10 @@ import math
 from pathlib import Path
 
 import torch
-from tqdm import tqdm
-
 from tensegrity_base.errors import InputError
 from tensegrity_base.planner.library import load_library, save_library
+from tqdm import tqdm
+
 from tensegrity_sim.cli_common import add_common, setup
 from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
 from tensegrity_sim.rest import rest_states

@@ -4,9 +4,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from tensegrity_base.errors import InputError
 from tqdm import tqdm
 
-from tensegrity_base.errors import InputError
 from tensegrity_sim.cli_common import add_common, setup
 from tensegrity_sim.dataset import import_authors, load_runs, save_runs
 from tensegrity_sim.rest import rest_states

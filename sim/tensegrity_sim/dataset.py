@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-
 from tensegrity_base.errors import InputError
 
 VERSION = 1

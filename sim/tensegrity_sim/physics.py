@@ -204,33 +204,38 @@ def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: 
     for it in range(max(passes, 1)):
         stick = active & ~slide
         row_eq = torch.stack((active, stick, stick), dim=-1).reshape(b, 3 * ncon)
-        slide_w = (slide & active).to(dtype) * mu * gam
-        fixed = eye_c.expand(b, 3 * ncon, 3 * ncon).clone()
-        fv = fixed.view(b, ncon, 3, ncon, 3)
-        fv[:, idx, 1, idx, 0] = -slide_w * direction[..., 0]
-        fv[:, idx, 2, idx, 0] = -slide_w * direction[..., 1]
-        system = torch.where(row_eq.unsqueeze(-1), d_reg, fixed)
+        # Equality rows take the (regularised) Delassus row; the others are fixed impulses:
+        # identity rows, plus lambda_t - mu_k lambda_n d = 0 on sliding contacts.
+        system = torch.where(row_eq.unsqueeze(-1), d_reg, eye_c)
+        if bool(slide.any()):
+            sliding = slide & active
+            sv = system.view(b, ncon, 3, ncon, 3)
+            for row in (1, 2):
+                sv[:, idx, row, idx, 0] = torch.where(sliding, -mu * gam * direction[..., row - 1],
+                                                      sv[:, idx, row, idx, 0])
         target = torch.where(row_eq, rhs_c, torch.zeros_like(rhs_c)).unsqueeze(-1)
         lu, piv = torch.linalg.lu_factor(system)
         lam = torch.linalg.lu_solve(lu, piv, target)
         if it == passes - 1:
-            # One refinement against the unregularised rows: the regularisation keeps nearly
-            # singular contact sets stable, the refinement removes the creep it would cause.
-            exact = torch.where(row_eq.unsqueeze(-1), dmat, fixed)
-            lam = (lam + torch.linalg.lu_solve(lu, piv, target - exact @ lam)).squeeze(-1)
             break
-        lam = lam.squeeze(-1)
         lam3 = lam.reshape(b, ncon, 3)
         ln, lt = lam3[..., 0], lam3[..., 1:]
-        active = active & (ln > 0)
+        still = active & (ln > 0)
         ltn = lt.norm(dim=-1)
-        new_slide = active & ~slide & (ltn > mu * ln)
+        new_slide = still & ~slide & (ltn > mu * ln)
+        if not bool((still != active).any() or new_slide.any()):
+            break  # the active set is settled: another pass would solve the same system
+        active = still
         # Kinetic friction opposes the slip velocity (the stick solution's direction can point
         # anywhere when two contacts of one rod share a nearly singular block).
         vtn = vt.norm(dim=-1, keepdim=True)
         opposing = torch.where(vtn > 1e-9, -vt / (vtn + 1e-30), lt / (ltn.unsqueeze(-1) + 1e-30))
         direction = torch.where(new_slide.unsqueeze(-1), opposing, direction)
         slide = slide | new_slide
+    # One refinement against the unregularised rows: the regularisation keeps nearly singular
+    # contact sets stable, the refinement removes the creep it would cause.
+    residual = target - system @ lam + (reg.view(b, 1) * row_eq.to(dtype)).unsqueeze(-1) * lam
+    lam = (lam + torch.linalg.lu_solve(lu, piv, residual)).squeeze(-1)
     lam3 = lam.reshape(b, ncon, 3)
     act = active.to(dtype)
     ln = torch.relu(lam3[..., 0]) * act

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-
 from tensegrity_base.gaits import PRIMITIVE_NAMES, gait_targets_mm, primitive_info, step_tolerances_mm
 from tensegrity_base.planner.library import Primitive, PrimitiveLibrary
+
 from tensegrity_sim import __version__
 from tensegrity_sim.model import RobotModel, SimParams, State
 from tensegrity_sim.physics import end_caps
@@ -53,7 +53,7 @@ class PrimitiveSamples:
 def perturbed_params(params: SimParams, n: int, pert: Perturbation, gen: torch.Generator) -> SimParams:
     """n parameter sets (each field (n,)) around `params`; sample 0 is the nominal set."""
     def noisy(t: torch.Tensor, sigma: float, rel: bool) -> torch.Tensor:
-        z = torch.randn(n, generator=gen, dtype=t.dtype)
+        z = torch.randn(n, generator=gen, dtype=t.dtype).to(t.device)
         z[0] = 0.0
         base = t.expand(n)
         return base * (1 + sigma * z) if rel else base + sigma * z
@@ -73,12 +73,12 @@ def perturbed_params(params: SimParams, n: int, pert: Perturbation, gen: torch.G
 def perturbed_starts(model: RobotModel, rest: State, n: int, pert: Perturbation, gen: torch.Generator) -> State:
     """n copies of a rest state (B = 1): random yaw about its centre, caps jittered (sample 0 exact)."""
     s = rest.repeat(n)
-    yaw = torch.rand(n, generator=gen, dtype=model.dtype) * 2 * math.pi
+    yaw = (torch.rand(n, generator=gen, dtype=model.dtype) * 2 * math.pi).to(model.device)
     yaw[0] = 0.0
-    z = torch.zeros(n, dtype=model.dtype)
+    z = torch.zeros(n, dtype=model.dtype, device=model.device)
     s = move_se2(s, z, z, yaw)
     caps = end_caps(model, s)
-    jitter = torch.randn(caps.shape, generator=gen, dtype=model.dtype) * pert.cap_jitter_m
+    jitter = (torch.randn(caps.shape, generator=gen, dtype=model.dtype) * pert.cap_jitter_m).to(model.device)
     jitter[0] = 0.0
     jitter[..., 2] = jitter[..., 2].clamp(min=0.0)  # never push a cap into the floor
     return state_from_caps(model, caps + jitter, rest=s.rest)
@@ -92,8 +92,9 @@ def simulate_primitive(model: RobotModel, params: SimParams, rest: dict[str, Sta
     n = pert.samples
     starts = State.cat([perturbed_starts(model, rest[f], n, pert, gen) for f in faces])
     p = perturbed_params(params, n * len(faces), pert, gen)
-    targets = torch.tensor([gait_targets_mm(name, f) for f in faces for _ in range(n)], dtype=model.dtype)
-    tol = torch.tensor(step_tolerances_mm(name), dtype=model.dtype)
+    targets = torch.tensor([gait_targets_mm(name, f) for f in faces for _ in range(n)], dtype=model.dtype,
+                           device=model.device)
+    tol = torch.tensor(step_tolerances_mm(name), dtype=model.dtype, device=model.device)
     with torch.no_grad():
         res = run_gait(model, p, starts, targets, tol, terrain, dt, settle_s=settle_s, progress=progress)
         d = se2_delta(se2_pose(end_caps(model, starts)), se2_pose(end_caps(model, res.state)))

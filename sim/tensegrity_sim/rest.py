@@ -1,16 +1,18 @@
-"""Settled rest states on each ground face, reached the way the robot reaches them: by rolling.
+"""Settled rest states on the ground faces of the roll cycle.
 
 The robot file's start end caps (the authors' start state) are settled under the rest shape
-(every actuated tendon at 100 + RANGE = 200 mm); one and two forward rolls, each followed by the
-same settling, give rest states on the other two faces of the roll cycle.
+(every actuated tendon at 100 + RANGE = 200 mm), then that shape is set down on each face of the
+canonical face 0,2,5 and settled again; the rest states on 1,2,4 and 0,3,4 are that state with its
+caps renamed by the robot's 3-fold symmetry (the symmetry the gait tables' face re-mapping encodes).
 """
 from __future__ import annotations
 
 import torch
-
 from tensegrity_base.gaits import face_from_cap_heights, gait_targets_mm, step_tolerances_mm
+
 from tensegrity_sim.model import RobotModel, SimParams, State
 from tensegrity_sim.physics import end_caps
+from tensegrity_sim.quat import skew
 from tensegrity_sim.rollout import run_gait
 from tensegrity_sim.states import state_from_caps
 from tensegrity_sim.terrain import Flat, Terrain
@@ -41,18 +43,66 @@ def start_state(model: RobotModel) -> State:
     return state_from_caps(model, caps)
 
 
+def on_face(model: RobotModel, state: State, face: str) -> State:
+    """The same shape turned rigidly so caps `face` ('a,b,c') lie on z = 0 (cap centres at the radius)."""
+    caps = end_caps(model, state)[0]
+    idx = [int(c) for c in face.split(",")]
+    a, b, c = caps[idx[0]], caps[idx[1]], caps[idx[2]]
+    n = torch.linalg.cross(b - a, c - a)
+    n = n / n.norm()
+    if float(((caps - a) @ n).sum()) < 0:  # the robot must be on the +n side of its face
+        n = -n
+    # Rotation taking n to +z (the robot above its face), Rodrigues about n x z.
+    up = torch.tensor([0.0, 0.0, 1.0], dtype=caps.dtype, device=caps.device)
+    v = torch.linalg.cross(n, up)
+    cos = float(n @ up)
+    vx = skew(v)
+    eye = torch.eye(3, dtype=caps.dtype, device=caps.device)
+    rot = eye + vx + vx @ vx / (1 + cos) if cos > -0.999999 else torch.diag(eye.new_tensor([1.0, -1.0, -1.0]))
+    moved = (caps - (a + b + c) / 3) @ rot.T
+    moved[:, 2] += model.cap_radius - moved[:, 2].min()
+    return state_from_caps(model, moved.unsqueeze(0), rest=state.rest)
+
+
+#: The faces of the forward-roll cycle, as named by the gait tables (the canonical face first).
+ROLL_CYCLE_FACES = ("0,2,5", "1,2,4", "0,3,4")
+
+#: The robot's 3-fold symmetry as a cap relabelling (0->2->4->0, 1->3->5->1): it maps the
+#: canonical face 0,2,5 to 1,2,4 and then to 0,3,4, as the gait tables' face re-mapping does.
+CAP_SYMMETRY = (2, 3, 4, 5, 0, 1)
+
+
+def relabel(model: RobotModel, state: State, times: int = 1) -> State:
+    """The same physical robot with caps (and tendons) renamed by CAP_SYMMETRY `times` times."""
+    caps = end_caps(model, state)
+    rest = state.rest
+    pairs = [tuple(p) for p in model.desc.tendon_pairs]
+    for _ in range(times):
+        new_caps = torch.empty_like(caps)
+        new_rest = torch.empty_like(rest)
+        for i, j in enumerate(CAP_SYMMETRY):
+            new_caps[:, j] = caps[:, i]
+        for t, (a, b) in enumerate(pairs):
+            image = {CAP_SYMMETRY[a], CAP_SYMMETRY[b]}
+            new_rest[:, next(u for u, q in enumerate(pairs) if set(q) == image)] = rest[:, t]
+        caps, rest = new_caps, new_rest
+    return state_from_caps(model, caps, rest=rest)
+
+
 def rest_states(model: RobotModel, params: SimParams, dt: float, terrain: Terrain | None = None) -> dict[str, State]:
-    """{face: settled State (B = 1)} for the start face and the two faces one and two rolls on."""
+    """{face: settled State (B = 1)} for the three faces of the roll cycle (0,2,5; 1,2,4; 0,3,4).
+
+    The start end caps are settled under the rest shape and set down on the canonical face 0,2,5;
+    the other two are that rest state relabelled by the robot's symmetry, settled again (a face
+    that ends elsewhere is reported under the face it reached).
+    """
     terrain = terrain or Flat()
     with torch.no_grad():
-        state = settle(model, params, start_state(model), terrain, dt)
-        out = {face_of(model, state)[0]: state}
-        for _ in range(2):
-            face = face_of(model, state)[0]
-            tg = torch.tensor([gait_targets_mm(REST_PRIMITIVE, _known(face))], dtype=model.dtype, device=model.device)
-            tol = torch.tensor(step_tolerances_mm(REST_PRIMITIVE), dtype=model.dtype, device=model.device)
-            state = run_gait(model, params, state, tg, tol, terrain, dt, settle_s=1.0).state
-            state = settle(model, params, state, terrain, dt, 1.0)
+        shape = settle(model, params, start_state(model), terrain, dt)
+        canon = settle(model, params, on_face(model, shape, ROLL_CYCLE_FACES[0]), terrain, dt)
+        out = {face_of(model, canon)[0]: canon}
+        for k in (1, 2):
+            state = settle(model, params, relabel(model, canon, k), terrain, dt, 1.0)
             out.setdefault(face_of(model, state)[0], state)
     return out
 

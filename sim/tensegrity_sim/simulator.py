@@ -13,12 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-
 from tensegrity_base.errors import InputError
 from tensegrity_base.gaits import canonical_face, tables
+
 from tensegrity_sim.model import RobotModel, SimParams, State
-from tensegrity_sim.physics import end_caps, step, tendon_lengths
-from tensegrity_sim.rest import face_of, rest_states
+from tensegrity_sim.physics import end_caps, step
+from tensegrity_sim.rest import rest_states
 from tensegrity_sim.robot import RobotDescription, load_robot
 from tensegrity_sim.states import move_se2, se2_pose, state_from_caps
 from tensegrity_sim.terrain import Flat, Terrain
@@ -95,16 +95,21 @@ class Simulator:
         if not torch.isfinite(cmd).all():
             raise InputError(f"step: motor commands must be finite, got {motor_commands!r}")
         h = self.dt / self.substeps
-        with torch.no_grad():
+        with torch.inference_mode():
             for _ in range(self.substeps):
                 self.state = step(self.model, self.params, self.state, cmd, self.terrain, h)
         self.time_s += self.dt
         return self._output()
 
     def _output(self) -> SimOutput:
+        # Read-out in numpy: a handful of tiny torch ops here would cost more than the step itself.
         with torch.no_grad():
-            caps = end_caps(self.model, self.state)
-            lengths = tendon_lengths(self.model, caps)
-            pose = se2_pose(caps)
-        return SimOutput(self.time_s, caps[0].cpu().numpy(), lengths[0].cpu().numpy(),
-                         face_of(self.model, self.state)[0], pose[0].cpu().numpy())
+            caps = end_caps(self.model, self.state)[0].cpu().numpy()
+        pairs = np.asarray(self.model.desc.tendon_pairs)
+        lengths = np.linalg.norm(caps[pairs[:, 1]] - caps[pairs[:, 0]], axis=1) - 2 * self.model.site_offset
+        face = ",".join(str(c) for c in sorted(np.argsort(caps[:, 2], kind="stable")[:3]))
+        axis = caps[0::2, :2].mean(axis=0) - caps[1::2, :2].mean(axis=0)
+        heading = math.atan2(axis[1], axis[0]) + math.pi / 2
+        heading = math.atan2(math.sin(heading), math.cos(heading))
+        pose = np.array([caps[:, 0].mean(), caps[:, 1].mean(), heading])
+        return SimOutput(self.time_s, caps, lengths, face, pose)

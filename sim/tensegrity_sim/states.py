@@ -96,7 +96,7 @@ def equilibrium_rest(model: RobotModel, params, state: State) -> torch.Tensor:
     rest = length - tension / stiffness. A run's first frame gives lengths, not rest lengths; this
     is the prestress a robot standing in that shape must carry.
     """
-    from tensegrity_sim.physics import cap_geometry, _jacobian  # local: avoid an import cycle
+    from tensegrity_sim.physics import _jacobian, cap_geometry  # local: avoid an import cycle
 
     b = state.batch
     axes, offs, caps = cap_geometry(model, state)

@@ -12,9 +12,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
-
 from tensegrity_base.errors import InputError
 from tensegrity_base.gaits import face_from_cap_heights, gait_targets_mm, step_tolerances_mm
+
 from tensegrity_sim.controller import PidConfig, TendonPid, motor_commands
 from tensegrity_sim.dataset import Run
 from tensegrity_sim.model import RobotModel, SimParams

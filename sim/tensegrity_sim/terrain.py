@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass
 
 import torch
-
 from tensegrity_base.errors import InputError
 
 

@@ -51,7 +51,7 @@ def add_common_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--strut-sil", default=None, help="path of the strut-sil binary (default: build/host/firmware)")
     p.add_argument("--tendon-speed", type=float, default=1.0,
                    help="SIL: speed factor of the struts' built-in motor model (strut-sil --plant-speed); "
-                        "1 = the real motors (a roll takes about 5 s), the demo uses 4")
+                        "1 = the real motors (a roll takes about 5 s), the demo uses 3")
     p.add_argument("--strut-arg", action="append", default=[], metavar="ARG",
                    help="extra option passed to every strut-sil process (repeatable), e.g. --strut-arg=--plant-noise")
     p.add_argument("--max-pose-age-s", type=float, default=0.5, help="never use a pose older than this (s)")

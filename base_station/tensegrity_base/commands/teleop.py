@@ -122,7 +122,7 @@ def teleop(args: argparse.Namespace) -> int:
                               f"loss {d['loss_rate']:.1%} loop max {d['loop_max_us']} us", flush=True)
                 elif key.startswith("t"):
                     targets = parse_targets(key)
-                    link.command(sorted(link.struts), "SET_TARGETS", {"targets_dmm": targets})
+                    link.command_when_free(sorted(link.struts), "SET_TARGETS", {"targets_dmm": targets})
                     print(f"targets set: {targets}", flush=True)
                 elif key and key[0] in KEYS and KEYS.index(key[0]) < len(names):
                     name = names[KEYS.index(key[0])]

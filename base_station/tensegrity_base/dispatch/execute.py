@@ -62,13 +62,18 @@ def drain_events(link: StrutLink) -> None:
 
 
 def _telemetry_reached(link: StrutLink, s: int, primitive_id: int, step: int, tol_dmm: int | None,
-                       since: float) -> bool:
+                       since_ms: int) -> bool:
+    """True when strut s's telemetry, stamped (strut's base-clock estimate) at least 30 ms after the
+    step began (`since_ms`, base clock), shows that step within tolerance. The margin keeps out
+    frames whose errors still refer to the previous targets (a strut waiting for its start time,
+    or between a STEP_ADVANCE and its next control tick)."""
     h = link.health.get(s)
-    if tol_dmm is None or h is None or h.telemetry is None or h.telemetry_rx_t is None or h.telemetry_rx_t < since:
+    if tol_dmm is None or h is None or h.telemetry is None:
         return False
     m = h.telemetry
-    return (h.state == "RUNNING" and m["primitive_id"] == primitive_id and m["step"] == step
-            and all(abs(e) <= tol_dmm for e in m["error_dmm"]))
+    age_ms = (m["time_ms"] - since_ms) & 0xFFFFFFFF
+    return (30 <= age_ms < 0x80000000 and h.state == "RUNNING" and m["primitive_id"] == primitive_id
+            and m["step"] == step and all(abs(e) <= tol_dmm for e in m["error_dmm"]))
 
 
 def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_timeout_s: float,
@@ -88,6 +93,7 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
     reached: dict[int, set[int]] = {k: set() for k in range(steps)}
     step = 0
     step_since = time.monotonic() + start_lead_s
+    step_since_ms = start_ms
     while True:
         now = time.monotonic()
         for s in struts:
@@ -102,7 +108,7 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
                                         f"strut {', '.join(map(str, waiting))})")
         for s in set(struts) - reached[step]:
             tol = tolerances_dmm[s][step] if tolerances_dmm else None
-            if _telemetry_reached(link, s, primitive_id, step, tol, step_since):
+            if _telemetry_reached(link, s, primitive_id, step, tol, step_since_ms):
                 reached[step].add(s)
                 res.reached_by_telemetry.append((s, step))
         try:
@@ -130,6 +136,7 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
             except LinkError as exc:
                 return _end(res, "link", str(exc))
             step_since = time.monotonic()
+            step_since_ms = link.base_time_ms()
             if on_step is not None:
                 on_step(step)
         if step >= steps:

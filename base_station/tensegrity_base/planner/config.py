@@ -20,11 +20,12 @@ HEURISTICS = ("grid", "euclidean")
 class PlannerConfig:
     """Tunables of the motion-primitive A* planner (SI units).
 
-    pruning: how near-duplicate poses are merged. ``bins``: hashed (x, y, heading) bins of
-    ``xy_bin_m`` and ``heading_bins`` (like Nav2 Smac / SBPL lattices; keeps the cheapest arrival per
-    bin). ``radius``: the paper's rule done properly, a new pose is dropped when an expanded pose lies
-    within ``xy_bin_m`` and ``prune_heading_rad`` (spatial hash, incremental). ``radius_xy``: the
-    paper's rule as published (position only, heading ignored), for comparison.
+    pruning: how near-duplicate poses are merged. ``radius`` (default): the paper's rule done properly,
+    a new pose is dropped when an expanded pose lies within ``xy_bin_m`` and ``prune_heading_rad``
+    (spatial hash, incremental). ``bins``: hashed (x, y, heading) bins of ``xy_bin_m`` and
+    ``heading_bins`` (like Nav2 Smac / SBPL lattices; keeps the cheapest arrival per bin); measured a
+    little faster at the median, slower in the tail and for re-plans. ``radius_xy``: the paper's rule
+    as published (position only, heading ignored), for comparison.
     heuristic: ``grid`` (obstacle-aware Dijkstra distance) or ``euclidean``, in seconds at the fastest
     primitive's speed; primitive_heuristic: also take the larger of that and the library's free-space
     cost-to-go along the path direction (turns, drift; see primitive_heuristic.py).
@@ -40,7 +41,7 @@ class PlannerConfig:
     (False: only when popped, as textbook A*).
     replan_repair, replan_heading_weight_m_per_rad, replan_max_error_m: re-plans track the last plan
     from the measured pose, primitive by primitive, and search only from where tracking stops
-    (see Planner.replan).
+    (see Planner.replan); replan_pruning: the pruning rule of those short searches.
     """
 
     footprint: str = "reference"
@@ -50,7 +51,7 @@ class PlannerConfig:
     heuristic_resolution_m: float = 0.05
     primitive_heuristic: bool = True
     narrow_factor: float = 10.0
-    pruning: str = "bins"
+    pruning: str = "radius"
     xy_bin_m: float = 0.04
     heading_bins: int = 32
     prune_heading_rad: float = math.pi / 16
@@ -65,6 +66,7 @@ class PlannerConfig:
     check_every: int = 16
     goal_tolerance_m: float | None = None
     replan_repair: bool = True
+    replan_pruning: str = "radius"
     replan_heading_weight_m_per_rad: float = 0.3
     replan_max_error_m: float = 0.25
     log_expansions: bool = False
@@ -72,6 +74,9 @@ class PlannerConfig:
     def __post_init__(self) -> None:
         if self.pruning not in PRUNING_MODES:
             raise InputError(f"planner config: pruning: unknown mode {self.pruning!r} (known: {', '.join(PRUNING_MODES)})")
+        if self.replan_pruning not in PRUNING_MODES:
+            raise InputError(f"planner config: replan_pruning: unknown mode {self.replan_pruning!r} "
+                             f"(known: {', '.join(PRUNING_MODES)})")
         if self.heuristic not in HEURISTICS:
             raise InputError(f"planner config: heuristic: unknown {self.heuristic!r} (known: {', '.join(HEURISTICS)})")
         for name in ("collision_resolution_m", "motion_step_m", "heuristic_resolution_m", "xy_bin_m", "budget_s",

@@ -19,6 +19,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,7 +34,10 @@ PUBLISHED_RECTANGLE_M = (0.15, 0.33)  # (along x = rolling direction, along y = 
 
 
 def reference_dir() -> Path:
-    """shared/reference beside the repository root (``<repo>/../shared/reference``)."""
+    """shared/reference beside the repository root (``<repo>/../shared/reference``), or the folder
+    named by the environment variable ``TENSEGRITY_REFERENCE_DIR`` (for installs outside the repo)."""
+    if os.environ.get("TENSEGRITY_REFERENCE_DIR"):
+        return Path(os.environ["TENSEGRITY_REFERENCE_DIR"]).resolve()
     repo_root = Path(__file__).resolve().parents[3]
     return (repo_root / ".." / "shared" / "reference").resolve()
 
@@ -110,17 +114,20 @@ def disc_cover(polygons: list[np.ndarray], cell: float, n_interior: int) -> tupl
     small = centers[depth > -half_diag]  # squares that may meet the polygon
     candidates = centers[depth > 0]
     radii = depth[depth > 0]
+    stride = max(1, len(candidates) // 400)  # a thinned candidate set is plenty for a handful of discs
+    candidates, radii = candidates[::stride], radii[::stride]
+    d = np.hypot(small[None, :, 0] - candidates[:, None, 0], small[None, :, 1] - candidates[:, None, 1])
+    inside = d + half_diag <= radii[:, None]  # (candidate, square): square inside the candidate's disc
     big_c, big_r = [], []
     remaining = np.ones(len(small), dtype=bool)
     for _ in range(n_interior):
-        d = np.hypot(small[None, :, 0] - candidates[:, None, 0], small[None, :, 1] - candidates[:, None, 1])
-        covered = (d + half_diag <= radii[:, None]) & remaining[None, :]
-        best = int(np.argmax(covered.sum(axis=1)))
-        if covered[best].sum() == 0:
+        gain = (inside & remaining[None, :]).sum(axis=1)
+        best = int(np.argmax(gain))
+        if gain[best] == 0:
             break
         big_c.append(candidates[best])
         big_r.append(radii[best])
-        remaining &= ~covered[best]
+        remaining &= ~inside[best]
     all_c = np.concatenate([np.array(big_c).reshape(-1, 2), small[remaining]])
     all_r = np.concatenate([np.array(big_r), np.full(int(remaining.sum()), half_diag)])
     return all_c, all_r

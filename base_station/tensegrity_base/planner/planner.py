@@ -11,7 +11,6 @@ time in ``setup_time_s`` (so a benchmark can count it); later calls report 0.
 """
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Sequence
 
@@ -26,6 +25,7 @@ from tensegrity_base.planner.heuristic import EuclideanHeuristic, ObstacleHeuris
 from tensegrity_base.planner.library import PrimitiveLibrary
 from tensegrity_base.planner.motion import MotionTable, compose
 from tensegrity_base.planner.primitive_heuristic import primitive_cost_table
+from tensegrity_base.planner.replan import repair
 from tensegrity_base.planner.result import FailureReason, PlanResult
 from tensegrity_base.planner.search import run_search
 from tensegrity_base.planner.swept import SweptCovers
@@ -120,12 +120,10 @@ class Planner:
                ) -> PlanResult:
         """Plan again from a measured pose after ``executed`` primitives of the last plan ran.
 
-        Reuses the grids and the heuristic and (``config.replan_repair``) the last plan itself: from
-        the measured pose, each step picks the collision-free primitive whose end lands nearest the
-        last plan's next pose (so pose errors are corrected, not accumulated), until the last plan's
-        end or until the tracking error exceeds ``config.replan_max_error_m``; a search then runs
-        from where tracking stopped, which is usually near the goal. If that search fails, or there is
-        no usable last plan, a full search from the measured pose follows within the same budget."""
+        Reuses the grids and the heuristic and (``config.replan_repair``) the last plan itself: the
+        measured pose tracks it primitive by primitive, with short bridging searches where tracking
+        fails and a search to the goal from the end (replan.py). If that fails, or there is no usable
+        last plan, a full search from the measured pose follows within the same budget."""
         t0 = time.perf_counter()
         budget = self.config.budget_s if budget_s is None else budget_s
         pose = np.asarray(measured_pose, dtype=float)
@@ -144,53 +142,7 @@ class Planner:
         return result
 
     def _repair(self, pose: np.ndarray, old: np.ndarray, t0: float, budget: float) -> PlanResult | None:
-        """Track the old poses ``old`` (first = where the robot should be now) from ``pose``."""
-        lam2 = self.config.replan_heading_weight_m_per_rad ** 2
-        max_err2 = self.config.replan_max_error_m ** 2
-        gx, gy = self.course.goal
-        tol2 = self.tolerance ** 2
-        b = self.course.boundary
-        means = self.motions.means.tolist()
-        sw_c, sw_r = self.swept.center.tolist(), (self.swept.radius + self.checker.margin).tolist()
-        grid = self.checker.grid
-        poses, names = [pose], []
-        # plain Python per step: 11 candidates are too few for numpy's per-call overhead to pay off
-        x, y, th = (float(v) for v in pose)
-        for tx, ty, tth in old[1:].tolist():
-            if (x - gx) ** 2 + (y - gy) ** 2 <= tol2 or not (b.xmin <= x <= b.xmax and b.ymin <= y <= b.ymax):
-                break
-            c, s_ = math.cos(th), math.sin(th)
-            ranked = []
-            for k, (dx, dy, dth) in enumerate(means):
-                ex, ey = x + c * dx - s_ * dy, y + s_ * dx + c * dy
-                e2 = (ex - tx) ** 2 + (ey - ty) ** 2
-                da = (th + dth - tth + math.pi) % (2 * math.pi) - math.pi
-                ranked.append((e2 + lam2 * da * da, e2, k, ex, ey, th + dth))
-            ranked.sort()
-            chosen = None
-            for _, e2, k, ex, ey, eth in ranked:
-                if e2 > max_err2:
-                    continue
-                cx, cy = x + c * sw_c[k][0] - s_ * sw_c[k][1], y + s_ * sw_c[k][0] + c * sw_c[k][1]
-                if (float(grid.lookup_unchecked(np.array([cx]), np.array([cy]))[0]) > sw_r[k]
-                        or self.checker.motion_free(x, y, th, k, self.swept)):
-                    chosen = (k, ex, ey, eth)
-                    break
-            if chosen is None:
-                break
-            k, x, y, th = chosen
-            th = (th + math.pi) % (2 * math.pi) - math.pi
-            poses.append(np.array([x, y, th]))
-            names.append(self.motions.names[k])
-        end = poses[-1]
-        if (end[0] - gx) ** 2 + (end[1] - gy) ** 2 <= tol2:
-            return self._combined(poses, names, None, t0)
-        tail = run_search(tuple(end), self.course.goal, self.tolerance, self.motions, self.swept,  # type: ignore[arg-type]
-                          self.checker, self.heuristic.seconds, self.config,
-                          max(budget - (time.perf_counter() - t0), 0.0))
-        if not tail.success:
-            return None
-        return self._combined(poses, names, tail, t0)
+        return repair(self, pose, old, t0, budget)
 
     def _combined(self, poses: list[np.ndarray], names: list[str], tail: PlanResult | None, t0: float) -> PlanResult:
         index = {n: i for i, n in enumerate(self.motions.names)}

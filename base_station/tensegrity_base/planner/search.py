@@ -34,25 +34,31 @@ class _RadiusClosedList:
     within ``heading`` rad when heading-aware)? Replaces the paper's KD-tree rebuilt on every pop."""
 
     def __init__(self, radius: float, heading: float | None) -> None:
-        self.radius, self.r2, self.heading = radius, radius * radius, heading
+        self.inv, self.r2 = 1.0 / radius, radius * radius
+        self.heading = math.pi if heading is None else heading  # pi: any heading counts as near
         self.cells: dict[tuple[int, int], list[tuple[float, float, float]]] = {}
 
     def near(self, x: float, y: float, th: float) -> bool:
-        cx, cy = int(math.floor(x / self.radius)), int(math.floor(y / self.radius))
+        cx, cy = int(math.floor(x * self.inv)), int(math.floor(y * self.inv))
+        r2, hd, cells = self.r2, self.heading, self.cells
         for i in (cx - 1, cx, cx + 1):
             for j in (cy - 1, cy, cy + 1):
-                for px, py, pth in self.cells.get((i, j), ()):
-                    if (px - x) ** 2 + (py - y) ** 2 <= self.r2:
-                        if self.heading is None:
-                            return True
-                        d = abs((pth - th + math.pi) % TWO_PI - math.pi)
-                        if d <= self.heading:
-                            return True
+                entries = cells.get((i, j))
+                if entries is None:
+                    continue
+                for px, py, pth in entries:
+                    dx, dy = px - x, py - y
+                    if dx * dx + dy * dy <= r2 and abs((pth - th + math.pi) % TWO_PI - math.pi) <= hd:
+                        return True
         return False
 
     def add(self, x: float, y: float, th: float) -> None:
-        key = (int(math.floor(x / self.radius)), int(math.floor(y / self.radius)))
-        self.cells.setdefault(key, []).append((x, y, th))
+        key = (int(math.floor(x * self.inv)), int(math.floor(y * self.inv)))
+        entries = self.cells.get(key)
+        if entries is None:
+            self.cells[key] = [(x, y, th)]
+        else:
+            entries.append((x, y, th))
 
 
 def run_search(start: tuple[float, float, float], goal: tuple[float, float], tolerance: float,

@@ -65,7 +65,7 @@ def _assert_all_stopped(records, struts=(0, 1, 2)):
 def test_short_course_reaches_the_goal_with_the_rendered_camera(strut_sil, tmp_path):
     course = write_course(tmp_path / "short.json")
     run = tmp_path / "run"
-    r = _cli(["--course", str(course), "--log", str(run), "--tendon-speed", "4", "--sil-camera", "render", "--json"])
+    r = _cli(["--course", str(course), "--log", str(run), "--tendon-speed", "2", "--sil-camera", "render", "--json"])
     assert r.returncode == 0, r.stdout + r.stderr
     end = json.loads(r.stdout.strip().splitlines()[-1])
     assert end["success"] and end["ended_by"] == "goal"
@@ -178,7 +178,7 @@ def test_an_unreachable_goal_ends_the_run_with_that_reason(strut_sil, tmp_path):
 def test_twenty_percent_loss_each_way_still_reaches_the_goal_with_heartbeats_kept(strut_sil, tmp_path):
     course = write_course(tmp_path / "short.json")
     run = tmp_path / "run"
-    r = _cli(["--course", str(course), "--log", str(run), "--tendon-speed", "4", "--sil-camera", "truth",
+    r = _cli(["--course", str(course), "--log", str(run), "--tendon-speed", "2", "--sil-camera", "truth",
               "--loss", "0.2", "--seed", "5", "--json"])
     assert r.returncode == 0, r.stdout + r.stderr
     records = read_records(run)

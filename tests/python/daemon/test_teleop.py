@@ -20,7 +20,7 @@ def test_keys_drive_the_sil_twin_and_quit_stops_it(strut_sil):
     env = dict(os.environ, TG_STRUT_SIL=str(strut_sil))
     keys = "1\nt 200 200 200 200 200 200\ns\nzz\nq\n"
     r = subprocess.run([sys.executable, "-m", "tensegrity_base.cli", "teleop", "--robot", "sil",
-                        "--strut-arg=--plant-speed=4"], input=keys, capture_output=True, text=True, timeout=90, env=env)
+                        "--strut-arg=--plant-speed=2"], input=keys, capture_output=True, text=True, timeout=90, env=env)
     assert r.returncode == 0, r.stdout + r.stderr
     out = r.stdout
     assert "roll_100_100: done" in out and "face 1,2,4" in out  # robot_3bar.json next face after a roll

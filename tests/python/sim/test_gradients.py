@@ -3,7 +3,6 @@ import math
 
 import pytest
 import torch
-
 from tensegrity_sim.controller import PidConfig, TendonPid, motor_commands
 from tensegrity_sim.model import SimParams
 from tensegrity_sim.physics import end_caps, step, tendon_lengths

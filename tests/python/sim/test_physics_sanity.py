@@ -3,7 +3,6 @@ import math
 
 import pytest
 import torch
-
 from tensegrity_sim.model import GRAVITY, SimParams
 from tensegrity_sim.physics import _mass_matrix, end_caps, step
 from tensegrity_sim.quat import quat_axis_z

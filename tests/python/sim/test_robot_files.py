@@ -2,7 +2,6 @@
 import json
 
 import pytest
-
 from tensegrity_base.errors import InputError
 from tensegrity_sim.robot import DATA_DIR, load_robot
 

@@ -1,7 +1,6 @@
 """System identification recovers hidden contact parameters from synthetic recorded runs."""
 import pytest
 import torch
-
 from tensegrity_sim.dataset import import_authors, load_runs, save_runs
 from tensegrity_sim.model import SimParams
 from tensegrity_sim.sysid import drop_runs, identify, rollout_loss

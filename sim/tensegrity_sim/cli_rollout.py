@@ -1,0 +1,68 @@
+"""`tensegrity-sim rollout`: one primitive from a settled rest face; prints the SE(2) change and
+optionally writes the end-cap trajectory (JSON) and a top-view plot (PNG)."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import torch
+from tensegrity_base.errors import InputError
+from tensegrity_base.gaits import canonical_face, gait_targets_mm, step_tolerances_mm
+
+from tensegrity_sim.cli_common import add_common, setup
+from tensegrity_sim.physics import end_caps
+from tensegrity_sim.rest import face_of, rest_states
+from tensegrity_sim.rollout import run_gait
+from tensegrity_sim.states import se2_delta, se2_pose
+
+
+def register(sub) -> None:
+    p = sub.add_parser("rollout", help="simulate one primitive from rest and report its SE(2) change",
+                       description="Run PRIMITIVE from the settled rest state on --face and print the SE(2) "
+                                   "change in the planner frame; --out writes the cap trajectory and a plot.")
+    add_common(p)
+    p.add_argument("primitive", help="primitive name, e.g. roll_100_100, cw, ccw")
+    p.add_argument("--face", default="0,2,5", help="ground face to start on (one of the roll cycle's)")
+    p.add_argument("--out", default="", help="folder for trajectory.json and trajectory.png")
+    p.set_defaults(func=run_rollout)
+
+
+def run_rollout(args) -> int:
+    model, params, terrain = setup(args)
+    face = canonical_face(args.face)
+    rest = rest_states(model, params, args.dt, terrain)
+    if face not in rest:
+        raise InputError(f"--face {args.face}: no settled rest state there; have {', '.join(rest)}")
+    s0 = rest[face]
+    targets = torch.tensor([gait_targets_mm(args.primitive, face)], dtype=model.dtype, device=model.device)
+    tol = torch.tensor(step_tolerances_mm(args.primitive), dtype=model.dtype, device=model.device)
+    with torch.no_grad():
+        res = run_gait(model, params, s0, targets, tol, terrain, args.dt, record_every=5)
+        d = se2_delta(se2_pose(end_caps(model, s0)), se2_pose(end_caps(model, res.state)))[0]
+    print(f"{args.primitive} from {face}: dx {d[0]:+.3f} m, dy {d[1]:+.3f} m, dtheta {math.degrees(d[2]):+.1f} deg, "
+          f"done after {float(res.done_time_s[0]):.2f} s, ends on {face_of(model, res.state)[0]}")
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        caps = res.caps[:, 0].cpu().numpy()
+        (out / "trajectory.json").write_text(json.dumps({
+            "version": 1, "kind": "tensegrity-sim-trajectory", "primitive": args.primitive, "face": face,
+            "times_s": res.times_s.tolist(), "endcaps_m": caps.tolist()}))
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(5, 5))
+        for c in range(6):
+            ax.plot(caps[:, c, 0], caps[:, c, 1], label=f"cap {c}")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_title(f"{args.primitive} from face {face} (top view)")
+        ax.legend(fontsize=7)
+        fig.savefig(out / "trajectory.png", dpi=100)
+        plt.close(fig)
+        print(f"wrote {out / 'trajectory.json'} and {out / 'trajectory.png'}")
+    return 0

@@ -1,0 +1,41 @@
+"""`tensegrity-sim` command line: every option has help, bad input exits 2 with a plain message."""
+import json
+import subprocess
+import sys
+
+import pytest
+from tensegrity_sim.cli import build_parser, main
+
+COMMANDS = ("primitives", "validate", "sysid", "import-runs", "synth-runs", "rollout")
+
+
+def test_every_subcommand_and_option_has_help():
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    assert set(COMMANDS) <= set(sub.choices)
+    for name in COMMANDS:
+        for action in sub.choices[name]._actions:
+            if action.dest != "help":
+                assert action.help, f"{name} {action.dest} has no --help text"
+
+
+def test_bad_input_exits_2_with_the_field_named(tmp_path, capsys):
+    assert main(["rollout", "roll_999_1"]) == 2
+    assert "unknown primitive 'roll_999_1'" in capsys.readouterr().err
+    bad = tmp_path / "runs.json"
+    bad.write_text(json.dumps({"version": 9, "kind": "tensegrity-recorded-runs", "runs": []}))
+    assert main(["sysid", str(bad), "--report", str(tmp_path / "r")]) == 2
+    assert "field 'version' is 9" in capsys.readouterr().err
+    assert main(["primitives", "--out", str(tmp_path / "x.json"), "--param", "grip=3"]) == 2
+    assert "unknown parameter 'grip'" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_validate_prints_the_comparison_for_the_committed_library():
+    r = subprocess.run([sys.executable, "-m", "tensegrity_sim.cli", "validate",
+                        "sim/libraries/open_source_platform_sim.json", "--json"],
+                       capture_output=True, text=True, timeout=120, cwd=str(__import__("pathlib").Path(__file__)
+                                                                              .resolve().parents[3]))
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout)
+    assert len(rows) == 11 and {"forward_error", "heading_error_deg", "passed"} <= set(rows[0])

@@ -1,0 +1,52 @@
+"""The SIL stepping API: reset on a face or pose, motor commands in, caps and tendon lengths out."""
+import math
+
+import numpy as np
+import pytest
+from tensegrity_base.errors import InputError
+from tensegrity_sim.simulator import Simulator
+
+
+@pytest.fixture(scope="module")
+def sim():
+    return Simulator("open_source_platform")
+
+
+def test_reset_puts_the_robot_at_rest_at_the_asked_pose(sim):
+    out = sim.reset(face="0,2,5", pose=(1.0, 0.5, 0.3))
+    assert out.endcaps_m.shape == (6, 3) and out.tendon_lengths_m.shape == (9,)
+    assert out.pose == pytest.approx([1.0, 0.5, 0.3], abs=1e-9)
+    assert out.endcaps_m[:, 2].min() == pytest.approx(0.0175, abs=2e-3)  # caps rest on the floor
+    # Actuated tendons hold the rest shape: 200 mm (RANGE 100 at position 1), within tolerance.
+    assert np.all(np.abs(out.tendon_lengths_m[:6] - 0.200) < 0.015)
+
+
+def test_motor_command_winds_the_tendon_the_firmware_way(sim):
+    sim.reset(face="0,2,5")
+    start = sim.step([0.0] * 6).tendon_lengths_m
+    flip = sim.model.desc.dir_flip
+    cmd = [0.0] * 6
+    cmd[2] = -0.7 * flip[2]  # logical "shorten tendon 2", through the motor's direction flip
+    for _ in range(100):
+        out = sim.step(cmd)
+    assert out.time_s == pytest.approx(1.01)
+    # 1 s at 70 % PWM winds about 0.7 x 0.0645 m/s = 45 mm of tendon 2.
+    assert start[2] - out.tendon_lengths_m[2] == pytest.approx(0.7 * sim.model.winch_speed, rel=0.25)
+    assert abs(out.tendon_lengths_m[0] - start[0]) < 0.01
+
+
+def test_every_face_of_the_roll_cycle_can_be_reset(sim):
+    for face in ("0,2,5", "1,2,4", "0,3,4"):
+        out = sim.reset(face=face, pose=(0.0, 0.0, 0.0))
+        from tensegrity_base.gaits import tables
+
+        assert tables.FACE_MAPPING[out.ground_face] == tables.FACE_MAPPING[face]
+        assert math.isfinite(out.pose[2])
+
+
+def test_bad_input_is_refused(sim):
+    sim.reset()
+    with pytest.raises(InputError, match="finite"):
+        sim.step([float("nan")] * 6)
+    with pytest.raises(InputError, match="ground face"):
+        sim.reset(face="0,1,2")
