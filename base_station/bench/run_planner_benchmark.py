@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -113,6 +114,7 @@ def main() -> int:
     work.mkdir(parents=True, exist_ok=True)
 
     t0 = time.perf_counter()
+    load_start = os.getloadavg()
     sets = course_sets.paper_sets(args.count, args.seed)
     as_drawn = course_sets.CourseSet("rect_4x1.6_6_as_drawn", args.seed + 3,
                                      *course_sets.rect_set(6, args.count, args.seed + 3, solvable=False))
@@ -158,8 +160,12 @@ def main() -> int:
         lines.append("")
 
     plot(main_doc["sets"], args.out / "planner_time_vs_size.png")
+    load_end = os.getloadavg()
     lines += ["![planning time against course size](planner_time_vs_size.png)", "",
-              f"Total benchmark wall time: {time.perf_counter() - t0:.0f} s."]
+              f"Total benchmark wall time: {time.perf_counter() - t0:.0f} s on {os.cpu_count()} CPUs; load average "
+              f"(1, 5, 15 min) {load_start[0]:.1f}, {load_start[1]:.1f}, {load_start[2]:.1f} at the start and "
+              f"{load_end[0]:.1f}, {load_end[1]:.1f}, {load_end[2]:.1f} at the end (other jobs share the machine: "
+              "wall and even CPU times vary by up to 2x between runs)."]
     (args.out / "planner_benchmark.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

@@ -155,7 +155,8 @@ def step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Te
     f_ext[:, :, 2] -= model.mass * gravity
     rhs = mass @ v.unsqueeze(-1) + dt * (f_ext.reshape(b, 18, 1) - g_rows.transpose(1, 2) @ tension.unsqueeze(-1))
 
-    chol = torch.linalg.cholesky(a_mat)
+    # The _ex variants skip the per-call error check (a host sync); A = M + G^T W G is always SPD.
+    chol = torch.linalg.cholesky_ex(a_mat)[0]
     if not ground:
         v_new = torch.cholesky_solve(rhs, chol).squeeze(-1)
     else:
@@ -214,7 +215,7 @@ def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: 
                 sv[:, idx, row, idx, 0] = torch.where(sliding, -mu * gam * direction[..., row - 1],
                                                       sv[:, idx, row, idx, 0])
         target = torch.where(row_eq, rhs_c, torch.zeros_like(rhs_c)).unsqueeze(-1)
-        lu, piv = torch.linalg.lu_factor(system)
+        lu, piv, _ = torch.linalg.lu_factor_ex(system)
         lam = torch.linalg.lu_solve(lu, piv, target)
         if it == passes - 1:
             break
