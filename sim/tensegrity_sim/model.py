@@ -119,9 +119,15 @@ class SimParams:
         return _per_tendon(self.damping_actuated, self.damping_passive)
 
 
+_ACTUATED_MASKS: dict = {}
+
+
 def _per_tendon(actuated: torch.Tensor, passive: torch.Tensor) -> torch.Tensor:
-    a, p = torch.broadcast_tensors(actuated, passive)
-    return torch.cat((a.unsqueeze(-1).expand(*a.shape, 6), p.unsqueeze(-1).expand(*p.shape, 3)), dim=-1)
+    # One `where` against a cached mask (was broadcast + expand + cat: this runs twice per step).
+    mask = _ACTUATED_MASKS.get(actuated.device)
+    if mask is None:
+        mask = _ACTUATED_MASKS[actuated.device] = torch.arange(9, device=actuated.device) < 6
+    return torch.where(mask, actuated.unsqueeze(-1), passive.unsqueeze(-1))
 
 
 @dataclass(frozen=True)

@@ -30,13 +30,31 @@ Model (all rods at once, a few dozen tensor ops per step, no Python loop over ro
 """
 from __future__ import annotations
 
+import functools
+
 import torch
 
 from tensegrity_sim.model import GRAVITY, RobotModel, SimParams, State
 from tensegrity_sim.quat import quat_axis_z, quat_integrate, skew
-from tensegrity_sim.terrain import Terrain
+from tensegrity_sim.terrain import Flat, Terrain
 
 REG = 1e-4
+
+
+@functools.lru_cache(maxsize=64)
+def _const(kind: str, n: int, dtype: torch.dtype, device: torch.device, value: float = 0.0) -> torch.Tensor:
+    """Read-only constants made once instead of every step (at B = 1 a step is op-overhead bound):
+    'eye' (n,n), 'arange' (n,) long, 'full' (n,) of `value`, 'flat_frame' (3,3) the contact frame rows (n, t1, t2) that
+    `_tangent_frame` gives for the normal +z. Never modify the returned tensors in place."""
+    if kind == "eye":
+        return torch.eye(n, dtype=dtype, device=device)
+    if kind == "arange":
+        return torch.arange(n, device=device)
+    if kind == "full":
+        return torch.full((n,), value, dtype=dtype, device=device)
+    if kind == "flat_frame":
+        return _tangent_frame(torch.tensor([0.0, 0.0, 1.0], dtype=dtype, device=device))
+    raise KeyError(kind)
 
 
 def cap_geometry(model: RobotModel, state: State) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -54,7 +72,7 @@ def end_caps(model: RobotModel, state: State) -> torch.Tensor:
 def tendon_lengths(model: RobotModel, caps: torch.Tensor) -> torch.Tensor:
     """Tendon lengths (B,9) in metres between attachment sites: centre distance - 2 site_offset."""
     d = caps[:, model.pair_j] - caps[:, model.pair_i]
-    return d.norm(dim=-1) - 2 * model.site_offset
+    return torch.linalg.vector_norm(d, dim=-1) - 2 * model.site_offset
 
 
 def _jacobian(offsets: torch.Tensor, select: torch.Tensor) -> torch.Tensor:
@@ -74,16 +92,22 @@ def _rows(dirs: torch.Tensor, offsets: torch.Tensor, rod: torch.Tensor) -> torch
     b, p, k = dirs.shape[:3]
     blk = torch.cat((dirs, torch.linalg.cross(offsets.unsqueeze(2).expand_as(dirs), dirs)), dim=-1)
     out = dirs.new_zeros(b, p, k, 3, 6)
-    out[:, torch.arange(p, device=dirs.device), :, rod] = blk.permute(1, 0, 2, 3)
+    out[:, _const("arange", p, torch.long, dirs.device), :, rod] = blk.permute(1, 0, 2, 3)
     return out.reshape(b, p, k, 18)
 
 
-def _mass_matrix(model: RobotModel, axes: torch.Tensor) -> torch.Tensor:
-    """Block-diagonal generalised mass (B,18,18); world inertia I_perp (1 - a a^T) + I_ax a a^T."""
-    b = axes.shape[0]
+def _world_inertia(model: RobotModel, axes: torch.Tensor) -> torch.Tensor:
+    """World-frame rod inertia (B,3,3,3) kg m^2: I_perp (1 - a a^T) + I_ax a a^T for rod axes a (B,3,3)."""
     eye = torch.eye(3, dtype=axes.dtype, device=axes.device)
     aa = axes.unsqueeze(-1) * axes.unsqueeze(-2)
-    inertia = model.inertia_perp * eye + (model.inertia_axial - model.inertia_perp) * aa
+    return model.inertia_perp * eye + (model.inertia_axial - model.inertia_perp) * aa
+
+
+def _mass_matrix(model: RobotModel, axes: torch.Tensor) -> torch.Tensor:
+    """Block-diagonal generalised mass (B,18,18) and the world inertia (B,3,3,3)."""
+    b = axes.shape[0]
+    eye = torch.eye(3, dtype=axes.dtype, device=axes.device)
+    inertia = _world_inertia(model, axes)
     m = axes.new_zeros(b, 3, 6, 3, 6)
     for r in range(3):
         m[:, r, :3, r, :3] = model.mass * eye
@@ -114,7 +138,7 @@ def _tangent_frame(n: torch.Tensor) -> torch.Tensor:
     helper[..., 0] = use_x.to(n.dtype)
     helper[..., 1] = (~use_x).to(n.dtype)
     t1 = torch.linalg.cross(n, helper)
-    t1 = t1 / t1.norm(dim=-1, keepdim=True)
+    t1 = t1 / torch.linalg.vector_norm(t1, dim=-1, keepdim=True)
     t2 = torch.linalg.cross(n, t1)
     return torch.stack((n, t1, t2), dim=-2)
 
@@ -136,7 +160,7 @@ def step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Te
 
     axes, cap_offs, caps = cap_geometry(model, state)
     d = caps[:, model.pair_j] - caps[:, model.pair_i]
-    dist = d.norm(dim=-1)
+    dist = torch.linalg.vector_norm(d, dim=-1)
     u = d / dist.unsqueeze(-1)
     stretch = dist - 2 * model.site_offset - rest
     k, c = params.tendon_stiffness(), params.tendon_damping()
@@ -146,21 +170,26 @@ def step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Te
     g_rows = (_rows(u.unsqueeze(2), cap_offs[:, model.pair_j], rod_j)
               - _rows(u.unsqueeze(2), cap_offs[:, model.pair_i], rod_i)).squeeze(2)  # (B,9,18)
 
-    mass, inertia = _mass_matrix(model, axes)
-    v = torch.cat((state.vel, state.omega), dim=-1).reshape(b, 18)
+    inertia = _world_inertia(model, axes)
     w_t = (taut * (k * dt + c)).unsqueeze(-1) * g_rows
-    a_mat = mass + dt * (g_rows.transpose(1, 2) @ w_t)
+    # A = M + dt G^T W G with the block-diagonal M added in place (M is never built: at B = 1,024
+    # every (B,18,18) elementwise op costs about as much as a small factorisation).
+    a_mat = dt * (g_rows.transpose(1, 2) @ w_t)
+    a_mat.diagonal(dim1=1, dim2=2).view(b, 3, 6)[..., :3] += model.mass
+    for r in range(3):
+        a_mat[:, 6 * r + 3:6 * r + 6, 6 * r + 3:6 * r + 6] += inertia[:, r]
     ang = torch.einsum("brij,brj->bri", inertia, state.omega)
     f_ext = torch.cat((torch.zeros_like(state.vel), -torch.linalg.cross(state.omega, ang)), dim=-1)
     f_ext[:, :, 2] -= model.mass * gravity
-    rhs = mass @ v.unsqueeze(-1) + dt * (f_ext.reshape(b, 18, 1) - g_rows.transpose(1, 2) @ tension.unsqueeze(-1))
+    momentum = torch.cat((model.mass * state.vel, ang), dim=-1).reshape(b, 18, 1)   # M v
+    rhs = momentum + dt * (f_ext.reshape(b, 18, 1) - g_rows.transpose(1, 2) @ tension.unsqueeze(-1))
 
     # The _ex variants skip the per-call error check (a host sync); A = M + G^T W G is always SPD.
     chol = torch.linalg.cholesky_ex(a_mat)[0]
     if not ground:
         v_new = torch.cholesky_solve(rhs, chol).squeeze(-1)
     else:
-        v_new = _contact_solve(model, params, state, terrain, axes, cap_offs, chol, rhs, dt, passes)
+        v_new = _contact_solve(model, params, state, terrain, axes, cap_offs, caps, chol, rhs, dt, passes)
 
     v_new = v_new.reshape(b, 3, 6)
     vel, omega = v_new[..., :3], v_new[..., 3:]
@@ -168,21 +197,33 @@ def step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Te
 
 
 def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: Terrain, axes: torch.Tensor,
-                   cap_offs: torch.Tensor, chol: torch.Tensor, rhs: torch.Tensor, dt: float,
+                   cap_offs: torch.Tensor, caps: torch.Tensor, chol: torch.Tensor, rhs: torch.Tensor, dt: float,
                    passes: int) -> torch.Tensor:
     """Velocities (B,18) after the unconstrained update and the ground impulses (see module doc)."""
     b, dtype = state.batch, state.pos.dtype
-    offs, radii, select = contact_spheres(model, axes, state.pos, cap_offs, not terrain.planar)
+    if terrain.planar:  # caps only: their centres, radii and rods are known without assembling
+        offs, centres, rod_of = cap_offs, caps, model.cap_rod
+        radii = _const("full", 6, dtype, state.pos.device, model.cap_radius)
+    else:
+        offs, radii, select = contact_spheres(model, axes, state.pos, cap_offs, True)
+        rod_of = select.argmax(-1)
+        centres = state.pos[:, rod_of] + offs
     ncon = offs.shape[1]
-    centres = state.pos[:, select.argmax(-1)] + offs
-    sdf, normal, mu_scale = terrain.query(centres)
-    gap = sdf - radii
     # Friction acts through the sphere centre, not the touching point: the caps do not roll on the
     # floor (tendons anchored on the cap surfaces stop a rod spinning about its own axis), and
     # with tendons through the cap centres the axial spin is then never excited.
-    frame = _tangent_frame(normal)                                             # (B,C,3,3)
-    jc = _rows(frame, offs, select.argmax(-1)).reshape(b, 3 * ncon, 18)
-    sol = torch.cholesky_solve(torch.cat((rhs, jc.transpose(1, 2)), dim=-1), chol)
+    if type(terrain) is Flat:  # same numbers as the general path, a dozen fewer ops per step
+        gap = (centres[..., 2] - terrain.height) - radii
+        mu_scale = 1.0
+        frame = _const("flat_frame", 3, dtype, state.pos.device).expand(b, ncon, 3, 3)
+    else:
+        sdf, normal, mu_scale = terrain.query(centres)
+        gap = sdf - radii
+        frame = _tangent_frame(normal)                                         # (B,C,3,3)
+    jc = _rows(frame, offs, rod_of).reshape(b, 3 * ncon, 18)
+    # Right-hand sides built transposed, (B,19,18) row-major, so that their .mT is the column-major
+    # layout LAPACK wants and cholesky_solve need not copy them (it is memory-bound at B = 1,024).
+    sol = torch.cholesky_solve(torch.cat((rhs.mT, jc), dim=1).mT, chol)
     v_free, y = sol[..., 0], sol[..., 1:]
     dmat = jc @ y                                                              # (B,3C,3C)
     vc = (jc @ v_free.unsqueeze(-1)).reshape(b, ncon, 3)
@@ -195,9 +236,15 @@ def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: 
     rhs_c = torch.cat((b_n.unsqueeze(-1), -vt), dim=-1).reshape(b, 3 * ncon)
 
     reg = REG * dmat.diagonal(dim1=1, dim2=2).mean(-1)
-    eye_c = torch.eye(3 * ncon, dtype=dtype, device=state.pos.device)
-    d_reg = dmat + reg.view(b, 1, 1) * eye_c
-    idx = torch.arange(ncon, device=state.pos.device)
+    eye_c = _const("eye", 3 * ncon, dtype, state.pos.device)
+    # The pass systems are assembled transposed (row-major transpose = column-major system, LAPACK's
+    # layout, so lu_factor does not copy) as I + mask * (D_reg - I): one fused op instead of a where.
+    # D_reg - I = D + (reg - 1) I is formed in place on D's diagonal (two steps, as D + reg I - I).
+    diag = dmat.diagonal(dim1=1, dim2=2)
+    diag += reg.view(b, 1)
+    diag -= 1.0
+    d_minus_eye_t = dmat.mT
+    idx = _const("arange", ncon, torch.long, state.pos.device)
     active = gap < 0
     slide = torch.zeros_like(active)
     direction = torch.zeros_like(vt)
@@ -207,14 +254,15 @@ def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: 
         row_eq = torch.stack((active, stick, stick), dim=-1).reshape(b, 3 * ncon)
         # Equality rows take the (regularised) Delassus row; the others are fixed impulses:
         # identity rows, plus lambda_t - mu_k lambda_n d = 0 on sliding contacts.
-        system = torch.where(row_eq.unsqueeze(-1), d_reg, eye_c)
+        system_t = torch.addcmul(eye_c, row_eq.to(dtype).view(b, 1, 3 * ncon), d_minus_eye_t)
         if bool(slide.any()):
             sliding = slide & active
-            sv = system.view(b, ncon, 3, ncon, 3)
+            sv = system_t.view(b, ncon, 3, ncon, 3)  # transposed: [column block, column, row block, row]
             for row in (1, 2):
-                sv[:, idx, row, idx, 0] = torch.where(sliding, -mu * gam * direction[..., row - 1],
-                                                      sv[:, idx, row, idx, 0])
-        target = torch.where(row_eq, rhs_c, torch.zeros_like(rhs_c)).unsqueeze(-1)
+                sv[:, idx, 0, idx, row] = torch.where(sliding, -mu * gam * direction[..., row - 1],
+                                                      sv[:, idx, 0, idx, row])
+        system = system_t.mT
+        target = (rhs_c * row_eq.to(dtype)).unsqueeze(-1)
         lu, piv, _ = torch.linalg.lu_factor_ex(system)
         lam = torch.linalg.lu_solve(lu, piv, target)
         if it == passes - 1:
@@ -222,14 +270,14 @@ def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: 
         lam3 = lam.reshape(b, ncon, 3)
         ln, lt = lam3[..., 0], lam3[..., 1:]
         still = active & (ln > 0)
-        ltn = lt.norm(dim=-1)
+        ltn = torch.linalg.vector_norm(lt, dim=-1)
         new_slide = still & ~slide & (ltn > mu * ln)
         if not bool((still != active).any() or new_slide.any()):
             break  # the active set is settled: another pass would solve the same system
         active = still
         # Kinetic friction opposes the slip velocity (the stick solution's direction can point
         # anywhere when two contacts of one rod share a nearly singular block).
-        vtn = vt.norm(dim=-1, keepdim=True)
+        vtn = torch.linalg.vector_norm(vt, dim=-1, keepdim=True)
         opposing = torch.where(vtn > 1e-9, -vt / (vtn + 1e-30), lt / (ltn.unsqueeze(-1) + 1e-30))
         direction = torch.where(new_slide.unsqueeze(-1), opposing, direction)
         slide = slide | new_slide
@@ -241,7 +289,7 @@ def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: 
     act = active.to(dtype)
     ln = torch.relu(lam3[..., 0]) * act
     lt = lam3[..., 1:] * act.unsqueeze(-1)
-    ltn = lt.norm(dim=-1)
+    ltn = torch.linalg.vector_norm(lt, dim=-1)
     limit = mu * ln
     scale = torch.where(ltn > limit, limit / (ltn + 1e-30), torch.ones_like(ltn))
     lam = torch.cat((ln.unsqueeze(-1), lt * scale.unsqueeze(-1)), dim=-1).reshape(b, 3 * ncon, 1)

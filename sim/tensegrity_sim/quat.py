@@ -3,17 +3,29 @@ from __future__ import annotations
 
 import torch
 
+# Hamilton product as index tables over the outer product P[i, j] = q_i r_j (flattened 4 i + j):
+# component k = P[a] s1 P[b] s2 P[c] s3 P[d], summed left to right, i.e. exactly the textbook
+# expressions term by term (a handful of ops instead of ~35: a step at B = 1 is op-overhead bound).
+_MUL_IDX = ((0, 5, 10, 15), (1, 4, 11, 14), (2, 7, 8, 13), (3, 6, 9, 12))
+_MUL_SIGN = ((1, -1, -1, -1), (1, 1, 1, -1), (1, -1, 1, 1), (1, 1, -1, 1))
+_TABLES: dict = {}
+
+
+def _tables(device: torch.device, dtype: torch.dtype) -> tuple[torch.Tensor, torch.Tensor]:
+    key = (device, dtype)
+    if key not in _TABLES:
+        _TABLES[key] = (torch.tensor(_MUL_IDX, device=device).view(16),
+                        torch.tensor(_MUL_SIGN, dtype=dtype, device=device).view(4, 4))
+    return _TABLES[key]
+
 
 def quat_mul(q: torch.Tensor, r: torch.Tensor) -> torch.Tensor:
     """Hamilton product q * r, shapes (..., 4)."""
-    w1, x1, y1, z1 = q.unbind(-1)
-    w2, x2, y2, z2 = r.unbind(-1)
-    return torch.stack((
-        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-    ), dim=-1)
+    q, r = torch.broadcast_tensors(q, r)
+    idx, sign = _tables(q.device, q.dtype)
+    outer = (q.unsqueeze(-1) * r.unsqueeze(-2)).flatten(-2)
+    t = outer.index_select(-1, idx).unflatten(-1, (4, 4)) * sign
+    return ((t[..., 0] + t[..., 1]) + t[..., 2]) + t[..., 3]
 
 
 def quat_axis_z(q: torch.Tensor) -> torch.Tensor:
@@ -24,17 +36,17 @@ def quat_axis_z(q: torch.Tensor) -> torch.Tensor:
 
 def quat_from_z_to(a: torch.Tensor) -> torch.Tensor:
     """Shortest-arc quaternion that turns e_z onto the unit vector a (..., 3); a = -e_z is handled."""
-    a = a / a.norm(dim=-1, keepdim=True)
+    a = a / torch.linalg.vector_norm(a, dim=-1, keepdim=True)
     w = 1.0 + a[..., 2]
     q = torch.stack((w, -a[..., 1], a[..., 0], torch.zeros_like(w)), dim=-1)
     flip = (w < 1e-9).unsqueeze(-1)
     q = torch.where(flip, torch.tensor([0.0, 1.0, 0.0, 0.0], dtype=a.dtype, device=a.device), q)
-    return q / q.norm(dim=-1, keepdim=True)
+    return q / torch.linalg.vector_norm(q, dim=-1, keepdim=True)
 
 
 def quat_integrate(q: torch.Tensor, omega: torch.Tensor, dt: float) -> torch.Tensor:
     """Rotate q by the world-frame angular velocity omega (..., 3) for dt s (exact exponential map)."""
-    angle = omega.norm(dim=-1, keepdim=True) * dt
+    angle = torch.linalg.vector_norm(omega, dim=-1, keepdim=True) * dt
     half = 0.5 * angle
     # sin(h)/|omega| written with a safe small-angle branch so gradients stay finite at omega = 0.
     small = angle < 1e-8
@@ -42,7 +54,7 @@ def quat_integrate(q: torch.Tensor, omega: torch.Tensor, dt: float) -> torch.Ten
     scale = torch.where(small, 0.5 * dt * torch.ones_like(angle), torch.sin(half) / safe * dt)
     dq = torch.cat((torch.cos(half), omega * scale), dim=-1)
     out = quat_mul(dq, q)
-    return out / out.norm(dim=-1, keepdim=True)
+    return out / torch.linalg.vector_norm(out, dim=-1, keepdim=True)
 
 
 def skew(v: torch.Tensor) -> torch.Tensor:

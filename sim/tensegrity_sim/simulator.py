@@ -53,6 +53,9 @@ class Simulator:
         self._rest: dict[str, State] | None = None
         self.state: State | None = None
         self.time_s = 0.0
+        self._cap_rod = self.model.cap_rod.cpu().numpy()
+        self._cap_offset = (self.model.cap_sign * self.model.half_length).cpu().numpy().astype(float)
+        self._pairs = np.asarray(self.model.desc.tendon_pairs)
 
     def rest_faces(self) -> dict[str, State]:
         if self._rest is None:
@@ -91,9 +94,10 @@ class Simulator:
         """Advance dt seconds with motor commands (6,) in [-1, 1] (signed PWM fraction, as driven)."""
         if self.state is None:
             raise RuntimeError("call reset() before step()")
-        cmd = torch.as_tensor(np.asarray(motor_commands, dtype=float), dtype=self.model.dtype).view(1, 6)
-        if not torch.isfinite(cmd).all():
-            raise InputError(f"step: motor commands must be finite, got {motor_commands!r}")
+        arr = np.asarray(motor_commands, dtype=float)
+        if arr.size != 6 or not np.isfinite(arr).all():
+            raise InputError(f"step: motor commands must be 6 finite numbers, got {motor_commands!r}")
+        cmd = torch.as_tensor(arr.reshape(1, 6), dtype=self.model.dtype, device=self.model.device)
         h = self.dt / self.substeps
         with torch.inference_mode():
             for _ in range(self.substeps):
@@ -102,10 +106,13 @@ class Simulator:
         return self._output()
 
     def _output(self) -> SimOutput:
-        # Read-out in numpy: a handful of tiny torch ops here would cost more than the step itself.
-        with torch.no_grad():
-            caps = end_caps(self.model, self.state)[0].cpu().numpy()
-        pairs = np.asarray(self.model.desc.tendon_pairs)
+        # Read-out in numpy (physics.end_caps and quat.quat_axis_z, written out): tiny torch ops cost
+        # microseconds each, which is a sizeable part of a one-robot step.
+        pos = self.state.pos[0].detach().cpu().numpy()
+        w, x, y, z = self.state.quat[0].detach().cpu().numpy().T
+        axes = np.stack((2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)), axis=-1)
+        caps = pos[self._cap_rod] + self._cap_offset[:, None] * axes[self._cap_rod]
+        pairs = self._pairs
         lengths = np.linalg.norm(caps[pairs[:, 1]] - caps[pairs[:, 0]], axis=1) - 2 * self.model.site_offset
         face = ",".join(str(c) for c in sorted(np.argsort(caps[:, 2], kind="stable")[:3]))
         axis = caps[0::2, :2].mean(axis=0) - caps[1::2, :2].mean(axis=0)

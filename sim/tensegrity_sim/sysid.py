@@ -209,3 +209,63 @@ def drop_runs(model: RobotModel, hidden: SimParams, rests: list, heights_m: list
                             camera="synthetic (simulator)", terrain=terrain.describe(),
                             notes=f"drop test; hidden parameters {hidden.as_dict()}"))
     return runs
+
+
+def throw_runs(model: RobotModel, hidden: SimParams, rests: list, heights_m: list[float],
+               velocities_mps: list[tuple[float, float]], terrain: Terrain, dt: float,
+               seconds: float = 0.4) -> list[Run]:
+    """Synthetic throws: each rest shape lifted by a height and released moving horizontally at
+    (vx, vy) m/s, motors holding the rest shape, recorded every step. Landing with a horizontal speed
+    makes the caps slide, so the runs carry friction (drops alone do not: a robot dropped straight
+    down never slides, and mu only enters the loss through contact-set switches).
+
+    Replay them with start_velocity='diff': frame 1 is written as caps0 + v dt (the velocity the
+    replay reads off the first two frames), every later frame k is the state after k steps. With the
+    hidden parameters the replay then matches every frame after the first exactly; frame 1 is off by
+    the first step's free fall, g dt^2 (1 mm at dt = 0.01 s), the same for every parameter value
+    while the robot starts in the air.
+    """
+    if len(velocities_mps) != len(heights_m):
+        raise InputError(f"throw_runs: {len(heights_m)} heights but {len(velocities_mps)} velocities")
+    runs = []
+    rest_mm = np.asarray(gait_targets_mm("roll_100_100")[-1])
+    n = int(round(seconds / dt))
+    with torch.no_grad():
+        for b, (h, (vx, vy)) in enumerate(zip(heights_m, velocities_mps, strict=True)):
+            caps0 = end_caps(model, rests[b % len(rests)])[0] + torch.tensor([0.0, 0.0, h], dtype=model.dtype)
+            caps1 = caps0 + dt * torch.tensor([vx, vy, 0.0], dtype=model.dtype)
+            seed = Run("seed", model.desc.platform, np.array([0.0, dt]), np.stack([caps0.numpy(), caps1.numpy()]),
+                       np.tile(rest_mm, (2, 1)), np.zeros(2, dtype=int))
+            state = start_states(model, hidden, [seed], "diff")
+            pid = TendonPid(PidConfig.from_dict(model.desc.pid), 1, dt, model.dtype)
+            target = torch.as_tensor(rest_mm, dtype=model.dtype).view(1, 6)
+            frames = [caps0.numpy(), caps1.numpy()]
+            for k in range(n):
+                lengths = tendon_lengths(model, end_caps(model, state))[:, :6] * 1000.0
+                state = step(model, hidden, state, motor_commands(pid.update(target, lengths), model.dir_flip),
+                             terrain, dt)
+                if k >= 1:
+                    frames.append(end_caps(model, state)[0].numpy())
+            runs.append(Run(f"throw_{b:02d}_{1000 * h:.0f}mm_{vx:+.2f}_{vy:+.2f}mps", model.desc.platform,
+                            np.arange(n + 1) * dt, np.stack(frames), np.tile(rest_mm, (n + 1, 1)),
+                            np.zeros(n + 1, dtype=int), camera="synthetic (simulator)", terrain=terrain.describe(),
+                            notes=f"throw test; hidden parameters {hidden.as_dict()}"))
+    return runs
+
+
+def scan(model: RobotModel, params: SimParams, runs: list[Run], name: str, terrain: Terrain, dt: float,
+         n: int = 97, start_velocity: str = "diff", checkpoints: str = "frames") -> tuple[float, np.ndarray, np.ndarray]:
+    """Loss of `runs` at n values of parameter `name` spread over its bounds, the others held.
+
+    Returns (best value, values (n,), losses (n,)). For friction the loss is rough (every contact
+    that switches between sticking and sliding is a step in it) and its basin around the truth is
+    only a few hundredths of mu wide, so gradient descent from a distant start stalls; a scan finds
+    the basin, Adam then refines every parameter from there.
+    """
+    if name not in BOUNDS:
+        raise InputError(f"sysid: cannot scan {name!r}; scannable: {', '.join(BOUNDS)}")
+    values = np.linspace(*BOUNDS[name], n)
+    with torch.no_grad():
+        losses = np.array([float(rollout_loss(model, params.replace(**{name: model.tensor(v)}), runs, terrain, dt,
+                                              start_velocity, checkpoints)) for v in values])
+    return float(values[int(np.argmin(losses))]), values, losses

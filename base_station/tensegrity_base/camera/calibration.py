@@ -2,8 +2,8 @@
 
 The tag defines the world frame: its centre is at (tag_x, tag_y, 0), its printed top edge faces
 world direction yaw + 90 degrees (yaw = 0: the tag's columns run along +x and its top faces +y),
-and z points up out of the floor. The detector (pupil-apriltags, or OpenCV's AprilTag dictionary
-when pupil-apriltags is missing) gives the four corners.
+and z points up out of the floor. The detector (OpenCV's AprilTag dictionary by default, or
+pupil-apriltags on request) gives the four corners.
 
 Colour only: OpenCV's planar PnP (IPPE, refined by Levenberg-Marquardt) gives camera-from-world.
 A tag of 17 cm seen from 2.4 m covers about 45 pixels, and a camera looking straight down makes
@@ -50,18 +50,44 @@ class Calibration:
     used_depth: bool = False
 
 
-def detect_tags(gray: np.ndarray) -> list[TagDetection]:
-    """All tag36h11 tags in a grey uint8 image."""
+DETECTORS = ("opencv", "pupil")
+
+
+def detect_tags(gray: np.ndarray, detector: str = "opencv") -> list[TagDetection]:
+    """All tag36h11 tags in a grey uint8 image.
+
+    `detector`: "opencv" (default: OpenCV's AprilTag dictionary, in-process and always installed)
+    or "pupil" (pupil-apriltags, optional extra `apriltag`). OpenCV is the default because
+    pupil-apriltags' native detector can crash the interpreter when detectors are created and
+    destroyed repeatedly in one process (pupil-labs/apriltags issues 34 and 46; seen here in the
+    test suite), and one calibration needs no more than OpenCV gives.
+    """
+    if detector == "opencv":
+        return _detect_opencv(gray)
+    if detector != "pupil":
+        raise InputError(f"unknown tag detector {detector!r}; choose one of {', '.join(DETECTORS)}")
     try:
         from pupil_apriltags import Detector  # optional extra `apriltag`
-    except ImportError:
-        return _detect_opencv(gray)
-    found = Detector(families="tag36h11", quad_decimate=1.0, refine_edges=True).detect(gray)
+    except ImportError as exc:
+        raise InputError("tag detector 'pupil' needs pupil-apriltags: pip install "
+                         "'tensegrity-base[apriltag]', or use --detector opencv") from exc
+    found = _pupil_detector(Detector).detect(gray)
     out = []
     for det in found:
         corners = np.asarray(det.corners, dtype=float)[list(PUPIL_TO_PICTURE)] - PUPIL_PIXEL_OFFSET
         out.append(TagDetection(int(det.tag_id), corners))
     return out
+
+
+_PUPIL_DETECTOR = None
+
+
+def _pupil_detector(factory):
+    """One pupil-apriltags detector per process, never destroyed early (see detect_tags)."""
+    global _PUPIL_DETECTOR
+    if _PUPIL_DETECTOR is None:
+        _PUPIL_DETECTOR = factory(families="tag36h11", quad_decimate=1.0, refine_edges=True)
+    return _PUPIL_DETECTOR
 
 
 def _detect_opencv(gray: np.ndarray) -> list[TagDetection]:
@@ -123,7 +149,8 @@ def _kabsch(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
 
 def calibrate_from_image(rgb: np.ndarray, intrinsics: CameraModel, tag_size_m: float,
                          tag_center_xy: tuple[float, float] = (0.0, 0.0), tag_yaw_rad: float = 0.0,
-                         image_name: str = "image", depth: np.ndarray | None = None) -> Calibration:
+                         image_name: str = "image", depth: np.ndarray | None = None,
+                         detector: str = "opencv") -> Calibration:
     """Solve T_world_camera from the single tag in an RGB (or grey) image, and from the floor plane
     of the aligned depth image (uint16, intrinsics.depth_scale units per metre) when given.
 
@@ -136,7 +163,7 @@ def calibrate_from_image(rgb: np.ndarray, intrinsics: CameraModel, tag_size_m: f
     if gray.shape != (intrinsics.height, intrinsics.width):
         raise InputError(f"{image_name}: image is {gray.shape[1]}x{gray.shape[0]} but the intrinsics say "
                          f"{intrinsics.width}x{intrinsics.height}")
-    tags = detect_tags(gray)
+    tags = detect_tags(gray, detector)
     if not tags:
         raise InputError(f"{image_name}: no tag36h11 AprilTag found; put one tag flat on the floor in view")
     if len(tags) > 1:

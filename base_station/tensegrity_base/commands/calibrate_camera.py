@@ -30,6 +30,9 @@ def register(subparsers) -> None:
     p.add_argument("--depth", metavar="DEPTH.png", default=None,
                    help="the aligned 16-bit depth image taken with IMAGE: fits the floor plane for an accurate "
                         "tilt and height (recommended for a camera looking straight down)")
+    p.add_argument("--detector", choices=("opencv", "pupil"), default="opencv",
+                   help="AprilTag detector: OpenCV's tag36h11 dictionary (default) or pupil-apriltags "
+                        "(needs the optional extra 'apriltag')")
     p.add_argument("--out", metavar="CAMERA.json", required=True, help="camera file to write")
     p.set_defaults(func=run)
 
@@ -61,7 +64,8 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"{args.depth}: expected a 16-bit single-channel depth PNG")
     size = float(ref_cam["apriltag"]["size_m"]) if args.tag_size is None else args.tag_size
     cal = calibrate_from_image(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), intr, size, (args.tag_x, args.tag_y),
-                               math.radians(args.tag_yaw_deg), image_name=str(path), depth=depth)
+                               math.radians(args.tag_yaw_deg), image_name=str(path), depth=depth,
+                               detector=args.detector)
     save_camera(cal.camera, args.out)
     print(f"tag {cal.tag_id}: reprojection error {cal.reprojection_rms_px:.3f} px, camera {cal.camera_height_m:.3f} m "
           f"above the floor ({'floor plane from depth' if cal.used_depth else 'colour only'}); wrote {args.out}")

@@ -100,20 +100,13 @@ def test_cli_writes_camera_json_and_reports_error(tmp_path):
     assert r.returncode == 2 and "no tag36h11 AprilTag found" in r.stderr and "Traceback" not in r.stderr
 
 
-def test_opencv_fallback_without_pupil_apriltags(monkeypatch):
-    import builtins
-
-    real_import = builtins.__import__
-
-    def no_pupil(name, *args, **kwargs):
-        if name == "pupil_apriltags":
-            raise ImportError("pupil_apriltags blocked for this test")
-        return real_import(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", no_pupil)
+def test_pupil_apriltags_detector_agrees_with_the_default():
+    pytest.importorskip("pupil_apriltags")
     truth = default_overhead_camera((0.0, 0.0), height_m=2.4, tilt_rad=0.2)
     rgb, depth = render_frame(truth, None, scene=Scene(decals=[tag_decal(9, TAG_SIZE, (0.1, 0.0), 2.0)]),
                               rng=np.random.default_rng(4))
-    cal = calibrate_from_image(rgb, truth, TAG_SIZE, (0.1, 0.0), 2.0, depth=depth)
+    cal = calibrate_from_image(rgb, truth, TAG_SIZE, (0.1, 0.0), 2.0, depth=depth, detector="pupil")
     assert cal.tag_id == 9 and cal.reprojection_rms_px < 0.5
     assert _floor_error(cal.camera, truth) < 0.02
+    with pytest.raises(InputError, match="unknown tag detector"):
+        calibrate_from_image(rgb, truth, TAG_SIZE, detector="bogus")

@@ -1,0 +1,65 @@
+"""Speed of the SIL stepping API: `Simulator.step` for one robot while it runs a real gait.
+
+A step's cost depends on the contact state (sliding contacts need more active-set passes), so this
+times the calls of whole primitives driven the way the SIL twin drives them: the tendon PID (numpy
+here, as on the firmware) turns target shapes into motor commands, one `Simulator.step` per 10 ms.
+Prints per-call milliseconds (median, mean, 95th percentile) and the real-time factor at dt.
+
+    .venv/bin/python sim/bench/bench_simulator_step.py [--primitives roll_100_100,cw] [--threads 1]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+from tensegrity_base.gaits import gait_targets_mm, step_tolerances_mm
+from tensegrity_sim.robot import load_robot
+from tensegrity_sim.simulator import Simulator
+
+
+def run(sim: Simulator, name: str, kp_per_mm: float, max_pwm: float, flips: np.ndarray) -> list[float]:
+    """Drive primitive `name` from rest with a proportional tendon controller; seconds per step call."""
+    out = sim.reset(face="0,2,5")
+    shapes = np.asarray(gait_targets_mm(name, "0,2,5"))
+    tol = np.asarray(step_tolerances_mm(name))
+    times, k, held = [], 0, 0
+    while k < len(shapes) and held < 800:
+        err = shapes[k] - 1000.0 * out.tendon_lengths_m[:6]
+        if np.all(np.abs(err) <= tol):
+            k, held = k + 1, 0
+            continue
+        cmd = np.clip(kp_per_mm * err, -max_pwm, max_pwm) * flips
+        t0 = time.perf_counter()
+        out = sim.step(cmd)
+        times.append(time.perf_counter() - t0)
+        held += 1
+    return times
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--primitives", default="roll_100_100,roll_140_140,cw", help="comma-separated primitives to run")
+    ap.add_argument("--threads", type=int, default=1, help="torch CPU threads")
+    ap.add_argument("--dt", type=float, default=0.01, help="step (s)")
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    desc = load_robot("open_source_platform")
+    sim = Simulator(desc, dt=args.dt)
+    sim.reset()
+    flips = np.asarray(desc.dir_flip, dtype=float)
+    pid = desc.pid
+    times: list[float] = []
+    for name in args.primitives.split(","):
+        t = run(sim, name, pid["kp_per_mm"], pid["max_pwm"], flips)
+        times += t
+        print(f"{name:13s} {len(t):5d} steps  median {1e3 * np.median(t):.3f} ms", flush=True)
+    ms = 1e3 * np.asarray(times)
+    print(f"all           {ms.size:5d} steps  median {np.median(ms):.3f} ms  mean {ms.mean():.3f} ms  "
+          f"p95 {np.percentile(ms, 95):.3f} ms  real-time factor (mean) {1e3 * args.dt / ms.mean():.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
