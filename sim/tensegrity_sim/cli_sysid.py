@@ -10,7 +10,7 @@ from tqdm import tqdm
 from tensegrity_sim.cli_common import add_common, setup
 from tensegrity_sim.dataset import import_authors, load_runs, save_runs
 from tensegrity_sim.rest import rest_states
-from tensegrity_sim.sysid import BOUNDS, drop_runs, identify
+from tensegrity_sim.sysid import BOUNDS, drop_runs, identify, scan, throw_runs
 
 
 def register(sub) -> None:
@@ -31,6 +31,10 @@ def register(sub) -> None:
                    help="loss at gait-cycle ends (the paper's) or at every frame")
     p.add_argument("--start-velocity", choices=("diff", "zero"), default="diff",
                    help="start velocity from the first two frames, or zero (runs that start at rest)")
+    p.add_argument("--scan", default="", help="after Adam, scan this parameter over its bounds (e.g. friction, "
+                                              "whose loss is too rough for gradients) with the fitted values held")
+    p.add_argument("--scan-runs", default="throw", help="with --scan: runs whose name starts with this prefix are "
+                                                       "scanned and the other fit runs go to Adam (default: throw)")
     p.add_argument("--report", required=True, help="folder for loss_curve.png and identified.json")
     p.set_defaults(func=run_sysid)
 
@@ -50,6 +54,10 @@ def register(sub) -> None:
     s.add_argument("--out", required=True, help="dataset JSON to write")
     s.add_argument("--heights", default="0.02,0.03,0.04,0.05", help="drop heights in m, comma-separated")
     s.add_argument("--seconds", type=float, default=0.4, help="recorded time per run (s)")
+    s.add_argument("--throws", default="", help="also throw the robot sideways, 'VX,VY;VX,VY;...' in m/s, from "
+                                                "--throw-height: sliding runs that carry friction. Then every run "
+                                                "is written for --start-velocity diff")
+    s.add_argument("--throw-height", type=float, default=0.01, help="release height of the throws (m)")
     s.set_defaults(func=run_synth)
 
 
@@ -66,6 +74,15 @@ def run_sysid(args) -> int:
     if not fit_runs:
         raise InputError("--holdout leaves no run to fit")
     fit = [f for f in args.fit.split(",") if f]
+    scan_runs = []
+    if args.scan:
+        if args.scan not in BOUNDS or args.scan in fit:
+            raise InputError(f"--scan: {args.scan!r} must be one of {', '.join(BOUNDS)} and not also in --fit")
+        scan_runs = [r for r in fit_runs if r.name.startswith(args.scan_runs)]
+        fit_runs = [r for r in fit_runs if not r.name.startswith(args.scan_runs)]
+        if not scan_runs or not fit_runs:
+            raise InputError(f"--scan-runs {args.scan_runs!r}: need fit runs both with and without that name "
+                             f"prefix; runs: {names}")
     bar = tqdm(total=args.iters, unit="iter")
 
     def tick(loss: float) -> None:
@@ -78,12 +95,22 @@ def run_sysid(args) -> int:
     out = Path(args.report)
     out.mkdir(parents=True, exist_ok=True)
     _plot(res, out / "loss_curve.png")
+    scanned = None
+    if args.scan:
+        held_params = params.replace(**{k: model.tensor(v) for k, v in res.final.items()})
+        best, values, losses = scan(model, held_params, scan_runs, args.scan, terrain, args.dt,
+                                    start_velocity=args.start_velocity, checkpoints=args.checkpoints)
+        scanned = {"parameter": args.scan, "runs": [r.name for r in scan_runs], "identified": best,
+                   "values": values.tolist(), "loss_m2": losses.tolist()}
+        _plot_scan(args.scan, values, losses, out / "scan.png")
+        print(f"scan of {args.scan} on {len(scan_runs)} run(s): {best:.4f} (loss {losses.min():.3e} m^2), "
+              f"wrote {out / 'scan.png'}")
     report = {"version": 1, "kind": "tensegrity-sysid-report", "robot": model.desc.platform, "dt_s": args.dt,
               "dataset": str(args.dataset), "fit_runs": [r.name for r in fit_runs], "holdout_runs": hold,
               "checkpoints": args.checkpoints, "initial": res.initial, "identified": res.final,
               "bounds": {n: BOUNDS[n] for n in fit}, "loss_initial_m2": res.losses[0], "loss_best_m2": res.best_loss,
               "loss_curve_m2": res.losses, "holdout_loss_initial_m2": res.holdout_loss_initial,
-              "holdout_loss_identified_m2": res.holdout_loss_final}
+              "holdout_loss_identified_m2": res.holdout_loss_final, "scan": scanned}
     (out / "identified.json").write_text(json.dumps(report, indent=1))
     print(f"{'parameter':18s} {'initial':>10s} {'identified':>10s}")
     for n in fit:
@@ -116,6 +143,22 @@ def _plot(res, path: Path) -> None:
     plt.close(fig)
 
 
+def _plot_scan(name: str, values, losses, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.semilogy(values, losses, marker=".")
+    ax.set_xlabel(name)
+    ax.set_ylabel("loss (mean squared cap error, m$^2$)")
+    ax.set_title(f"sysid scan of {name}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def run_import(args) -> int:
     try:
         ranges = tuple(int(v) for v in args.ranges.split(","))
@@ -134,8 +177,21 @@ def run_synth(args) -> int:
         heights = [float(h) for h in args.heights.split(",")]
     except ValueError:
         raise InputError(f"--heights must be numbers in m, got {args.heights!r}") from None
+    throws = []
+    for part in (t for t in args.throws.split(";") if t.strip()):
+        try:
+            vx, vy = (float(v) for v in part.split(","))
+        except ValueError:
+            raise InputError(f"--throws: each throw is VX,VY in m/s, got {part!r} in {args.throws!r}") from None
+        throws.append((vx, vy))
     rests = list(rest_states(model, params, args.dt, terrain).values())
-    runs = drop_runs(model, params, rests, heights, terrain, args.dt, args.seconds)
+    if throws:
+        runs = throw_runs(model, params, rests, heights + [args.throw_height] * len(throws),
+                          [(0.0, 0.0)] * len(heights) + throws, terrain, args.dt, args.seconds)
+        hint = "; replay them with --start-velocity diff"
+    else:
+        runs = drop_runs(model, params, rests, heights, terrain, args.dt, args.seconds)
+        hint = ""
     save_runs(runs, args.out)
-    print(f"wrote {args.out}: {len(runs)} drop run(s) made with {params.as_dict()}")
+    print(f"wrote {args.out}: {len(heights)} drop and {len(throws)} throw run(s) made with {params.as_dict()}{hint}")
     return 0

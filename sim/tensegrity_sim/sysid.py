@@ -223,7 +223,7 @@ def throw_runs(model: RobotModel, hidden: SimParams, rests: list, heights_m: lis
     replay reads off the first two frames), every later frame k is the state after k steps. With the
     hidden parameters the replay then matches every frame after the first exactly; frame 1 is off by
     the first step's free fall, g dt^2 (1 mm at dt = 0.01 s), the same for every parameter value
-    while the robot starts in the air.
+    while the robot starts in the air. Runs are named throw_..., or drop_... when released at rest.
     """
     if len(velocities_mps) != len(heights_m):
         raise InputError(f"throw_runs: {len(heights_m)} heights but {len(velocities_mps)} velocities")
@@ -246,7 +246,8 @@ def throw_runs(model: RobotModel, hidden: SimParams, rests: list, heights_m: lis
                              terrain, dt)
                 if k >= 1:
                     frames.append(end_caps(model, state)[0].numpy())
-            runs.append(Run(f"throw_{b:02d}_{1000 * h:.0f}mm_{vx:+.2f}_{vy:+.2f}mps", model.desc.platform,
+            label = f"throw_{b:02d}_{1000 * h:.0f}mm_{vx:+.2f}_{vy:+.2f}mps" if (vx or vy) else f"drop_{b:02d}_{1000 * h:.0f}mm"
+            runs.append(Run(label, model.desc.platform,
                             np.arange(n + 1) * dt, np.stack(frames), np.tile(rest_mm, (n + 1, 1)),
                             np.zeros(n + 1, dtype=int), camera="synthetic (simulator)", terrain=terrain.describe(),
                             notes=f"throw test; hidden parameters {hidden.as_dict()}"))
