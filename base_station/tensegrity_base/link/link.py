@@ -33,48 +33,21 @@ from tensegrity_protocol.frame import Frame, Header
 from tensegrity_protocol.replay import ReplayGuard
 from tensegrity_protocol.table import HEADER_STRUCT, default_table
 
+from tensegrity_base.link.common import (
+    ALL_STRUTS,
+    BASE_NODE,
+    CommandRejected,
+    LinkError,
+    StrutInfo,
+    _loggable,
+    _refusal_text,
+    node_of,
+    strut_of,
+)
 from tensegrity_base.link.health import StrutHealth
 from tensegrity_base.link.heartbeat import start_heartbeat_process
 
-BASE_NODE = 0
-ALL_STRUTS = 15
 STRUT_COMMANDS = {"STEP_REACHED", "FAULT", "CONFIG"}
-
-
-class LinkError(RuntimeError):
-    """The link failed: a strut is missing, refused, or did not answer. The message names it;
-    `struts` (when set) lists the struts that did not answer."""
-
-    struts: list[int]
-
-
-class CommandRejected(LinkError):
-    """A strut answered a command with NACK; `strut`, `code` (nack_codes name) and `detail`."""
-
-    def __init__(self, strut: int, command: str, code: str, detail: int):
-        super().__init__(f"strut {strut} refused {command}: {code} (detail {detail})")
-        self.strut, self.command, self.code, self.detail = strut, command, code, detail
-
-
-def node_of(strut: int) -> int:
-    return strut + 1
-
-
-def strut_of(node: int) -> int:
-    return node - 1
-
-
-@dataclass
-class StrutInfo:
-    """A discovered strut (from its HELLO)."""
-
-    strut: int
-    addr: tuple[str, int]
-    fw: str
-    proto_version: int
-    table_hash: int
-    boot_id: int
-    capabilities: int
 
 
 @dataclass
@@ -455,14 +428,3 @@ class StrutLink:
             return []
         except LinkError as exc:
             return list(getattr(exc, "struts", targets))
-
-
-def _refusal_text(strut: int, addr: tuple[str, int], code: str) -> str:
-    why = {"TABLE_MISMATCH": "its table tag differs from ours: firmware built from another messages.json",
-           "BAD_MAC": "its frames fail authentication: its key differs from ours (or the tables differ)",
-           "BAD_VERSION": "it speaks another protocol version"}[code]
-    return f"strut {strut} at {addr[0]}:{addr[1]} refused: {why} ({code})"
-
-
-def _loggable(message: dict[str, Any]) -> dict[str, Any]:
-    return {k: (v.hex() if isinstance(v, bytes | bytearray) else v) for k, v in message.items()}
