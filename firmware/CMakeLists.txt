@@ -31,6 +31,7 @@ add_library(tg_hal_posix STATIC
     hal/posix/clock.cpp
     hal/posix/console_port.cpp
     hal/posix/datagram_link.cpp
+    hal/posix/loopback_udp.cpp
     hal/posix/motor_driver.cpp
     hal/posix/plant_port.cpp
     hal/posix/sil_rig.cpp

@@ -1,5 +1,6 @@
 // datagram_link.cpp (POSIX): see datagram_link.h.
 #include "datagram_link.h"
+#include "loopback_udp.h"
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -19,20 +20,8 @@ bool UdpDatagram::open(uint16_t local_port, const char *base_host, uint16_t base
     b.sin_family = AF_INET;
     b.sin_port = htons(base_port);
     if (inet_pton(AF_INET, base_host, &b.sin_addr) != 1) return false;
-    int fd = socket(AF_INET, SOCK_DGRAM, 0);
+    int fd = open_loopback_udp(local_port, &bound_port_);
     if (fd < 0) return false;
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_port = htons(local_port);
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (bind(fd, (sockaddr *)&a, sizeof a) != 0) {
-        close(fd);
-        return false;
-    }
-    socklen_t al = sizeof a;
-    getsockname(fd, (sockaddr *)&a, &al);
-    bound_port_ = ntohs(a.sin_port);
-    fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
     memcpy(base_, &b, sizeof b);
     fd_ = fd;
     return true;

@@ -1,5 +1,6 @@
 // plant_port.cpp (POSIX): see plant_port.h.
 #include "plant_port.h"
+#include "loopback_udp.h"
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -23,17 +24,8 @@ void PlantPort::use_builtin(const PlantSettings &s, float l0_mm, float l1_mm, co
 
 bool PlantPort::use_udp(uint16_t local_port)
 {
-    int fd = socket(AF_INET, SOCK_DGRAM, 0);
+    int fd = open_loopback_udp(local_port, nullptr);
     if (fd < 0) return false;
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_port = htons(local_port);
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (bind(fd, (sockaddr *)&a, sizeof a) != 0) {
-        close(fd);
-        return false;
-    }
-    fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
     fd_ = fd;
     return true;
 }
