@@ -267,7 +267,10 @@ void Strut::tick()
     }
 
     // FAULT whenever a fault bit becomes set (SPEC section 6); stops already sent theirs.
-    uint16_t now_faults = (uint16_t)(faults() & ~TG_FAULT_LINK_DOWN);
+    // LINK_DOWN and CONFIG_INVALID are states, not events: telemetry carries them and ARM is refused
+    // with CONFIG_INVALID as its NACK detail. Sending CONFIG_INVALID as a FAULT at boot raced the
+    // base station's provisioning: retried, it could arrive after ARM and abort the first primitive.
+    uint16_t now_faults = (uint16_t)(faults() & ~(TG_FAULT_LINK_DOWN | TG_FAULT_CONFIG_INVALID));
     reported_faults_ &= now_faults;
     uint16_t newly = (uint16_t)(now_faults & ~reported_faults_);
     if (newly != 0 && link_.ready()) send_fault(lowest_bit(newly), kNoTendon, 0);
