@@ -34,7 +34,7 @@ namespace tg {
 constexpr uint8_t kFwMajor = 1, kFwMinor = 0, kFwPatch = 0;
 constexpr uint16_t kLogStepStart = 100;      // LOG code: "step_start exec=E prim=P step=S t_ms=T"
 constexpr uint16_t kLogPrimitiveDone = 101;  // LOG code: "primitive_done exec=E prim=P t_ms=T"
-constexpr uint32_t kTelemetryIdleMs = 200;   // 5 Hz while not running a primitive
+constexpr uint32_t kTelemetryIdleMs = 50;    // 20 Hz while not running a primitive (SPEC section 6)
 constexpr uint32_t kTelemetryRunMs = 50;     // 20 Hz while running
 constexpr uint32_t kHelloMs = 1000;
 
