@@ -28,13 +28,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+def run_command(parser: argparse.ArgumentParser, argv: list[str] | None = None) -> int:
+    """Parse argv, run the chosen subcommand's `func`, and turn an InputError into a plain message
+    (prefixed with the program and command names) and exit status 2. Shared with `tensegrity-sim`."""
+    args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
-        print(f"tensegrity-base {args.command}: {exc}", file=sys.stderr)
+        print(f"{parser.prog} {args.command}: {exc}", file=sys.stderr)
         return 2
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_command(build_parser(), argv)
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from tensegrity_base.errors import InputError
+from tensegrity_base.cli import run_command
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,12 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except InputError as exc:
-        print(f"tensegrity-sim {args.command}: {exc}", file=sys.stderr)
-        return 2
+    return run_command(build_parser(), argv)
 
 
 if __name__ == "__main__":
