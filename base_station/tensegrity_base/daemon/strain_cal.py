@@ -43,6 +43,12 @@ class LineFit:
                 "why": self.why}
 
 
+#: Weakest believable sensor: 30 times below the weakest tendon of the reference calibration
+#: (shared/reference/strain_calibration_open_source_platform.json, 0.029 pF/mm). A flat reading
+#: fits a slope of ~1e-17 with R^2 = 1 (zero over zero), which the strut would refuse as CONFIG.
+MIN_SLOPE_PF_PER_MM = 0.001
+
+
 def fit_line(tendon: int, lengths_mm: list[float], capacitance_pf: list[float], min_r2: float = 0.99,
              max_residual_mm: float = 5.0) -> LineFit:
     """Least-squares line through (L, C) with the acceptance checks of the module docstring."""
@@ -61,6 +67,9 @@ def fit_line(tendon: int, lengths_mm: list[float], capacitance_pf: list[float], 
     why = ""
     if m <= 0:
         why = f"slope {m:.4g} pF/mm is not positive (sensor reading does not grow with length)"
+    elif m < MIN_SLOPE_PF_PER_MM:
+        why = (f"slope {m:.4g} pF/mm is below {MIN_SLOPE_PF_PER_MM} pF/mm: the reading hardly changes with "
+               "length (was the tendon really held at each length?)")
     elif r2 < min_r2:
         why = f"R^2 {r2:.4f} is below {min_r2}"
     elif max(abs(r) for r in res_mm) > max_residual_mm:

@@ -71,3 +71,10 @@ def test_sil_walkthrough_drives_an_actuated_tendon_and_refuses_a_passive_one_nob
     # the SIL passive tendon stays at its in-structure length whatever the prompt says: refused
     r = subprocess.run([*cmd, "--tendons", "8"], input="\n" * 5, capture_output=True, text=True, timeout=90, env=env)
     assert r.returncode == 3 and "REFUSED" in r.stdout
+
+
+def test_regression_flat_reading_is_refused_not_stored_as_a_near_zero_slope():
+    # A tendon nobody moved reads the same capacitance at every point: the fit's slope is ~1e-17 with
+    # R^2 = 1 (zero over zero); it used to be accepted and the strut then refused the CONFIG.
+    f = fit_line(8, [330, 310, 290, 270, 250], [22.665612648221337] * 5)
+    assert not f.accepted and "hardly changes with length" in f.why
