@@ -95,22 +95,33 @@ def test_three_struts_roll_in_lockstep_then_stop_when_base_dies(robot, sil_base)
         d = DONE_RE.match(e.msg["text"])
         if d and int(d.group(1)) == 1:
             done[e.src] = int(d.group(3))
-    # LOG is a stream (never retried): on the lossy link a few may be missing. Step 0 starts at the
-    # EXECUTE's start time on each strut's synchronised clock; later steps start when the broadcast
-    # STEP_ADVANCE arrives, so a lost one costs a 50 ms retry on that strut (SPEC section 8).
+    # LOG is a stream (never retried), so on the lossy link any LOG may be missing: with 5 % loss,
+    # two of a step's three LOGs are lost about once in 140 steps, which made a ">= 2 loggers per
+    # step" assertion fail about 2 % of CI runs. That every strut ran every step is checked below
+    # from STEP_REACHED (a command, retried until ACKed); here the LOGs that did arrive must agree.
+    # Step 0 starts at the EXECUTE's start time on each strut's synchronised clock; later steps
+    # start when the broadcast STEP_ADVANCE arrives, so a lost one costs a 50 ms retry on that
+    # strut (SPEC section 8).
     lossy = link == "lossy"
-    assert sorted(starts) == [0, 1, 2]
-    for step, by in starts.items():
-        assert len(by) >= (2 if lossy else 3), f"step {step} start logged by struts {sorted(by)} only"
+    assert set(starts) <= {0, 1, 2}
+    if not lossy:
+        assert sorted(starts) == [0, 1, 2]
+        assert all(len(by) == 3 for by in starts.values()), starts
+        assert len(done) == 3, done
+    compared = {k: v for k, v in starts.items() if len(v) >= 2}
+    # all three steps logged by at most one strut each: about 4e-7 at 5 % loss
+    assert compared, f"no step start was logged by two struts: {starts}"
+    for step, by in compared.items():
         bound = 20 if (step == 0 or not lossy) else 20 + 3 * 50
         assert max(by.values()) - min(by.values()) <= bound, f"step {step} starts spread {by}"
-    assert len(done) >= (2 if lossy else 3)
-    assert max(done.values()) - min(done.values()) <= (20 + 3 * 50 if lossy else 20), f"finish spread {done}"
+    if len(done) >= 2:
+        assert max(done.values()) - min(done.values()) <= (20 + 3 * 50 if lossy else 20), f"finish spread {done}"
     # every strut reported every step (commands: retried until ACKed, so none may be missing)
     for step in range(3):
         assert {e.src for e in base.of("STEP_REACHED") if e.msg["exec_id"] == 1 and e.msg["step"] == step} == {1, 2, 3}
-    spreads = {k: max(v.values()) - min(v.values()) for k, v in starts.items()}
-    print(f"\n[{link}] step start spread ms {spreads}, finish spread ms {max(done.values()) - min(done.values())}")
+    spreads = {k: max(v.values()) - min(v.values()) for k, v in compared.items()}
+    finish = max(done.values()) - min(done.values()) if len(done) >= 2 else None
+    print(f"\n[{link}] step start spread ms {spreads}, finish spread ms {finish}")
     # the last shape was reached: every tendon within tolerance of the roll's final row
     for s in range(3):
         t = base.latest_telemetry(s + 1)
