@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One setup path: turns a fresh Debian machine (root, package registries only) into a working one.
 #   - Debian packages: compilers, CMake, the Cortex-M0+ cross toolchain, clang (fuzzing), valgrind
-#     (instruction counts), graphviz and openscad (hardware drawings and CAD).
+#     (instruction counts), qemu-user (Cortex-M0+ instruction counts of the protocol decoder),
+#     graphviz and openscad (hardware drawings and CAD).
 #   - .venv/ with the protocol codec, the base station (no torch) and the offline sim tool (torch),
 #     plus the test tools and the PlatformIO CLI for users who have internet.
 # A second run on a ready machine only checks and returns in seconds.
@@ -13,13 +14,13 @@ WITH_TORCH=1
 for a in "$@"; do
   case "$a" in
     --no-torch) WITH_TORCH=0 ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    -h|--help) awk 'NR > 1 && !/^#/ {exit} NR > 1 {sub(/^# ?/, ""); print}' "$0"; exit 0 ;;
     *) echo "setup.sh: unknown option '$a' (try --help)" >&2; exit 2 ;;
   esac
 done
 
 APT_PKGS=(build-essential cmake ninja-build gcc-arm-none-eabi libnewlib-arm-none-eabi clang
-          libclang-rt-14-dev valgrind graphviz openscad python3 python3-venv python3-dev git)
+          libclang-rt-14-dev valgrind qemu-user graphviz openscad python3 python3-venv python3-dev git)
 missing=()
 for p in "${APT_PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -17,7 +17,7 @@ Receiving = tg_decode_frame (steps 1-8, BLAKE2s-64 MAC verified) + tg_replay_che
    runs its flash with 1 wait state at 48 MHz; as an upper bound every 32-bit fetch (one per two
    sequential 16-bit instructions, one more per taken branch) pays one extra cycle, i.e. no help
    from the NVM cache. Not modelled: interrupts, bus contention with DMA.
-   Without qemu-arm (Debian package qemu-user, not needed by anything else) step 2 falls back to
+   Without qemu-arm (Debian package qemu-user, installed by scripts/setup.sh) step 2 falls back to
    the host count times the static ratio of M0+ to x86-64 instructions in the codec objects and a
    CPI range of 1.3-2.0, and says so. That estimate is cruder: where both ran (2026-12-13) it
    gave 4150 M0+ instructions per frame against 5700 counted, because the static ratio misses
