@@ -1,73 +1,152 @@
-"""Speed benchmark of the physics step: steps per second for one robot and for a batch.
+"""Speed benchmark of the physics step: steps per second for one robot and for a batch of 1,024.
 
-Prints one line per (device, dtype, batch): seconds per step, steps/s, robot-steps/s and the real-
-time factor at the step size. Robots start settled on flat ground (all contacts live), motors
-holding. A benchmark script, not a test: run it on an idle machine.
+Prints one line per (device, dtype, batch): ms per step, steps/s, robot-steps/s and the real-time
+factor at the step size, for float64 and float32 on the CPU (and CUDA when present). A benchmark
+script, not a test: run it on an idle machine, and compare numbers taken in one run.
 
-    .venv/bin/python sim/bench/bench_speed.py [--batches 1,1024] [--steps 200] [--out bench.json]
+Scenarios: `rest` (default; the issue's case) starts every robot settled on flat ground with its
+motors holding (3 live contacts each); `gait` perturbs each robot's velocities and drives random
+motor commands (seeded), so contact sets differ across the batch and more active-set passes run.
+
+`--baseline FILE` also times the `step` of another physics.py (e.g. the one before a change:
+`git show HEAD:sim/tensegrity_sim/physics.py > /tmp/physics_before.py`), interleaved with ours so
+both see the same machine load; the minimum over `--repeats` rounds is kept. `--profile` prints
+torch.profiler's table of where the time goes for each batch configuration. `--keep-freed-memory`
+tells glibc's malloc to keep freed blocks (mallopt: no trimming, mmap only above 32 MB), so the
+step's megabyte-sized temporaries do not page-fault afresh every step (0-15 % at B = 1,024 float64;
+the same as exporting MALLOC_TRIM_THRESHOLD_=4294967296 MALLOC_MMAP_THRESHOLD_=33554432).
+
+    .venv/bin/python sim/bench/bench_speed.py --threads 1 [--scenario gait] [--out results.json]
 """
 from __future__ import annotations
 
 import argparse
+import ctypes
+import importlib.util
 import json
 import time
 
 import torch
-from tensegrity_sim.model import RobotModel, SimParams
-from tensegrity_sim.physics import step
+from tensegrity_sim import physics
+from tensegrity_sim.model import RobotModel, SimParams, State
 from tensegrity_sim.rest import rest_states
 from tensegrity_sim.robot import load_robot
 from tensegrity_sim.terrain import Flat
 
 
-def bench(device: str, dtype: torch.dtype, batch: int, steps: int, dt: float, rest64) -> dict:
-    model = RobotModel.build(load_robot(), dtype=dtype, device=device)
-    params = SimParams.from_robot(model)
+def _load(path: str):
+    spec = importlib.util.spec_from_file_location("baseline_physics", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def keep_freed_memory() -> bool:
+    """glibc only: keep freed heap memory for reuse (see the module doc); False where unavailable."""
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+    except OSError:
+        return False
+    m_trim_threshold, m_mmap_threshold = -1, -3
+    return bool(libc.mallopt(m_trim_threshold, 2 ** 32 - 1) and libc.mallopt(m_mmap_threshold, 32 * 2 ** 20))
+
+
+def _start(rest64: State, dtype: torch.dtype, device: str, batch: int, scenario: str):
     state = rest64.to(dtype).repeat(batch)
-    state = type(state)(*(getattr(state, f).to(device) for f in ("pos", "quat", "vel", "omega", "rest")))
+    state = State(*(getattr(state, f).to(device) for f in ("pos", "quat", "vel", "omega", "rest")))
     cmd = torch.zeros(batch, 6, dtype=dtype, device=device)
+    if scenario == "gait":
+        gen = torch.Generator().manual_seed(0)
+        kick = [0.05 * torch.randn(batch, 3, 3, generator=gen, dtype=torch.float64) for _ in range(2)]
+        state = State(state.pos, state.quat, state.vel + kick[0].to(dtype=dtype, device=device),
+                      state.omega + 10 * kick[1].to(dtype=dtype, device=device), state.rest)
+        cmd = (0.7 * (2 * torch.rand(batch, 6, generator=gen, dtype=torch.float64) - 1)).to(dtype=dtype, device=device)
+    return state, cmd
+
+
+def time_steps(step_fn, model, params, state, cmd, steps: int, sync) -> float:
+    """Seconds per step over `steps` steps after 5 warm-up steps (from the same start each time)."""
     terrain = Flat()
     with torch.inference_mode():
-        for _ in range(10):
-            state = step(model, params, state, cmd, terrain, dt)
-        if device.startswith("cuda"):
-            torch.cuda.synchronize()
+        s = state
+        for _ in range(5):
+            s = step_fn(model, params, s, cmd, terrain, 0.01)
+        sync()
         t0 = time.perf_counter()
         for _ in range(steps):
-            state = step(model, params, state, cmd, terrain, dt)
-        if device.startswith("cuda"):
-            torch.cuda.synchronize()
+            s = step_fn(model, params, s, cmd, terrain, 0.01)
+        sync()
         sec = (time.perf_counter() - t0) / steps
-    ok = bool(torch.isfinite(state.pos).all())
-    return {"device": device, "dtype": str(dtype).replace("torch.", ""), "batch": batch, "s_per_step": sec,
-            "steps_per_s": 1 / sec, "robot_steps_per_s": batch / sec, "realtime_factor": dt / sec,
-            "threads": torch.get_num_threads(), "finite": ok}
+    if not bool(torch.isfinite(s.pos).all()):
+        raise RuntimeError("the benchmark state became non-finite")
+    return sec
+
+
+def _profile(model, params, state, cmd, rows: int = 18) -> None:
+    from torch.profiler import ProfilerActivity, profile
+
+    with torch.inference_mode(), profile(activities=[ProfilerActivity.CPU], record_shapes=True) as prof:
+        s = state
+        for _ in range(10):
+            s = physics.step(model, params, s, cmd, Flat(), 0.01)
+    print(prof.key_averages(group_by_input_shape=True).table(
+        sort_by="self_cpu_time_total", row_limit=rows, max_name_column_width=30, max_shapes_column_width=70))
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--batches", default="1,1024", help="comma-separated batch sizes")
-    ap.add_argument("--steps", type=int, default=200, help="timed steps per configuration")
+    ap.add_argument("--steps", type=int, default=200, help="timed steps per configuration (a fifth at B >= 256)")
     ap.add_argument("--dt", type=float, default=0.01, help="step size (s), for the real-time factor")
     ap.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: leave torch's default)")
     ap.add_argument("--devices", default="auto", help="comma-separated devices; auto = cpu (+ cuda if present)")
+    ap.add_argument("--scenario", choices=("rest", "gait"), default="rest",
+                    help="rest: settled robots holding still; gait: perturbed robots under random commands")
+    ap.add_argument("--repeats", type=int, default=3, help="timing rounds per configuration; the fastest is kept")
+    ap.add_argument("--baseline", default="", help="another physics.py whose step() is timed alongside ours")
+    ap.add_argument("--profile", action="store_true", help="print a torch.profiler table per batch configuration")
+    ap.add_argument("--keep-freed-memory", action="store_true",
+                    help="glibc malloc keeps freed memory (no page faults on the step's temporaries)")
     ap.add_argument("--out", default="", help="also write the rows as JSON here")
     args = ap.parse_args()
+    if args.keep_freed_memory and not keep_freed_memory():
+        raise SystemExit("--keep-freed-memory: mallopt is not available here (glibc only)")
     if args.threads:
         torch.set_num_threads(args.threads)
     devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else []) if args.devices == "auto" \
         else args.devices.split(",")
+    impls = {"ours": physics.step}
+    if args.baseline:
+        impls["baseline"] = _load(args.baseline).step
     m64 = RobotModel.build(load_robot())
     rest = next(iter(rest_states(m64, SimParams.from_robot(m64), args.dt).values()))
     rows = []
-    print(f"{'device':6s} {'dtype':8s} {'batch':>6s} {'ms/step':>9s} {'steps/s':>9s} {'robot-steps/s':>14s} {'x real time':>11s}")
+    print(f"scenario {args.scenario}, torch {torch.__version__}, {torch.get_num_threads()} thread(s), "
+          f"malloc {'keeps freed memory' if args.keep_freed_memory else 'default'}")
+    print(f"{'impl':8s} {'device':6s} {'dtype':8s} {'batch':>6s} {'ms/step':>9s} {'steps/s':>9s} "
+          f"{'robot-steps/s':>14s} {'x real time':>11s}")
     for dev in devices:
+        sync = torch.cuda.synchronize if dev.startswith("cuda") else (lambda: None)
         for dtype in (torch.float64, torch.float32):
+            model = RobotModel.build(load_robot(), dtype=dtype, device=dev)
+            params = SimParams.from_robot(model)
             for b in (int(x) for x in args.batches.split(",")):
-                r = bench(dev, dtype, b, args.steps if b < 256 else max(20, args.steps // 5), args.dt, rest)
-                rows.append(r)
-                print(f"{dev:6s} {r['dtype']:8s} {b:6d} {1e3 * r['s_per_step']:9.3f} {r['steps_per_s']:9.0f} "
-                      f"{r['robot_steps_per_s']:14.0f} {r['realtime_factor']:11.1f}", flush=True)
+                state, cmd = _start(rest, dtype, dev, b, args.scenario)
+                steps = args.steps if b < 256 else max(20, args.steps // 5)
+                best = {name: float("inf") for name in impls}
+                for _ in range(max(1, args.repeats)):  # interleaved: every implementation sees the same load
+                    for name, fn in impls.items():
+                        best[name] = min(best[name], time_steps(fn, model, params, state, cmd, steps, sync))
+                for name, sec in best.items():
+                    r = {"impl": name, "device": dev, "dtype": str(dtype).replace("torch.", ""), "batch": b,
+                         "scenario": args.scenario, "s_per_step": sec, "steps_per_s": 1 / sec,
+                         "robot_steps_per_s": b / sec, "realtime_factor": args.dt / sec,
+                         "threads": torch.get_num_threads(), "keep_freed_memory": args.keep_freed_memory}
+                    rows.append(r)
+                    print(f"{name:8s} {dev:6s} {r['dtype']:8s} {b:6d} {1e3 * sec:9.3f} {1 / sec:9.0f} "
+                          f"{b / sec:14.0f} {args.dt / sec:11.1f}", flush=True)
+                if args.profile:
+                    _profile(model, params, state, cmd)
     if args.out:
         with open(args.out, "w") as f:
             json.dump({"torch": torch.__version__, "rows": rows}, f, indent=1)

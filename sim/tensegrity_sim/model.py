@@ -36,12 +36,14 @@ class RobotModel:
     body_radius: float
     dtype: torch.dtype
     device: torch.device
+    tendon_slots: torch.Tensor  # (18,) long: 3 t + rod of cap j of tendon t (t < 9), then of cap i
 
     @staticmethod
     def build(desc: RobotDescription, dtype: torch.dtype = torch.float64,
               device: str | torch.device = "cpu") -> RobotModel:
         kw = {"dtype": dtype, "device": torch.device(device)}
         i_ax, i_perp = desc.rod_inertia
+        cap_rod = [0, 0, 1, 1, 2, 2]
         return RobotModel(
             desc=desc, mass=desc.rod_mass_kg, inertia_axial=i_ax, inertia_perp=i_perp,
             half_length=desc.cap_centre_distance_m / 2, cap_radius=desc.cap_radius_m,
@@ -56,6 +58,9 @@ class RobotModel:
             body_offsets=torch.tensor(desc.body_contact_offsets_m, **kw),
             body_radius=desc.body_contact_radius_m,
             dtype=dtype, device=kw["device"],
+            tendon_slots=torch.tensor([3 * t + cap_rod[p[1]] for t, p in enumerate(desc.tendon_pairs)]
+                                      + [3 * t + cap_rod[p[0]] for t, p in enumerate(desc.tendon_pairs)],
+                                      device=kw["device"]),
         )
 
     def tensor(self, value) -> torch.Tensor:

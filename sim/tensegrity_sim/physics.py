@@ -27,6 +27,18 @@ Model (all rods at once, a few dozen tensor ops per step, no Python loop over ro
   every loaded contact creep, and a robot at rest would never be at rest. Every branch is a mask, so the step is
   differentiable almost everywhere in mu, epsilon, beta, friction damping, stiffness and damping.
 * Positions then move with the new velocities (semi-implicit Euler; quaternions by the exponential map).
+
+How it is solved (the same model, in fewer and smaller factorisations; see sim/README.md "Speed"):
+
+* Every generalised force acts through a point on a rod axis, so M^-1 on all of them is a scalar per
+  rod block (1/m, 1/I_perp, see `_scales`); rows are kept scaled by M^-1/2, and the products the
+  step needs (tendon-tendon, tendon-contact, contact-contact, with the free velocity) come from one
+  Gram bmm of one row buffer.
+* The implicit tendon system A = M + dt G^T W G is inverted with Woodbury through C = I + H M^-1 H^T
+  (9 x 9, H = sqrt(dt W) G): one small Cholesky and one triangular solve, never an 18 x 18 factor.
+* Only contacts that touch in some robot of the batch enter the Delassus matrix (contact.py): K live
+  contacts give 3K x 3K pass systems (9 x 9 for a robot standing on a face instead of 18 x 18). The
+  regularisation keeps its scale, the mean diagonal over all spheres, through a trace identity.
 """
 from __future__ import annotations
 
@@ -34,18 +46,17 @@ import functools
 
 import torch
 
+from tensegrity_sim.contact import compact, solve_impulses
 from tensegrity_sim.model import GRAVITY, RobotModel, SimParams, State
 from tensegrity_sim.quat import quat_axis_z, quat_integrate, skew
 from tensegrity_sim.terrain import Flat, Terrain
-
-REG = 1e-4
 
 
 @functools.lru_cache(maxsize=64)
 def _const(kind: str, n: int, dtype: torch.dtype, device: torch.device, value: float = 0.0) -> torch.Tensor:
     """Read-only constants made once instead of every step (at B = 1 a step is op-overhead bound):
     'eye' (n,n), 'arange' (n,) long, 'full' (n,) of `value`, 'flat_frame' (3,3) the contact frame rows (n, t1, t2) that
-    `_tangent_frame` gives for the normal +z. Never modify the returned tensors in place."""
+    `_tangent_frame` gives for the normal +z, 'flat_cross' its `_cross_const`. Never modify the returned tensors in place."""
     if kind == "eye":
         return torch.eye(n, dtype=dtype, device=device)
     if kind == "arange":
@@ -54,6 +65,8 @@ def _const(kind: str, n: int, dtype: torch.dtype, device: torch.device, value: f
         return torch.full((n,), value, dtype=dtype, device=device)
     if kind == "flat_frame":
         return _tangent_frame(torch.tensor([0.0, 0.0, 1.0], dtype=dtype, device=device))
+    if kind == "flat_cross":
+        return _cross_const(_const("flat_frame", 3, dtype, device))
     raise KeyError(kind)
 
 
@@ -84,16 +97,6 @@ def _jacobian(offsets: torch.Tensor, select: torch.Tensor) -> torch.Tensor:
     eye = torch.eye(3, dtype=offsets.dtype, device=offsets.device).expand(b, p, 3, 3)
     blk = torch.cat((eye, -skew(offsets)), dim=-1)  # v_point = v + omega x r = v - [r]x omega
     return torch.einsum("bpij,pr->bpirj", blk, select).reshape(b, p, 3, 18)
-
-
-def _rows(dirs: torch.Tensor, offsets: torch.Tensor, rod: torch.Tensor) -> torch.Tensor:
-    """Generalised rows (B,P,K,18) of d^T v_point for K directions d (B,P,K,3) at points `offsets`
-    (B,P,3) on rods `rod` (P,) long: the rod's block is [d, r x d], zeros elsewhere."""
-    b, p, k = dirs.shape[:3]
-    blk = torch.cat((dirs, torch.linalg.cross(offsets.unsqueeze(2).expand_as(dirs), dirs)), dim=-1)
-    out = dirs.new_zeros(b, p, k, 3, 6)
-    out[:, _const("arange", p, torch.long, dirs.device), :, rod] = blk.permute(1, 0, 2, 3)
-    return out.reshape(b, p, k, 18)
 
 
 def _world_inertia(model: RobotModel, axes: torch.Tensor) -> torch.Tensor:
@@ -143,15 +146,65 @@ def _tangent_frame(n: torch.Tensor) -> torch.Tensor:
     return torch.stack((n, t1, t2), dim=-2)
 
 
+def _scales(model: RobotModel, dtype: torch.dtype, device: torch.device) -> tuple[torch.Tensor, ...]:
+    """M^-1/2 and M^1/2 on one rod's generalised velocity (6,) = (linear, angular), i.e. 1/sqrt(m) and
+    1/sqrt(I_perp) and their inverses, and M^-1/2 on all three rods (18,). Every force of the model acts
+    at a point on a rod axis (cap centres, body spheres) and the gyroscopic torque
+    (I_ax - I_perp)(a.omega) omega x a is normal to the axis too, so the angular part of every
+    generalised force is normal to the axis, where the world inertia is I_perp: M^-1 on them is these
+    scalars exactly (the axial spin is never driven, and so is conserved)."""
+    key = (model.mass, model.inertia_perp, dtype, device)
+    if key not in _SCALES:
+        half = torch.tensor([model.mass ** -0.5] * 3 + [model.inertia_perp ** -0.5] * 3, dtype=dtype, device=device)
+        _SCALES[key] = (half, 1.0 / half, half.repeat(3))
+    return _SCALES[key]
+
+
+_SCALES: dict = {}
+
+
+def _cross_const(frame: torch.Tensor) -> torch.Tensor:
+    """(3, 9) matrix W with r @ W = (r x f_0, r x f_1, r x f_2) for the rows f_d of a constant frame (3,3)."""
+    eye = torch.eye(3, dtype=frame.dtype, device=frame.device)
+    return torch.linalg.cross(eye.view(3, 1, 3).expand(3, 3, 3), frame.view(1, 3, 3).expand(3, 3, 3)).reshape(3, 9)
+
+
+#: Large batches are stepped in chunks whose temporaries (mostly the (10 + 3K) x 18 row buffer and its
+#: Gram matrix per robot) stay within this many bytes, about what a 2 MB L2 cache holds: 512 robots
+#: at float64, 1,024 at float32. A batch of 1,024 float64 robots in one piece ran 25-30 % slower on
+#: the project machine than in two (sim/README.md, "Speed"). Chunks are independent robots, so the
+#: answer does not change beyond rounding.
+CHUNK_BYTES = 1_500_000
+
+
 def step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Tensor, terrain: Terrain,
          dt: float, passes: int = 3, gravity: float = GRAVITY, ground: bool = True) -> State:
     """Advance the batch by dt seconds.
 
     motor_cmd (B,6): signed PWM fraction in [-1, 1] per actuated tendon, as the motor driver sees
     it (the robot's direction flips are applied here: dir_flip * cmd > 0 lengthens the tendon).
-    `ground=False` removes the ground (momentum tests); `gravity` in m/s^2.
+    `ground=False` removes the ground (momentum tests); `gravity` in m/s^2. Parameters may be
+    batched ((B,) tensors) or shared (scalars). Gradients in a tendon's stiffness k and damping c
+    need k dt + c > 0 (sqrt(dt (k dt + c)) scales its row; true within sysid.BOUNDS).
     """
-    b, dtype = state.batch, state.pos.dtype
+    b = state.batch
+    per_chunk = max(64, CHUNK_BYTES // (19 * 18 * state.pos.element_size()))
+    pieces = -(-b // per_chunk)
+    if pieces == 1 or state.pos.device.type != "cpu":
+        return _step(model, params, state, motor_cmd, terrain, dt, passes, gravity, ground)
+    size = -(-b // pieces)
+    out = []
+    for lo in range(0, b, size):
+        sl = slice(lo, min(lo + size, b))
+        part = params.replace(**{f: v[sl] for f, v in vars(params).items() if v.dim() and v.shape[0] == b})
+        out.append(_step(model, part, state.index(sl), motor_cmd[sl], terrain, dt, passes, gravity, ground))
+    return State.cat(out)
+
+
+def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Tensor, terrain: Terrain,
+          dt: float, passes: int, gravity: float, ground: bool) -> State:
+    """`step` on one chunk of the batch."""
+    b, dtype, dev = state.batch, state.pos.dtype, state.pos.device
     # Winches: rest length follows the winding, between 0 and the fully unwound length.
     cmd = motor_cmd.clamp(-1.0, 1.0)
     rest_act = state.rest[:, :6] + cmd * model.dir_flip * (model.winch_speed * dt)
@@ -165,132 +218,146 @@ def step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Te
     stretch = dist - 2 * model.site_offset - rest
     k, c = params.tendon_stiffness(), params.tendon_damping()
     taut = (stretch > 0).to(dtype)
-    tension = k * stretch * taut                                             # (B,9) N, spring part
-    rod_i, rod_j = model.cap_rod[model.pair_i], model.cap_rod[model.pair_j]
-    g_rows = (_rows(u.unsqueeze(2), cap_offs[:, model.pair_j], rod_j)
-              - _rows(u.unsqueeze(2), cap_offs[:, model.pair_i], rod_i)).squeeze(2)  # (B,9,18)
+    half, root, half18 = _scales(model, dtype, dev)
 
-    inertia = _world_inertia(model, axes)
-    w_t = (taut * (k * dt + c)).unsqueeze(-1) * g_rows
-    # A = M + dt G^T W G with the block-diagonal M added in place (M is never built: at B = 1,024
-    # every (B,18,18) elementwise op costs about as much as a small factorisation).
-    a_mat = dt * (g_rows.transpose(1, 2) @ w_t)
-    a_mat.diagonal(dim1=1, dim2=2).view(b, 3, 6)[..., :3] += model.mass
-    for r in range(3):
-        a_mat[:, 6 * r + 3:6 * r + 6, 6 * r + 3:6 * r + 6] += inertia[:, r]
-    ang = torch.einsum("brij,brj->bri", inertia, state.omega)
-    f_ext = torch.cat((torch.zeros_like(state.vel), -torch.linalg.cross(state.omega, ang)), dim=-1)
-    f_ext[:, :, 2] -= model.mass * gravity
-    momentum = torch.cat((model.mass * state.vel, ang), dim=-1).reshape(b, 18, 1)   # M v
-    rhs = momentum + dt * (f_ext.reshape(b, 18, 1) - g_rows.transpose(1, 2) @ tension.unsqueeze(-1))
-
-    # The _ex variants skip the per-call error check (a host sync); A = M + G^T W G is always SPD.
-    chol = torch.linalg.cholesky_ex(a_mat)[0]
-    if not ground:
-        v_new = torch.cholesky_solve(rhs, chol).squeeze(-1)
+    # Implicit tendons: A = M + dt G^T W G, W = diag(taut (k dt + c)), G the elongation-rate rows.
+    # Woodbury with H = sqrt(dt W) G and P = M^-1: A^-1 = P - P H^T C^-1 H P, C = I + H P H^T, a 9 x 9
+    # Cholesky instead of an 18 x 18 one. Rows are kept scaled by M^-1/2 (H~ = H M^-1/2), so that every
+    # product needed (C, and with the contact rows the Delassus blocks) comes from one Gram bmm.
+    root_w = torch.sqrt((k * dt + c).clamp(min=torch.finfo(dtype).tiny))
+    w_sqrt = taut * (root_w * dt ** 0.5)                                     # sqrt(dt W), (B,9)
+    # The spring impulse dt G^T T = M^1/2 H~^T rho, rho = dt T / sqrt(dt W) (0 on slack tendons).
+    rho = (k * stretch * taut) * (dt ** 0.5 / root_w)                        # (B,9)
+    contacts = _contacts(model, state, terrain, axes, cap_offs, caps) if ground else None
+    ncon = 0 if contacts is None else contacts[2].shape[1]
+    nr = 9 + 3 * ncon
+    # All rows in one buffer: 9 tendon rows, 3K contact rows, then the scaled free velocity M^1/2 p0'
+    # (p0' = v + dt M^-1 (gravity + gyroscopic), the spring impulse enters through rho).
+    rows = state.pos.new_zeros(b, nr + 1, 18)
+    ends = torch.cat((cap_offs[:, model.pair_j], cap_offs[:, model.pair_i]), dim=1)   # (B,18,3)
+    dirs = torch.cat((u, -u), dim=1)
+    blk = (torch.cat((dirs, torch.linalg.cross(ends, dirs)), dim=-1).view(b, 2, 9, 6)
+           * (w_sqrt.view(b, 1, 9, 1) * half)).view(b, 18, 6)
+    rows[:, :9].view(b, 27, 6).index_copy_(1, model.tendon_slots, blk)
+    if ncon:
+        _contact_rows(contacts, half, rows[:, 9:nr].view(b, ncon, 3, 3, 6))
+    ang = model.inertia_perp * state.omega + (model.inertia_axial - model.inertia_perp) * axes * (
+        (axes * state.omega).sum(-1, keepdim=True))                          # I omega (B,3,3)
+    free = rows[:, nr].view(b, 3, 6)
+    free[..., :3] = state.vel * root[:3]
+    free[..., 2] -= (dt * gravity) * root[2]
+    free[..., 3:] = state.omega * root[3:] - torch.linalg.cross(state.omega, ang) * (dt * half[3])
+    top = rows[:, :nr]
+    gram = rows @ top.mT                                                     # (B,nr+1,nr)
+    chol = torch.linalg.cholesky_ex(gram[:, :9, :9] + _const("eye", 9, dtype, dev))[0]
+    # H~ p~0 (first 9) and J~ p~0 (next 3K) with p~0 = M^1/2 p0 = p~0' - H~^T rho.
+    hp = torch.baddbmm(gram[:, nr:, :].mT, gram[:, :, :9][:, :nr], rho.unsqueeze(-1), alpha=-1.0)  # (B,nr,1)
+    if contacts is None:  # no ground, or nothing touches it in any robot of the batch
+        w = torch.cholesky_solve(hp, chol)
+        mix = -(rho.unsqueeze(-1) + w)
     else:
-        v_new = _contact_solve(model, params, state, terrain, axes, cap_offs, caps, chol, rhs, dt, passes)
+        mix = _with_contacts(model, params, contacts, chol, gram, top, hp, half, dt, passes, rho)
+    v_new = torch.baddbmm(rows[:, nr:].mT, top.mT, mix).squeeze(-1) * half18
+    return _advance(state, v_new, rest, dt)
 
-    v_new = v_new.reshape(b, 3, 6)
+
+def _advance(state: State, v_new: torch.Tensor, rest: torch.Tensor, dt: float) -> State:
+    v_new = v_new.reshape(state.batch, 3, 6)
     vel, omega = v_new[..., :3], v_new[..., 3:]
     return State(state.pos + dt * vel, quat_integrate(state.quat, omega, dt), vel, omega, rest)
 
 
-def _contact_solve(model: RobotModel, params: SimParams, state: State, terrain: Terrain, axes: torch.Tensor,
-                   cap_offs: torch.Tensor, caps: torch.Tensor, chol: torch.Tensor, rhs: torch.Tensor, dt: float,
-                   passes: int) -> torch.Tensor:
-    """Velocities (B,18) after the unconstrained update and the ground impulses (see module doc)."""
-    b, dtype = state.batch, state.pos.dtype
+def _contacts(model: RobotModel, state: State, terrain: Terrain, axes: torch.Tensor, cap_offs: torch.Tensor,
+              caps: torch.Tensor):
+    """The live contacts, compacted (see contact.py): offsets from their rod centre (B,K,3), rods (B,K)
+    long, gaps (B,K) m, frames (B,K,3,3) rows (n, t1, t2) or None on flat ground, friction multipliers
+    ((B,K) or a float), and the number of contact spheres per rod with the moments of their axial
+    offsets (n, sum o, sum o^2); None when no sphere touches the ground in any robot of the batch."""
+    b, dtype, dev = state.batch, state.pos.dtype, state.pos.device
+    along = [-model.half_length, model.half_length]  # axial offsets of one rod's contact spheres
     if terrain.planar:  # caps only: their centres, radii and rods are known without assembling
         offs, centres, rod_of = cap_offs, caps, model.cap_rod
-        radii = _const("full", 6, dtype, state.pos.device, model.cap_radius)
+        radii = _const("full", 6, dtype, dev, model.cap_radius)
     else:
         offs, radii, select = contact_spheres(model, axes, state.pos, cap_offs, True)
         rod_of = select.argmax(-1)
         centres = state.pos[:, rod_of] + offs
-    ncon = offs.shape[1]
+        along += model.desc.body_contact_offsets_m
     # Friction acts through the sphere centre, not the touching point: the caps do not roll on the
     # floor (tendons anchored on the cap surfaces stop a rod spinning about its own axis), and
     # with tendons through the cap centres the axial spin is then never excited.
-    if type(terrain) is Flat:  # same numbers as the general path, a dozen fewer ops per step
-        gap = (centres[..., 2] - terrain.height) - radii
-        mu_scale = 1.0
-        frame = _const("flat_frame", 3, dtype, state.pos.device).expand(b, ncon, 3, 3)
+    flat = type(terrain) is Flat  # same numbers as the general path, a dozen fewer ops per step
+    if flat:
+        gap, normal, mu_scale = (centres[..., 2] - terrain.height) - radii, None, 1.0
     else:
         sdf, normal, mu_scale = terrain.query(centres)
         gap = sdf - radii
-        frame = _tangent_frame(normal)                                         # (B,C,3,3)
-    jc = _rows(frame, offs, rod_of).reshape(b, 3 * ncon, 18)
-    # Right-hand sides built transposed, (B,19,18) row-major, so that their .mT is the column-major
-    # layout LAPACK wants and cholesky_solve need not copy them (it is memory-bound at B = 1,024).
-    sol = torch.cholesky_solve(torch.cat((rhs.mT, jc), dim=1).mT, chol)
-    v_free, y = sol[..., 0], sol[..., 1:]
-    dmat = jc @ y                                                              # (B,3C,3C)
-    vc = (jc @ v_free.unsqueeze(-1)).reshape(b, ncon, 3)
-    vn, vt = vc[..., 0], vc[..., 1:]
-    mu = params.friction.reshape(-1, 1) * mu_scale
-    eps = params.restitution.reshape(-1, 1)
-    beta = params.baumgarte.reshape(-1, 1)
-    gam = params.friction_damping.reshape(-1, 1)
-    b_n = -eps * vn + beta * torch.relu(-gap) / dt - vn
-    rhs_c = torch.cat((b_n.unsqueeze(-1), -vt), dim=-1).reshape(b, 3 * ncon)
+    sel, ncon = compact(gap < 0)
+    if ncon == 0:
+        return None
+    rod = rod_of[sel]
+    offs = offs.gather(1, sel.unsqueeze(-1).expand(b, ncon, 3))
+    gap = gap.gather(1, sel)
+    frame = None
+    if not flat:
+        frame = _tangent_frame(normal.gather(1, sel.unsqueeze(-1).expand(b, ncon, 3)))
+        mu_scale = mu_scale.gather(1, sel)
+    moments = (len(along), sum(along), sum(o * o for o in along))
+    return offs, rod, gap, frame, mu_scale, moments
 
-    reg = REG * dmat.diagonal(dim1=1, dim2=2).mean(-1)
-    eye_c = _const("eye", 3 * ncon, dtype, state.pos.device)
-    # The pass systems are assembled transposed (row-major transpose = column-major system, LAPACK's
-    # layout, so lu_factor does not copy) as I + mask * (D_reg - I): one fused op instead of a where.
-    # D_reg - I = D + (reg - 1) I is formed in place on D's diagonal (two steps, as D + reg I - I).
-    diag = dmat.diagonal(dim1=1, dim2=2)
-    diag += reg.view(b, 1)
-    diag -= 1.0
-    d_minus_eye_t = dmat.mT
-    idx = _const("arange", ncon, torch.long, state.pos.device)
-    active = gap < 0
-    slide = torch.zeros_like(active)
-    direction = torch.zeros_like(vt)
-    lam = torch.zeros_like(rhs_c)
-    for it in range(max(passes, 1)):
-        stick = active & ~slide
-        row_eq = torch.stack((active, stick, stick), dim=-1).reshape(b, 3 * ncon)
-        # Equality rows take the (regularised) Delassus row; the others are fixed impulses:
-        # identity rows, plus lambda_t - mu_k lambda_n d = 0 on sliding contacts.
-        system_t = torch.addcmul(eye_c, row_eq.to(dtype).view(b, 1, 3 * ncon), d_minus_eye_t)
-        if bool(slide.any()):
-            sliding = slide & active
-            sv = system_t.view(b, ncon, 3, ncon, 3)  # transposed: [column block, column, row block, row]
-            for row in (1, 2):
-                sv[:, idx, 0, idx, row] = torch.where(sliding, -mu * gam * direction[..., row - 1],
-                                                      sv[:, idx, 0, idx, row])
-        system = system_t.mT
-        target = (rhs_c * row_eq.to(dtype)).unsqueeze(-1)
-        lu, piv, _ = torch.linalg.lu_factor_ex(system)
-        lam = torch.linalg.lu_solve(lu, piv, target)
-        if it == passes - 1:
-            break
-        lam3 = lam.reshape(b, ncon, 3)
-        ln, lt = lam3[..., 0], lam3[..., 1:]
-        still = active & (ln > 0)
-        ltn = torch.linalg.vector_norm(lt, dim=-1)
-        new_slide = still & ~slide & (ltn > mu * ln)
-        if not bool((still != active).any() or new_slide.any()):
-            break  # the active set is settled: another pass would solve the same system
-        active = still
-        # Kinetic friction opposes the slip velocity (the stick solution's direction can point
-        # anywhere when two contacts of one rod share a nearly singular block).
-        vtn = torch.linalg.vector_norm(vt, dim=-1, keepdim=True)
-        opposing = torch.where(vtn > 1e-9, -vt / (vtn + 1e-30), lt / (ltn.unsqueeze(-1) + 1e-30))
-        direction = torch.where(new_slide.unsqueeze(-1), opposing, direction)
-        slide = slide | new_slide
-    # One refinement against the unregularised rows: the regularisation keeps nearly singular
-    # contact sets stable, the refinement removes the creep it would cause.
-    residual = target - system @ lam + (reg.view(b, 1) * row_eq.to(dtype)).unsqueeze(-1) * lam
-    lam = (lam + torch.linalg.lu_solve(lu, piv, residual)).squeeze(-1)
-    lam3 = lam.reshape(b, ncon, 3)
-    act = active.to(dtype)
-    ln = torch.relu(lam3[..., 0]) * act
-    lt = lam3[..., 1:] * act.unsqueeze(-1)
-    ltn = torch.linalg.vector_norm(lt, dim=-1)
-    limit = mu * ln
-    scale = torch.where(ltn > limit, limit / (ltn + 1e-30), torch.ones_like(ltn))
-    lam = torch.cat((ln.unsqueeze(-1), lt * scale.unsqueeze(-1)), dim=-1).reshape(b, 3 * ncon, 1)
-    return v_free + (y @ lam).squeeze(-1)
+
+def _contact_rows(contacts, half: torch.Tensor, out: torch.Tensor) -> None:
+    """Write the contact rows Jc M^-1/2 into `out` (B,K,3,3,6) (zeros): per contact the rows (n, t1, t2)
+    of [d, r x d] on its rod (the middle 3 is the rod)."""
+    offs, rod, gap, frame, _, _ = contacts
+    b, ncon = gap.shape
+    if frame is None:  # flat ground: one constant frame, r x d as one small matmul
+        lin = _const("flat_frame", 3, gap.dtype, gap.device).expand(b, ncon, 3, 3)
+        angular = (offs @ _const("flat_cross", 3, gap.dtype, gap.device)).view(b, ncon, 3, 3)
+    else:
+        lin = frame
+        angular = torch.linalg.cross(offs.unsqueeze(2).expand_as(frame), frame)
+    blk = torch.cat((lin, angular), dim=-1) * half                            # (B,K,3,6)
+    out.scatter_(3, rod.view(b, ncon, 1, 1, 1).expand(b, ncon, 3, 1, 6), blk.unsqueeze(3))
+
+
+def _with_contacts(model: RobotModel, params: SimParams, contacts, chol: torch.Tensor, gram: torch.Tensor,
+                   top: torch.Tensor, hp: torch.Tensor, half: torch.Tensor, dt: float, passes: int,
+                   rho: torch.Tensor) -> torch.Tensor:
+    """Coefficients (B,9+3K,1) of the rows in the velocity change, v = p0' + M^-1/2 top^T mix, after the
+    implicit tendon update and the ground impulses (see module doc).
+
+    With scaled rows H~ (tendons), J~ (contacts, 3K) and C = L L^T: the Delassus matrix
+    D = J~ J~^T - F^T F with F = L^-1 H~ J~^T; the contact-free contact velocities J~ p~0 - F^T L^-1 q0
+    (q0 = H~ p~0); after the impulses lambda, mix = (-(rho + L^-T (L^-1 q0 + F lambda)), lambda).
+    """
+    _, _, gap, _, mu_scale, moments = contacts
+    b, ncon = gap.shape
+    nc = 3 * ncon
+    # The trace of the Delassus matrix over all contact spheres (live or not, 3 rows each), for the
+    # regularisation (relative to its mean, as when every sphere took part in the solve):
+    # tr(P N) - |L^-1 Z|^2 with N = sum over spheres of Jp^T Jp (point Jacobians; the trace does not
+    # depend on the contact frames), per rod [[n I, -s1 [a]x], [s1 [a]x, s2 (1 - a a^T)]] for n spheres
+    # at axial offsets o (s1 = sum o, s2 = sum o^2), and Z = H P R^T for N = R^T R. The offsets are
+    # symmetric (s1 = 0) in every robot file and H's angular parts are normal to the axis, so
+    # Z = H~ M^-1/2 diag(sqrt(n) (linear), sqrt(s2) (angular)).
+    n, s1, s2 = moments
+    if abs(s1) > 1e-9:
+        raise ValueError(f"contact spheres must sit symmetrically about each rod centre (offsets sum to {s1} m)")
+    z_scale = half * torch.tensor([n ** 0.5] * 3 + [s2 ** 0.5] * 3, dtype=half.dtype, device=half.device)
+    z_t = (top[:, :9].view(b, 9, 3, 6) * z_scale).view(b, 9, 18).mT
+    trace_pn = 3 * (3 * n / model.mass + 2 * s2 / model.inertia_perp)
+    # One triangular solve for F, L^-1 q0 and L^-1 Z together, right-hand sides stacked transposed
+    # (column-major, LAPACK's layout).
+    f_all = torch.linalg.solve_triangular(
+        chol, torch.cat((gram[:, 9:9 + nc, :9], hp[:, :9].mT, z_t), dim=1).mT, upper=False)
+    f_e, f_q = f_all[..., :nc], f_all[..., nc:nc + 1]
+    mean_diag = (trace_pn - f_all[..., nc + 1:].square().sum((1, 2))) / (9 * n)
+    dmat = torch.baddbmm(gram[:, 9:9 + nc, 9:9 + nc], f_e.mT, f_e, alpha=-1.0)   # (B,3K,3K)
+    vc = torch.baddbmm(hp[:, 9:], f_e.mT, f_q, alpha=-1.0)                        # (B,3K,1)
+    mu = params.friction.reshape(-1, 1) * mu_scale
+    lam = solve_impulses(dmat, vc.view(b, ncon, 3), gap, mu, params.restitution.reshape(-1, 1),
+                         params.baumgarte.reshape(-1, 1), params.friction_damping.reshape(-1, 1), dt,
+                         passes, mean_diag).unsqueeze(-1)
+    w = torch.linalg.solve_triangular(chol.mT, torch.baddbmm(f_q, f_e, lam), upper=True)
+    return torch.cat((-(rho.unsqueeze(-1) + w), lam), dim=1)
