@@ -4,7 +4,9 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import json
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from tensegrity_base.errors import InputError
 
@@ -28,6 +30,15 @@ def _bind(text: str) -> tuple[str, int]:
         return (host or "0.0.0.0", int(port))
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text}: expected HOST:PORT") from None
+
+
+def robot_bind(robot: str, text: str | None) -> tuple[str, int]:
+    """The base station's UDP address for an interactive tool: HOST:PORT if given; otherwise any free
+    loopback port for the SIL twin (it tells its struts) and 0.0.0.0:9750 for the robot (the port
+    the struts were provisioned to send to)."""
+    if text:
+        return _bind(text)
+    return ("127.0.0.1", 0) if robot == "sil" else ("0.0.0.0", 9750)
 
 
 def add_common_options(p: argparse.ArgumentParser) -> None:
@@ -81,6 +92,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--calibration", default=None,
                    help="strain calibration JSON ({m: [9], b: [9]} or a robot file) to push to the struts "
                         "before arming; SIL default: the reference calibration its plant model uses")
+    p.add_argument("--camera-config", metavar="CAMERA.json", default=None,
+                   help="calibrated camera file (calibrate-camera): required with --camera realsense (its "
+                        "T_world_camera); with --camera replay it defaults to FRAMES/camera.json")
+    p.add_argument("--frames", metavar="DIR", default=None,
+                   help="--camera replay: the frames folder to play (color/, depth/, optional strain/ truth/), "
+                        "at the pace it was recorded")
+    p.add_argument("--tracker-config", metavar="FILE", default=None,
+                   help="pose-estimator settings for --camera realsense|replay (JSON/YAML, version 1: HSV "
+                        "ranges, weights, thresholds); default: the reference settings")
+    p.add_argument("--no-strain", action="store_true",
+                   help="--robot udp: do not feed the struts' telemetry strain lengths to the pose estimator "
+                        "(e.g. sensors not calibrated)")
+    p.add_argument("--camera-max-hz", type=float, default=30.0,
+                   help="--camera realsense|replay: estimate at most this many frames per second (default 30)")
     p.add_argument("--no-plot", action="store_true", help="do not draw trajectory.png")
     p.add_argument("--json", action="store_true", help="print the end record as JSON")
     p.set_defaults(func=run)
@@ -108,10 +133,41 @@ def build_spec(args: argparse.Namespace, run_dir: Path, robot: str = "sil") -> o
                                  *args.strut_arg]) if robot == "sil" else None
     from tensegrity_base.link.provision import default_calibration_path
 
-    return RunSpec(calibration=default_calibration_path() if robot == "sil" else None, course=course, course_path=str(args.course), library=library, library_path=str(args.library),
+    calibration = Path(args.calibration) if getattr(args, "calibration", None) else (
+        default_calibration_path() if robot == "sil" else None)
+    return RunSpec(calibration=calibration, course=course, course_path=str(args.course), library=library, library_path=str(args.library),
                    run_dir=run_dir, robot=robot, loop=loop, plan_margin_m=args.plan_margin_m, sil=sil, loss=args.loss, heartbeat_hz=args.heartbeat_hz,
                    key_file=Path(args.key_file) if getattr(args, "key_file", None) else None,
                    bind=getattr(args, "bind", ("127.0.0.1", 0)))
+
+
+def _check_udp(args: argparse.Namespace) -> None:
+    """Options of `--robot udp` a user can get wrong, checked before any camera or strut is touched."""
+    from tensegrity_base.link.keys import load_key
+
+    if args.camera == "sim":
+        raise InputError("--robot udp needs a real pose source: --camera realsense or replay")
+    if not args.key_file:
+        raise InputError("--robot udp needs --key-file (the robot's key, 64 hex digits; the struts hold the same)")
+    load_key(args.key_file)
+    if args.camera_max_hz <= 0:
+        raise InputError(f"--camera-max-hz {args.camera_max_hz}: must be a positive rate in Hz")
+
+
+def camera_started_hook(camera: Any, use_strain: bool,
+                        then: Callable[[dict], None] | None = None) -> Callable[[dict], None]:
+    """RunSpec.on_started hook for a daemon.camera_pose.CameraPoseSource: once the struts are up,
+    feed their strain telemetry to its estimator (unless `use_strain` is False) and log the camera."""
+    from tensegrity_base.daemon.telemetry_strain import TelemetryStrain
+
+    def hook(ctx: dict) -> None:
+        if use_strain:
+            camera.attach_strain(TelemetryStrain(ctx["link"]))
+        ctx["navigator"].log.write("camera", name=camera.name, strain="telemetry" if use_strain else "off",
+                                   frames_estimated=camera.frames_estimated)
+        if then is not None:
+            then(ctx)
+    return hook
 
 
 def run(args: argparse.Namespace) -> int:
@@ -119,17 +175,34 @@ def run(args: argparse.Namespace) -> int:
 
     if args.robot == "sil" and args.camera != "sim":
         raise InputError(f"--camera {args.camera}: the SIL robot has only the sim camera")
+    if args.robot == "sil":
+        used = [o for o, v in (("--camera-config", args.camera_config), ("--frames", args.frames),
+                               ("--tracker-config", args.tracker_config)) if v is not None]
+        if used:
+            raise InputError(f"{', '.join(used)}: for the robot's camera (--robot udp); the SIL camera has its own")
+    camera = None
     if args.robot == "udp":
-        if args.camera == "sim":
-            raise InputError("--robot udp needs a real pose source: --camera realsense or replay")
-        raise InputError(f"--camera {args.camera}: the camera driver is not part of this daemon build yet; "
-                         "run the SIL twin with --robot sil")
-    run_dir = Path(args.log) if args.log else Path("runs") / _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    spec = build_spec(args, run_dir, args.robot)
-    spec.plot = not args.no_plot
-    if args.calibration:
-        spec.calibration = Path(args.calibration)
-    end = run_session(spec)
+        _check_udp(args)
+        from tensegrity_base.course import load_course
+        from tensegrity_base.planner.library import load_library
+
+        load_course(args.course)  # bad course or library files stop the run before the camera starts
+        load_library(args.library, args.platform)
+        from tensegrity_base.daemon.robot_camera import open_robot_camera
+
+        camera = open_robot_camera(args.camera, args.camera_config, args.frames, args.tracker_config,
+                                   args.camera_max_hz)
+    try:
+        run_dir = Path(args.log) if args.log else Path("runs") / _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+        spec = build_spec(args, run_dir, args.robot)
+        spec.plot = not args.no_plot
+        if camera is not None:
+            spec.camera = camera
+            spec.on_started = camera_started_hook(camera, not args.no_strain)
+        end = run_session(spec)
+    finally:
+        if camera is not None:
+            camera.close()
     if args.json:
         print(json.dumps(end))
     else:
