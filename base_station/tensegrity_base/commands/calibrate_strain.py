@@ -32,7 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--robot", choices=["sil", "udp"], default="udp", help="the robot over UDP (default) or the SIL twin")
     p.add_argument("--key-file", default=None, help="robot key (64 hex digits); needed with --robot udp")
-    p.add_argument("--bind", default="0.0.0.0:9750", help="base station UDP address HOST:PORT (--robot udp)")
+    p.add_argument("--bind", default=None, help="base station UDP address HOST:PORT (default: 0.0.0.0:9750 for "
+                   "--robot udp, the port the struts send to; a free loopback port for --robot sil)")
     p.add_argument("--tendons", type=_tendons, default=list(range(9)), help="tendons to calibrate (default 0-8)")
     p.add_argument("--drive", action="store_true", help="hold actuated tendons with their motors (SET_TARGETS)")
     p.add_argument("--robot-file", default="robot_calibration.json",
@@ -49,7 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def calibrate(args: argparse.Namespace) -> int:
     import time
 
-    from tensegrity_base.commands.run import DEFAULT_COURSE, _bind
+    from tensegrity_base.commands.run import DEFAULT_COURSE, robot_bind
     from tensegrity_base.course import load_course
     from tensegrity_base.daemon.robot_session import RobotSession
     from tensegrity_base.daemon.strain_cal import fit_line, read_capacitance, update_robot_file
@@ -78,7 +79,7 @@ def calibrate(args: argparse.Namespace) -> int:
 
         library = load_library(default_library())
     fits = []
-    with RobotSession(args.robot, course, library, key_file=args.key_file, bind=_bind(args.bind),
+    with RobotSession(args.robot, course, library, key_file=args.key_file, bind=robot_bind(args.robot, args.bind),
                       strut_sil=args.strut_sil, arm=args.drive) as rs:
         link = rs.link
         for t in args.tendons:

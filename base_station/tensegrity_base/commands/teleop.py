@@ -26,7 +26,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     p.add_argument("--robot", choices=["sil", "udp"], default="sil", help="sil twin (default) or the robot over UDP")
     p.add_argument("--key-file", default=None, help="robot key file (64 hex digits); needed with --robot udp")
-    p.add_argument("--bind", default="0.0.0.0:9750", help="base station UDP address HOST:PORT for --robot udp")
+    p.add_argument("--bind", default=None, help="base station UDP address HOST:PORT (default: 0.0.0.0:9750 for "
+                   "--robot udp, the port the struts send to; a free loopback port for --robot sil)")
     p.add_argument("--library", default=str(default_library()), help="primitive library (key order = library order)")
     p.add_argument("--platform", default=None, help="platform inside primitive_tables.json")
     p.add_argument("--course", default=str(DEFAULT_COURSE), help="SIL: course whose start pose the twin begins at")
@@ -85,7 +86,7 @@ def parse_targets(text: str) -> list[int]:
 
 
 def teleop(args: argparse.Namespace) -> int:
-    from tensegrity_base.commands.run import _bind
+    from tensegrity_base.commands.run import robot_bind
     from tensegrity_base.course import load_course
     from tensegrity_base.daemon.robot_session import RobotSession
     from tensegrity_base.dispatch.execute import drain_events, execute
@@ -101,7 +102,7 @@ def teleop(args: argparse.Namespace) -> int:
     print("keys: " + "  ".join(f"{k}={n}" for k, n in zip(KEYS, names, strict=False)))
     print("      t=tendon targets  s=status  a=arm  x/space=ESTOP  q=quit")
     exec_id = 0
-    with RobotSession(args.robot, course, library, key_file=args.key_file, bind=_bind(args.bind),
+    with RobotSession(args.robot, course, library, key_file=args.key_file, bind=robot_bind(args.robot, args.bind),
                       strut_sil=args.strut_sil, strut_args=args.strut_arg, calibration=args.calibration) as rs:
         link = rs.link
         print(f"connected: struts {sorted(link.struts)} armed; pose {rs.pose()}", flush=True)
