@@ -12,7 +12,7 @@ from tqdm import tqdm
 
 from tensegrity_sim.cli_common import add_common, setup
 from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
-from tensegrity_sim.rest import rest_states
+from tensegrity_sim.rest import authors_start, rest_states
 from tensegrity_sim.validation import HEADER, PUBLISHED_TABLES, compare, load_published
 
 
@@ -26,6 +26,9 @@ def register(sub) -> None:
     p.add_argument("--samples", type=int, default=8, help="perturbed runs per ground face and primitive")
     p.add_argument("--seed", type=int, default=0, help="seed of the torch.Generator for perturbations")
     p.add_argument("--only", default="", help="comma-separated primitive names (default: all 11)")
+    p.add_argument("--start", choices=("settled", "authors"), default="settled",
+                   help="settled: rest states settled on the three faces of the roll cycle (pooled); authors: "
+                        "the authors' unsettled start caps from the robot file, canonical face only")
     p.add_argument("--compare", default=str(PUBLISHED_TABLES),
                    help="published primitive_tables.json to compare against ('' to skip)")
     p.set_defaults(func=run_primitives)
@@ -51,8 +54,12 @@ def run_primitives(args) -> int:
         raise InputError(f"--samples must be at least 1, got {args.samples}")
     gen = torch.Generator().manual_seed(args.seed)
     pert = Perturbation(samples=args.samples)
-    print(f"settling rest states ({model.desc.platform}, dt = {args.dt} s, {terrain.describe()}) ...")
-    rest = rest_states(model, params, args.dt, terrain)
+    if args.start == "authors":
+        print("starting from the robot file's start caps as they are (not settled), face 0,2,5 ...")
+        rest = authors_start(model, params)
+    else:
+        print(f"settling rest states ({model.desc.platform}, dt = {args.dt} s, {terrain.describe()}) ...")
+        rest = rest_states(model, params, args.dt, terrain)
     print(f"rest faces: {', '.join(rest)}")
     results = []
     with tqdm(total=len(names), unit="primitive") as bar:

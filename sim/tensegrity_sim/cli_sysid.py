@@ -11,6 +11,7 @@ from tensegrity_sim.cli_common import add_common, setup
 from tensegrity_sim.dataset import import_authors, load_runs, save_runs
 from tensegrity_sim.rest import rest_states
 from tensegrity_sim.sysid import BOUNDS, drop_runs, identify, scan, throw_runs
+from tensegrity_sim.sysid_fit import identify_robust
 
 
 def register(sub) -> None:
@@ -18,13 +19,27 @@ def register(sub) -> None:
                        description="Roll out every recorded run from its measured start under its recorded "
                                    "target shapes, take the mean squared end-cap error at the end of each gait "
                                    "cycle, and fit the chosen parameters with bounded Adam (batched over runs). "
+                                   "The default method 'robust' first evaluates a coarse-to-fine grid of parameter "
+                                   "sets (all rolled out in one batch) and starts Adam from the best few at once. "
                                    "Writes loss_curve.png and identified.json into --report.")
     add_common(p)
     p.add_argument("dataset", help="recorded runs in our format (see `import-runs`)")
     p.add_argument("--fit", default="friction,restitution,baumgarte",
                    help=f"comma-separated parameters to fit, from: {', '.join(BOUNDS)}")
-    p.add_argument("--iters", type=int, default=30, help="Adam iterations")
-    p.add_argument("--lr", type=float, default=0.05, help="Adam learning rate in box-normalised units")
+    p.add_argument("--method", choices=("robust", "adam"), default="robust",
+                   help="robust: grid (coarse to fine) to initialise, then multi-start Adam on all --fit "
+                        "parameters and all runs jointly; adam: Adam from the robot file's values only")
+    p.add_argument("--grid-points", type=int, default=7,
+                   help="robust: grid values per parameter and level (fewer when more than 3 parameters)")
+    p.add_argument("--zooms", type=int, default=3,
+                   help="robust: finer grids (a third of the spacing each) around the best --starts points")
+    p.add_argument("--starts", type=int, default=2,
+                   help="robust: grid centres kept per zoom and Adam runs from the best distinct grid points "
+                        "(plus one from the robot file's values)")
+    p.add_argument("--iters", type=int, default=None, help="Adam iterations (default 15 robust, 30 adam)")
+    p.add_argument("--lr", type=float, default=None,
+                   help="Adam learning rate in box-normalised units (default 0.005 robust, 0.05 adam); "
+                        "robust decays it to a twentieth (cosine)")
     p.add_argument("--holdout", default="", help="comma-separated run names kept out of the fit for validation "
                                                  "(default: the last run when there are at least two)")
     p.add_argument("--checkpoints", choices=("cycle", "frames"), default="cycle",
@@ -83,14 +98,35 @@ def run_sysid(args) -> int:
         if not scan_runs or not fit_runs:
             raise InputError(f"--scan-runs {args.scan_runs!r}: need fit runs both with and without that name "
                              f"prefix; runs: {names}")
-    bar = tqdm(total=args.iters, unit="iter")
+    if args.method == "robust" and args.scan:
+        raise InputError("--scan goes with --method adam (robust already searches every --fit parameter)")
+    if args.iters is None:
+        args.iters = 15 if args.method == "robust" else 30
+    for opt in ("grid_points", "starts", "iters"):
+        if getattr(args, opt) < 1 or (opt == "grid_points" and args.grid_points < 2):
+            raise InputError(f"--{opt.replace('_', '-')} must be at least {2 if opt == 'grid_points' else 1}, "
+                             f"got {getattr(args, opt)}")
+    if args.zooms < 0:
+        raise InputError(f"--zooms must be 0 or more, got {args.zooms}")
+    if args.method == "robust":
+        bar = tqdm(total=args.zooms + 1 + args.iters + 1, unit="stage")
 
-    def tick(loss: float) -> None:
-        bar.set_postfix_str(f"loss {loss:.3e} m^2")
-        bar.update(1)
+        def note(msg: str) -> None:
+            bar.set_postfix_str(msg)
+            bar.update(1)
 
-    res = identify(model, params, fit_runs, fit, terrain, args.dt, args.iters, args.lr, held, tick,
-                   args.start_velocity, args.checkpoints)
+        res = identify_robust(model, params, fit_runs, fit, terrain, args.dt, args.grid_points, args.zooms,
+                              args.starts, args.iters, args.lr or 0.005, held, args.start_velocity,
+                              args.checkpoints, note)
+    else:
+        bar = tqdm(total=args.iters, unit="iter")
+
+        def tick(loss: float) -> None:
+            bar.set_postfix_str(f"loss {loss:.3e} m^2")
+            bar.update(1)
+
+        res = identify(model, params, fit_runs, fit, terrain, args.dt, args.iters, args.lr or 0.05, held, tick,
+                       args.start_velocity, args.checkpoints)
     bar.close()
     out = Path(args.report)
     out.mkdir(parents=True, exist_ok=True)
@@ -107,9 +143,9 @@ def run_sysid(args) -> int:
               f"wrote {out / 'scan.png'}")
     report = {"version": 1, "kind": "tensegrity-sysid-report", "robot": model.desc.platform, "dt_s": args.dt,
               "dataset": str(args.dataset), "fit_runs": [r.name for r in fit_runs], "holdout_runs": hold,
-              "checkpoints": args.checkpoints, "initial": res.initial, "identified": res.final,
+              "checkpoints": args.checkpoints, "method": args.method, "initial": res.initial, "identified": res.final,
               "bounds": {n: BOUNDS[n] for n in fit}, "loss_initial_m2": res.losses[0], "loss_best_m2": res.best_loss,
-              "loss_curve_m2": res.losses, "holdout_loss_initial_m2": res.holdout_loss_initial,
+              "loss_curve_m2": res.losses, "loss_curve_stages": res.stages, "holdout_loss_initial_m2": res.holdout_loss_initial,
               "holdout_loss_identified_m2": res.holdout_loss_final, "scan": scanned}
     (out / "identified.json").write_text(json.dumps(report, indent=1))
     print(f"{'parameter':18s} {'initial':>10s} {'identified':>10s}")
@@ -130,6 +166,11 @@ def _plot(res, path: Path) -> None:
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     a.semilogy(res.losses, marker=".")
+    if res.stages:  # robust method: robot file, grid levels, then Adam iterations
+        first_adam = res.stages.index("adam") if "adam" in res.stages else len(res.stages)
+        a.axvline(first_adam - 0.5, color="grey", lw=0.8)
+        a.text(0.02, 0.02, "robot file, grid levels | Adam", transform=a.transAxes, fontsize=8)
+        a.axhline(res.best_loss, color="grey", lw=0.8, ls=":")
     a.set_xlabel("iteration")
     a.set_ylabel("loss (mean squared cap error, m$^2$)")
     a.set_title("sysid loss")

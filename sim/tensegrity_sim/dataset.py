@@ -128,6 +128,9 @@ def import_authors(path: str | Path, robot: str = "open_source_platform", ranges
     if not isinstance(frames, list) or len(frames) < 2:
         raise InputError(f"{p}: expected a list of frames (or {{'frames': [...]}}) with at least 2 entries")
     times, caps, targets = [], [], []
+    # Recorded runs come from the authors' hardware script, which scales motors 0-2 by the first
+    # RANGE and 3-5 by the second (control/src/run_tensegrity*.py of PRX-Kinodynamic/tensegrity),
+    # unlike their simulator and our gait tables (tables.RANGE_A_TENDONS): keep that reading here.
     scale = np.array([ranges_mm[0]] * 3 + [ranges_mm[1]] * 3, dtype=float)
     for i, f in enumerate(frames):
         w = f"{p}: frames[{i}]"

@@ -94,7 +94,8 @@ def simulate_primitive(model: RobotModel, params: SimParams, rest: dict[str, Sta
     p = perturbed_params(params, n * len(faces), pert, gen)
     targets = torch.tensor([gait_targets_mm(name, f) for f in faces for _ in range(n)], dtype=model.dtype,
                            device=model.device)
-    tol = torch.tensor(step_tolerances_mm(name), dtype=model.dtype, device=model.device)
+    tol = torch.tensor([step_tolerances_mm(name, f) for f in faces for _ in range(n)], dtype=model.dtype,
+                       device=model.device)
     with torch.no_grad():
         res = run_gait(model, p, starts, targets, tol, terrain, dt, settle_s=settle_s, progress=progress)
         d = se2_delta(se2_pose(end_caps(model, starts)), se2_pose(end_caps(model, res.state)))

@@ -43,6 +43,22 @@ def start_state(model: RobotModel) -> State:
     return state_from_caps(model, caps)
 
 
+def authors_start(model: RobotModel, params: SimParams) -> dict[str, State]:
+    """The authors' start state as it is, not settled: the robot file's start caps (resting on caps
+    0, 2, 3, 5; lowest three 2, 3, 5) with the actuated rest lengths of static balance in that shape.
+
+    Keyed by face 0,2,5: the authors' simulator picks the gait re-mapping from the lower cap of each
+    rod (0, 2, 5 here), i.e. the canonical columns.
+    """
+    from dataclasses import replace
+
+    from tensegrity_sim.states import equilibrium_rest
+
+    with torch.no_grad():
+        s = start_state(model)
+        return {ROLL_CYCLE_FACES[0]: replace(s, rest=equilibrium_rest(model, params, s))}
+
+
 def on_face(model: RobotModel, state: State, face: str) -> State:
     """The same shape turned rigidly so caps `face` ('a,b,c') lie on z = 0 (cap centres at the radius)."""
     caps = end_caps(model, state)[0]

@@ -93,6 +93,7 @@ class SysIdResult:
     best_loss: float = float("nan")
     holdout_loss_initial: float | None = None
     holdout_loss_final: float | None = None
+    stages: list[str] | None = None   # per entry of losses: what produced it (robust method)
 
 
 def identify(model: RobotModel, params: SimParams, runs: list[Run], fit: list[str], terrain: Terrain,
@@ -156,7 +157,7 @@ def synthetic_runs(model: RobotModel, hidden: SimParams, starts, primitives: lis
             prim = primitives[b % len(primitives)]
             face = face_from_cap_heights(end_caps(model, s0)[0, :, 2].tolist())
             tg = torch.tensor([gait_targets_mm(prim, face)], dtype=model.dtype)
-            tol = torch.tensor(step_tolerances_mm(prim), dtype=model.dtype)
+            tol = torch.tensor(step_tolerances_mm(prim, face), dtype=model.dtype)
             every = max(1, round(frame_dt / dt))
             res = run_gait(model, hidden, s0, tg, tol, terrain, dt, settle_s=0.5, record_every=1)
             caps = torch.cat((end_caps(model, s0).unsqueeze(0), res.caps))[:: every, 0]

@@ -66,7 +66,7 @@ def load_messages(primitive_id: int, name: str, face: str, step_timeout_s: float
     step as timed out. Returns {strut: message dict}.
     """
     targets = gait_targets_mm(name, face)
-    tolerances = step_tolerances_mm(name)
+    tolerances = step_tolerances_mm(name, face)
     if len(targets) > MAX_STEPS:
         raise InputError(f"primitive {name}: {len(targets)} steps, LOAD_PRIMITIVE carries at most {MAX_STEPS}")
     timeout_ms = max(1, min(0xFFFF, int(round(step_timeout_s * 1000.0))))

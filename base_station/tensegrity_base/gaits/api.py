@@ -18,15 +18,15 @@ class GaitError(InputError):
 
 @dataclass(frozen=True)
 class PrimitiveInfo:
-    """One Table I primitive: its gait and RANGE_mm for tendons 0-2 (A) and 3-5 (B)."""
+    """One Table I primitive: its gait and RANGE_mm A (tendons 0, 2, 4) and B (tendons 1, 3, 5)."""
 
     name: str
     gait: str
     ranges_mm: tuple[int, int]
 
     def range_of_tendon_mm(self, tendon: int) -> float:
-        """RANGE (mm) that scales tendon `tendon` (0..5): A for 0-2, B for 3-5."""
-        return float(self.ranges_mm[0] if tendon < 3 else self.ranges_mm[1])
+        """RANGE (mm) that scales tendon `tendon` (0..5): A for 0, 2, 4, B for 1, 3, 5 (tables.RANGE_A_TENDONS)."""
+        return float(self.ranges_mm[0] if tendon in tables.RANGE_A_TENDONS else self.ranges_mm[1])
 
 
 PRIMITIVE_NAMES: tuple[str, ...] = tuple(tables.PRIMITIVES)
@@ -73,32 +73,33 @@ def _remap(row: list[float], face: str) -> list[float]:
 def gait_targets_mm(primitive_name: str, ground_face: str = tables.CANONICAL_FACE) -> list[list[float]]:
     """Target tendon lengths (mm), steps x 6, for `primitive_name` started on `ground_face`.
 
-    L_mm = 100 + pos * RANGE_mm with RANGE A on tendons 0-2 and B on 3-5, after re-mapping the
-    canonical columns for the face (new column j = canonical column mapping[j]).
+    On the canonical face L_mm = 100 + pos * RANGE_mm with RANGE A on tendons 0, 2, 4 and B on 1, 3, 5
+    (tables.RANGE_A_TENDONS). For another face the canonical lengths are re-mapped (new column j =
+    canonical column mapping[j]), so each RANGE travels with its gait column and every face runs the
+    same physical motion (the 3-fold symmetry does not keep tendons 0, 2, 4 together).
     """
     info = primitive_info(primitive_name)
     face = canonical_face(ground_face)
     rows = tables.GAITS_NORMALISED[info.gait]
-    out = []
-    for row in rows:
-        mapped = _remap(row, face)
-        out.append([tables.ZERO_LENGTH_MM + p * info.range_of_tendon_mm(j) for j, p in enumerate(mapped)])
-    return out
+    return [_remap([tables.ZERO_LENGTH_MM + p * info.range_of_tendon_mm(j) for j, p in enumerate(row)], face)
+            for row in rows]
 
 
-def step_tolerances_mm(primitive_name: str) -> list[float]:
+def step_tolerances_mm(primitive_name: str, ground_face: str = tables.CANONICAL_FACE) -> list[float]:
     """Done tolerance (mm) per actuated tendon 0..5: 0.15 RANGE, or 0.35 RANGE when RANGE >= 130 mm.
 
     A target shape counts as reached when every tendon is within its tolerance. The tolerance
-    depends on the tendon's RANGE only, so it is the same for every face and step.
+    depends on the RANGE of the tendon's gait column, so it is the same for every step and is
+    re-mapped for `ground_face` like the targets (`gait_targets_mm`).
     """
     info = primitive_info(primitive_name)
+    face = canonical_face(ground_face)
     tol = []
     for j in range(6):
         r = info.range_of_tendon_mm(j)
         frac = tables.DONE_TOLERANCE_NORMALISED_LONG if r >= tables.LONG_RANGE_MM else tables.DONE_TOLERANCE_NORMALISED
         tol.append(frac * r)
-    return tol
+    return _remap(tol, face)
 
 
 def _previous_face(face: str) -> str:

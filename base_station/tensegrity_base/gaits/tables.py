@@ -47,7 +47,16 @@ DONE_TOLERANCE_NORMALISED = 0.15
 DONE_TOLERANCE_NORMALISED_LONG = 0.35
 LONG_RANGE_MM = 130.0
 
-#: The 11 primitives of the paper's Table I: name -> (gait, (RANGE A for tendons 0-2, RANGE B for 3-5)).
+#: Actuated tendons whose RANGE is A in roll_A_B; the other three (1, 3, 5) take B. This is how the
+#: authors' simulator, which made the published library, assigns them (run_primitive in
+#: experiments/simulation_runner.py of github.com/nchen9191/tensegrity_diff_physics_public gives
+#: even tendons left_range and odd ones right_range), and their simulated end caps agree: every roll
+#: ends with tendons within 2 mm of 100 + RANGE under this reading, but up to 39 mm over it when A is
+#: on tendons 0-2 (robot_3bar.json `primitive_ranges`, which follows their hardware script).
+#: tests/python/gaits checks both facts against shared/reference.
+RANGE_A_TENDONS: tuple[int, ...] = (0, 2, 4)
+
+#: The 11 primitives of the paper's Table I: name -> (gait, (RANGE A, RANGE B)); see RANGE_A_TENDONS.
 PRIMITIVES: dict[str, tuple[str, tuple[int, int]]] = {
     **{f"roll_{a}_{b}": ("roll", (a, b)) for a in (100, 120, 140) for b in (100, 120, 140)},
     "cw": ("cw", (100, 100)),
