@@ -258,9 +258,9 @@ def _recorded_folder(folder: Path, n: int = 20, period_s: float = 1.0) -> list[t
     return poses
 
 
-def test_a_replayed_folder_through_run_gives_the_recorded_poses(strut_sil, tmp_path):
-    frames = tmp_path / "frames"
-    _recorded_folder(frames)
+def _run_replay(strut_sil, tmp_path, frames, *extra):
+    """`run --robot udp --camera replay` of `frames` against three fresh strut-sil processes on a
+    short course; retried once if another process took the reserved port in between."""
     key_file = tmp_path / "robot.key"
     write_key(key_file)
     course = write_course(tmp_path / "short.json")
@@ -271,11 +271,18 @@ def test_a_replayed_folder_through_run_gives_the_recorded_poses(strut_sil, tmp_p
         try:
             r = _cli("--course", str(course), "--robot", "udp", "--camera", "replay", "--frames", str(frames),
                      "--key-file", str(key_file), "--bind", f"127.0.0.1:{port}", "--calibration",
-                     str(default_calibration_path()), "--max-primitives", "1", "--log", str(run_dir), "--json")
+                     str(default_calibration_path()), *extra, "--log", str(run_dir), "--json")
         finally:
             struts.stop()
         if "Address already in use" not in r.stdout + r.stderr:
             break
+    return r, run_dir
+
+
+def test_a_replayed_folder_through_run_gives_the_recorded_poses(strut_sil, tmp_path):
+    frames = tmp_path / "frames"
+    _recorded_folder(frames)
+    r, run_dir = _run_replay(strut_sil, tmp_path, frames, "--max-primitives", "1")
     assert r.returncode == 1, r.stdout + r.stderr  # the limit of one primitive ends it, short of the goal
     end = json.loads(r.stdout.strip().splitlines()[-1])
     assert end["ended_by"] == "limit", end
@@ -299,21 +306,7 @@ def test_a_camera_that_dies_mid_run_ends_it_safely_with_the_reason(strut_sil, tm
     _recorded_folder(frames, n=8)
     broken = frames / "depth" / "000002.png"
     broken.write_bytes(b"not a png")  # the camera's third frame, 2 s into the replay, cannot be read
-    key_file = tmp_path / "robot.key"
-    write_key(key_file)
-    course = write_course(tmp_path / "short.json")
-    for attempt in range(2):
-        run_dir = tmp_path / f"run{attempt}"
-        port = free_udp_ports(1)[0]
-        struts = start_struts(strut_sil, key_file, port, tmp_path / f"struts{attempt}", "--plant-speed=3")
-        try:
-            r = _cli("--course", str(course), "--robot", "udp", "--camera", "replay", "--frames", str(frames),
-                     "--key-file", str(key_file), "--bind", f"127.0.0.1:{port}", "--calibration",
-                     str(default_calibration_path()), "--log", str(run_dir), "--json")
-        finally:
-            struts.stop()
-        if "Address already in use" not in r.stdout + r.stderr:
-            break
+    r, run_dir = _run_replay(strut_sil, tmp_path, frames)
     assert r.returncode == 1, r.stdout + r.stderr
     end = json.loads(r.stdout.strip().splitlines()[-1])
     assert end["ended_by"] == "exception" and "CameraFailed" in end["reason"], end
