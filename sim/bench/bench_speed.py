@@ -15,6 +15,8 @@ torch.profiler's table of where the time goes for each batch configuration. `--k
 tells glibc's malloc to keep freed blocks (mallopt: no trimming, mmap only above 32 MB), so the
 step's megabyte-sized temporaries do not page-fault afresh every step (0-15 % at B = 1,024 float64;
 the same as exporting MALLOC_TRIM_THRESHOLD_=4294967296 MALLOC_MMAP_THRESHOLD_=33554432).
+`--clock cpu` times by this process's CPU time instead of the wall clock (on a machine shared with other
+jobs the wall clock also counts the time slices they take).
 
     .venv/bin/python sim/bench/bench_speed.py --threads 1 [--scenario gait] [--out results.json]
 """
@@ -64,19 +66,19 @@ def _start(rest64: State, dtype: torch.dtype, device: str, batch: int, scenario:
     return state, cmd
 
 
-def time_steps(step_fn, model, params, state, cmd, steps: int, sync) -> float:
-    """Seconds per step over `steps` steps after 5 warm-up steps (from the same start each time)."""
+def time_steps(step_fn, model, params, state, cmd, steps: int, sync, clock=time.perf_counter) -> float:
+    """Seconds per step over `steps` steps after 5 warm-up steps (from the same start each time), by `clock`."""
     terrain = Flat()
     with torch.inference_mode():
         s = state
         for _ in range(5):
             s = step_fn(model, params, s, cmd, terrain, 0.01)
         sync()
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(steps):
             s = step_fn(model, params, s, cmd, terrain, 0.01)
         sync()
-        sec = (time.perf_counter() - t0) / steps
+        sec = (clock() - t0) / steps
     if not bool(torch.isfinite(s.pos).all()):
         raise RuntimeError("the benchmark state became non-finite")
     return sec
@@ -107,6 +109,9 @@ def main() -> int:
     ap.add_argument("--profile", action="store_true", help="print a torch.profiler table per batch configuration")
     ap.add_argument("--keep-freed-memory", action="store_true",
                     help="glibc malloc keeps freed memory (no page faults on the step's temporaries)")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="wall: elapsed time; cpu: this process's CPU time (user + system, page faults included), "
+                         "which time slices lost to other jobs on a shared machine do not inflate (CPU only)")
     ap.add_argument("--out", default="", help="also write the rows as JSON here")
     args = ap.parse_args()
     if args.keep_freed_memory and not keep_freed_memory():
@@ -115,6 +120,7 @@ def main() -> int:
         torch.set_num_threads(args.threads)
     devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else []) if args.devices == "auto" \
         else args.devices.split(",")
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
     impls = {"ours": physics.step}
     if args.baseline:
         impls["baseline"] = _load(args.baseline).step
@@ -122,7 +128,7 @@ def main() -> int:
     rest = next(iter(rest_states(m64, SimParams.from_robot(m64), args.dt).values()))
     rows = []
     print(f"scenario {args.scenario}, torch {torch.__version__}, {torch.get_num_threads()} thread(s), "
-          f"malloc {'keeps freed memory' if args.keep_freed_memory else 'default'}")
+          f"malloc {'keeps freed memory' if args.keep_freed_memory else 'default'}, {args.clock} clock")
     print(f"{'impl':8s} {'device':6s} {'dtype':8s} {'batch':>6s} {'ms/step':>9s} {'steps/s':>9s} "
           f"{'robot-steps/s':>14s} {'x real time':>11s}")
     for dev in devices:
@@ -136,12 +142,13 @@ def main() -> int:
                 best = {name: float("inf") for name in impls}
                 for _ in range(max(1, args.repeats)):  # interleaved: every implementation sees the same load
                     for name, fn in impls.items():
-                        best[name] = min(best[name], time_steps(fn, model, params, state, cmd, steps, sync))
+                        best[name] = min(best[name], time_steps(fn, model, params, state, cmd, steps, sync, clock))
                 for name, sec in best.items():
                     r = {"impl": name, "device": dev, "dtype": str(dtype).replace("torch.", ""), "batch": b,
                          "scenario": args.scenario, "s_per_step": sec, "steps_per_s": 1 / sec,
                          "robot_steps_per_s": b / sec, "realtime_factor": args.dt / sec,
-                         "threads": torch.get_num_threads(), "keep_freed_memory": args.keep_freed_memory}
+                         "threads": torch.get_num_threads(), "keep_freed_memory": args.keep_freed_memory,
+                         "clock": args.clock}
                     rows.append(r)
                     print(f"{name:8s} {dev:6s} {r['dtype']:8s} {b:6d} {1e3 * sec:9.3f} {1 / sec:9.0f} "
                           f"{b / sec:14.0f} {args.dt / sec:11.1f}", flush=True)

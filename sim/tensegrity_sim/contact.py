@@ -57,8 +57,10 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
     eye_c = _eye(3 * ncon, dtype, dev)
     # The pass systems are assembled transposed (row-major transpose = column-major system, LAPACK's
     # layout, so lu_factor does not copy) as I + mask * (D_reg - I): one fused op instead of a where.
+    # D is symmetric (a Gram matrix minus F^T F; bitwise so from the BLAS here, and to rounding
+    # anywhere), so D^T is read as D, in memory order: 2-2.5x faster than reading D transposed.
     diag += (reg - 1.0).view(b, 1)
-    d_minus_eye_t = dmat.mT
+    d_minus_eye_t = dmat
     slide = torch.zeros_like(active)
     direction = torch.zeros_like(vt)
     for it in range(max(passes, 1)):

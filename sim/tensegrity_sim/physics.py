@@ -39,10 +39,15 @@ How it is solved (the same model, in fewer and smaller factorisations; see sim/R
 * Only contacts that touch in some robot of the batch enter the Delassus matrix (contact.py): K live
   contacts give 3K x 3K pass systems (9 x 9 for a robot standing on a face instead of 18 x 18). The
   regularisation keeps its scale, the mean diagonal over all spheres, through a trace identity.
+* Without autograd the row buffer, its Gram matrix and the triangular solve's right-hand sides live in
+  per-thread buffers reused every step (`_workspace`; the triangular solve runs in place), and every
+  entry that changes is overwritten rather than zero-filled: freshly allocated megabytes page-fault
+  on every step. With autograd recording, every step gets fresh tensors, as before.
 """
 from __future__ import annotations
 
 import functools
+import threading
 
 import torch
 
@@ -73,8 +78,10 @@ def _const(kind: str, n: int, dtype: torch.dtype, device: torch.device, value: f
 def cap_geometry(model: RobotModel, state: State) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Rod axes (B,3,3), cap offsets from their rod centre (B,6,3) and cap centres (B,6,3), m."""
     axes = quat_axis_z(state.quat)
-    offs = (model.cap_sign * model.half_length).unsqueeze(-1) * axes[:, model.cap_rod]
-    return axes, offs, state.pos[:, model.cap_rod] + offs
+    # Caps 2r and 2r+1 sit at -h and +h along rod r (RobotModel.build): a stack, not two gathers.
+    half = model.half_length * axes
+    offs = torch.stack((-half, half), dim=2)                                 # (B,3,2,3)
+    return axes, offs.view(-1, 6, 3), (state.pos.unsqueeze(2) + offs).view(-1, 6, 3)
 
 
 def end_caps(model: RobotModel, state: State) -> torch.Tensor:
@@ -169,6 +176,42 @@ def _cross_const(frame: torch.Tensor) -> torch.Tensor:
     return torch.linalg.cross(eye.view(3, 1, 3).expand(3, 3, 3), frame.view(1, 3, 3).expand(3, 3, 3)).reshape(3, 9)
 
 
+_WORKSPACES = threading.local()
+
+
+def _workspace(name: str, shape: tuple[int, ...], dtype: torch.dtype, device: torch.device,
+               tendon_slots: torch.Tensor | None = None) -> torch.Tensor:
+    """An uninitialised buffer for one step's temporary, reused across steps when no gradient is taken.
+
+    Reusing it saves the allocation and, above all, the page faults of touching megabytes of freshly
+    mapped memory every step (glibc hands large freed blocks back to the OS). Per thread, so
+    simulators stepped in different threads never share one. With `tendon_slots` (the row buffer),
+    the tendon rows' 9 (tendon, rod) slots that no tendon touches are zero; every other entry is
+    overwritten by each step. While autograd records, a fresh tensor is returned every time."""
+    if torch.is_grad_enabled():
+        buf = torch.empty(shape, dtype=dtype, device=device)
+        if tendon_slots is not None:
+            buf[:, :9].view(shape[0], 27, 6).index_fill_(1, _unused_slots(tendon_slots), 0.0)
+        return buf
+    cache = getattr(_WORKSPACES, "bufs", None)
+    if cache is None:
+        cache = _WORKSPACES.bufs = {}
+    key = (name, shape, dtype, device)
+    buf = cache.get(key)
+    if buf is None:
+        if len(cache) > 16:  # batch sizes and contact counts come and go: keep the recent few
+            cache.clear()
+        buf = cache[key] = torch.zeros(shape, dtype=dtype, device=device)
+    return buf
+
+
+def _unused_slots(tendon_slots: torch.Tensor) -> torch.Tensor:
+    """The (tendon, rod) slots (3 t + rod, of 27) that no tendon end occupies."""
+    used = torch.zeros(27, dtype=torch.bool, device=tendon_slots.device)
+    used[tendon_slots] = True
+    return (~used).nonzero().squeeze(-1)
+
+
 #: Large batches are stepped in chunks whose temporaries (mostly the (10 + 3K) x 18 row buffer and its
 #: Gram matrix per robot) stay within this many bytes, about what a 2 MB L2 cache holds: 512 robots
 #: at float64, 1,024 at float32. A batch of 1,024 float64 robots in one piece ran 25-30 % slower on
@@ -212,7 +255,9 @@ def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.T
     rest = torch.cat((rest_act, state.rest[:, 6:]), dim=1)
 
     axes, cap_offs, caps = cap_geometry(model, state)
-    d = caps[:, model.pair_j] - caps[:, model.pair_i]
+    ends_of = torch.cat((model.pair_j, model.pair_i))                        # (18,) cap j then cap i
+    at_ends = caps.index_select(1, ends_of)                                  # faster than caps[:, ends_of]
+    d = at_ends[:, :9] - at_ends[:, 9:]
     dist = torch.linalg.vector_norm(d, dim=-1)
     u = d / dist.unsqueeze(-1)
     stretch = dist - 2 * model.site_offset - rest
@@ -233,14 +278,14 @@ def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.T
     nr = 9 + 3 * ncon
     # All rows in one buffer: 9 tendon rows, 3K contact rows, then the scaled free velocity M^1/2 p0'
     # (p0' = v + dt M^-1 (gravity + gyroscopic), the spring impulse enters through rho).
-    rows = state.pos.new_zeros(b, nr + 1, 18)
-    ends = torch.cat((cap_offs[:, model.pair_j], cap_offs[:, model.pair_i]), dim=1)   # (B,18,3)
+    rows = _workspace("rows", (b, nr + 1, 18), dtype, dev, model.tendon_slots)
+    ends = cap_offs.index_select(1, ends_of)                                 # (B,18,3)
     dirs = torch.cat((u, -u), dim=1)
     blk = (torch.cat((dirs, torch.linalg.cross(ends, dirs)), dim=-1).view(b, 2, 9, 6)
            * (w_sqrt.view(b, 1, 9, 1) * half)).view(b, 18, 6)
     rows[:, :9].view(b, 27, 6).index_copy_(1, model.tendon_slots, blk)
     if ncon:
-        _contact_rows(contacts, half, rows[:, 9:nr].view(b, ncon, 3, 3, 6))
+        _contact_rows(contacts, half, rows)
     ang = model.inertia_perp * state.omega + (model.inertia_axial - model.inertia_perp) * axes * (
         (axes * state.omega).sum(-1, keepdim=True))                          # I omega (B,3,3)
     free = rows[:, nr].view(b, 3, 6)
@@ -248,7 +293,10 @@ def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.T
     free[..., 2] -= (dt * gravity) * root[2]
     free[..., 3:] = state.omega * root[3:] - torch.linalg.cross(state.omega, ang) * (dt * half[3])
     top = rows[:, :nr]
-    gram = rows @ top.mT                                                     # (B,nr+1,nr)
+    if torch.is_grad_enabled():
+        gram = rows @ top.mT                                                 # (B,nr+1,nr)
+    else:
+        gram = torch.bmm(rows, top.mT, out=_workspace("gram", (b, nr + 1, nr), dtype, dev))
     chol = torch.linalg.cholesky_ex(gram[:, :9, :9] + _const("eye", 9, dtype, dev))[0]
     # H~ p~0 (first 9) and J~ p~0 (next 3K) with p~0 = M^1/2 p0 = p~0' - H~^T rho.
     hp = torch.baddbmm(gram[:, nr:, :].mT, gram[:, :, :9][:, :nr], rho.unsqueeze(-1), alpha=-1.0)  # (B,nr,1)
@@ -281,7 +329,7 @@ def _contacts(model: RobotModel, state: State, terrain: Terrain, axes: torch.Ten
     else:
         offs, radii, select = contact_spheres(model, axes, state.pos, cap_offs, True)
         rod_of = select.argmax(-1)
-        centres = state.pos[:, rod_of] + offs
+        centres = state.pos.index_select(1, rod_of) + offs
         along += model.desc.body_contact_offsets_m
     # Friction acts through the sphere centre, not the touching point: the caps do not roll on the
     # floor (tendons anchored on the cap surfaces stop a rod spinning about its own axis), and
@@ -306,9 +354,9 @@ def _contacts(model: RobotModel, state: State, terrain: Terrain, axes: torch.Ten
     return offs, rod, gap, frame, mu_scale, moments
 
 
-def _contact_rows(contacts, half: torch.Tensor, out: torch.Tensor) -> None:
-    """Write the contact rows Jc M^-1/2 into `out` (B,K,3,3,6) (zeros): per contact the rows (n, t1, t2)
-    of [d, r x d] on its rod (the middle 3 is the rod)."""
+def _contact_rows(contacts, half: torch.Tensor, rows: torch.Tensor) -> None:
+    """Write the contact rows Jc M^-1/2 into rows 9 .. 9 + 3K of the row buffer `rows` (B,R,18),
+    contiguous: per contact the rows (n, t1, t2) of [d, r x d] on its rod, zeros on the other two."""
     offs, rod, gap, frame, _, _ = contacts
     b, ncon = gap.shape
     if frame is None:  # flat ground: one constant frame, r x d as one small matmul
@@ -318,7 +366,20 @@ def _contact_rows(contacts, half: torch.Tensor, out: torch.Tensor) -> None:
         lin = frame
         angular = torch.linalg.cross(offs.unsqueeze(2).expand_as(frame), frame)
     blk = torch.cat((lin, angular), dim=-1) * half                            # (B,K,3,6)
-    out.scatter_(3, rod.view(b, ncon, 1, 1, 1).expand(b, ncon, 3, 1, 6), blk.unsqueeze(3))
+    # Zero the rows, then copy each 6-block into its rod's slot of the buffer seen as (B R 3, 6)
+    # blocks: (batch R + 9 + 3 contact + row) 3 + rod. Faster than a scatter on the 5-d view.
+    rows[:, 9:9 + 3 * ncon].zero_()
+    nrow = rows.shape[1]
+    line = (_const("arange", b, gap.dtype, gap.device) * nrow).view(b, 1) + \
+        (_const("arange", 3 * ncon, gap.dtype, gap.device) + 9).view(1, 3 * ncon)
+    slot = line * 3 + rod.repeat_interleave(3, dim=1)
+    rows.view(-1, 6).index_copy_(0, slot.view(-1), blk.reshape(-1, 6))
+
+
+@functools.lru_cache(maxsize=16)
+def _z_scale(half: torch.Tensor, n: int, s2: float) -> torch.Tensor:
+    """half * (sqrt(n) x 3, sqrt(s2) x 3), (6,): made once per robot (half is `_scales`' cached tensor)."""
+    return half * torch.tensor([n ** 0.5] * 3 + [s2 ** 0.5] * 3, dtype=half.dtype, device=half.device)
 
 
 def _with_contacts(model: RobotModel, params: SimParams, contacts, chol: torch.Tensor, gram: torch.Tensor,
@@ -344,15 +405,26 @@ def _with_contacts(model: RobotModel, params: SimParams, contacts, chol: torch.T
     n, s1, s2 = moments
     if abs(s1) > 1e-9:
         raise ValueError(f"contact spheres must sit symmetrically about each rod centre (offsets sum to {s1} m)")
-    z_scale = half * torch.tensor([n ** 0.5] * 3 + [s2 ** 0.5] * 3, dtype=half.dtype, device=half.device)
-    z_t = (top[:, :9].view(b, 9, 3, 6) * z_scale).view(b, 9, 18).mT
+    z_scale = _z_scale(half, n, s2)
     trace_pn = 3 * (3 * n / model.mass + 2 * s2 / model.inertia_perp)
-    # One triangular solve for F, L^-1 q0 and L^-1 Z together, right-hand sides stacked transposed
-    # (column-major, LAPACK's layout).
-    f_all = torch.linalg.solve_triangular(
-        chol, torch.cat((gram[:, 9:9 + nc, :9], hp[:, :9].mT, z_t), dim=1).mT, upper=False)
+    # One triangular solve for F, L^-1 q0 and L^-1 Z together, right-hand sides written transposed
+    # into one buffer (column-major, LAPACK's layout): H~ J~^T, q0, then Z = H~ diag(z_scale).
+    rhs_t = _workspace("trsm_rhs", (b, nc + 19, 9), gap.dtype, gap.device)
+    rhs_t[:, :nc] = gram[:, 9:9 + nc, :9]
+    rhs_t[:, nc] = hp[:, :9, 0]
+    z_view = rhs_t[:, nc + 1:].mT.view(b, 9, 3, 6)
+    if torch.is_grad_enabled():
+        z_view.copy_(top[:, :9].view(b, 9, 3, 6) * z_scale)
+    else:
+        torch.mul(top[:, :9].view(b, 9, 3, 6), z_scale, out=z_view)
+    if torch.is_grad_enabled():
+        f_all = torch.linalg.solve_triangular(chol, rhs_t.mT, upper=False)
+    else:  # in place: no copy of the right-hand sides into fresh memory
+        f_all = torch.linalg.solve_triangular(chol, rhs_t.mT, upper=False, out=rhs_t.mT)
     f_e, f_q = f_all[..., :nc], f_all[..., nc:nc + 1]
-    mean_diag = (trace_pn - f_all[..., nc + 1:].square().sum((1, 2))) / (9 * n)
+    # (f_all is column-major, as LAPACK leaves it: the sum of squares over its transpose reads memory in order)
+    l_z = f_all.mT[:, nc + 1:].reshape(b, 1, 18 * 9)                            # a view: rows are contiguous
+    mean_diag = (trace_pn - (l_z @ l_z.mT).view(b)) / (9 * n)
     dmat = torch.baddbmm(gram[:, 9:9 + nc, 9:9 + nc], f_e.mT, f_e, alpha=-1.0)   # (B,3K,3K)
     vc = torch.baddbmm(hp[:, 9:], f_e.mT, f_q, alpha=-1.0)                        # (B,3K,1)
     mu = params.friction.reshape(-1, 1) * mu_scale

@@ -50,8 +50,8 @@ def quat_integrate(q: torch.Tensor, omega: torch.Tensor, dt: float) -> torch.Ten
     half = 0.5 * angle
     # sin(h)/|omega| written with a safe small-angle branch so gradients stay finite at omega = 0.
     small = angle < 1e-8
-    safe = torch.where(small, torch.ones_like(angle), angle)
-    scale = torch.where(small, 0.5 * dt * torch.ones_like(angle), torch.sin(half) / safe * dt)
+    safe = torch.where(small, 1.0, angle)
+    scale = torch.where(small, 0.5 * dt, torch.sin(half) / safe * dt)
     dq = torch.cat((torch.cos(half), omega * scale), dim=-1)
     out = quat_mul(dq, q)
     return out / torch.linalg.vector_norm(out, dim=-1, keepdim=True)

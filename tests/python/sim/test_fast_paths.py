@@ -33,3 +33,60 @@ def test_quaternion_product_is_the_hamilton_product():
     i, j = torch.tensor([0.0, 1, 0, 0]), torch.tensor([0.0, 0, 1, 0])
     assert torch.equal(quat_mul(i, j), torch.tensor([0.0, 0, 0, 1]))  # i j = k
     assert torch.equal(quat_mul(j, i), torch.tensor([0.0, 0, 0, -1]))  # j i = -k
+
+
+def _thrown(rest, n, seed):
+    gen = torch.Generator().manual_seed(seed)
+    s = next(iter(rest.values())).repeat(n)
+    s = type(s)(s.pos, s.quat, s.vel + 0.3 * torch.randn(s.vel.shape, generator=gen, dtype=s.vel.dtype),
+                s.omega + 3.0 * torch.randn(s.omega.shape, generator=gen, dtype=s.omega.dtype), s.rest)
+    return s, 2 * torch.rand(n, 6, generator=gen, dtype=s.pos.dtype) - 1
+
+
+def test_reused_step_buffers_give_the_steps_of_fresh_ones(model, params, rest):
+    """Without autograd the step reuses its row, Gram and triangular-solve buffers (physics._workspace).
+    Two robot sets of different sizes and contact counts, stepped alternately on flat and stepped
+    ground, must move exactly as with fresh buffers (autograd on), and a returned state must not
+    change when the next step reuses the buffers."""
+    from tensegrity_sim.terrain import Step
+
+    sets = [(*_thrown(rest, 6, 1), Flat()), (*_thrown(rest, 4, 2), Step(0.05, 0.1))]
+    fresh = [s for s, _, _ in sets]
+    reused = list(fresh)
+    for _ in range(40):
+        for i, (_, cmd, terrain) in enumerate(sets):
+            fresh[i] = step(model, params, fresh[i], cmd, terrain, 0.01).detach()
+            with torch.no_grad():
+                reused[i] = step(model, params, reused[i], cmd, terrain, 0.01)
+    kept = reused[0].pos.clone()
+    with torch.no_grad():
+        step(model, params, reused[1], sets[1][1], sets[1][2], 0.01)
+    assert torch.equal(reused[0].pos, kept)
+    for (s0, _, _), a, b in zip(sets, fresh, reused, strict=True):
+        assert float((a.pos - s0.pos).abs().max()) > 0.01  # they moved
+        assert torch.allclose(a.pos, b.pos, atol=1e-12, rtol=0) and torch.allclose(a.vel, b.vel, atol=1e-10, rtol=0)
+
+
+def test_step_buffers_are_per_thread(model, params, rest):
+    """Two threads stepping different robot sets at once get what each gets alone (buffers are per thread)."""
+    import threading
+
+    sets = [_thrown(rest, 5, 3), _thrown(rest, 7, 4)]
+
+    def run(i, out):
+        s, cmd = sets[i]
+        with torch.no_grad():
+            for _ in range(60):
+                s = step(model, params, s, cmd, Flat(), 0.01)
+        out[i] = s
+
+    alone, together = {}, {}
+    for i in range(2):
+        run(i, alone)
+    threads = [threading.Thread(target=run, args=(i, together)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for i in range(2):
+        assert torch.equal(alone[i].pos, together[i].pos) and torch.equal(alone[i].vel, together[i].vel)
