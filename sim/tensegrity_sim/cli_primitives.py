@@ -1,6 +1,7 @@
 """`tensegrity-sim primitives` and `tensegrity-sim validate`."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -10,7 +11,9 @@ from tensegrity_base.errors import InputError
 from tensegrity_base.planner.library import load_library, save_library
 from tqdm import tqdm
 
+from tensegrity_sim.authors_gait import AUTHORS_SITE_OFFSET_M, AuthorsGaitConfig
 from tensegrity_sim.cli_common import add_common, setup
+from tensegrity_sim.model import RobotModel
 from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
 from tensegrity_sim.rest import authors_start, rest_states
 from tensegrity_sim.validation import HEADER, PUBLISHED_TABLES, compare, load_published
@@ -29,6 +32,19 @@ def register(sub) -> None:
     p.add_argument("--start", choices=("settled", "authors"), default="settled",
                    help="settled: rest states settled on the three faces of the roll cycle (pooled); authors: "
                         "the authors' unsettled start caps from the robot file, canonical face only")
+    # The default is the firmware's cycle: the library must predict what our struts do with a
+    # primitive (the planner plans with it); the authors' execution is for validation against the
+    # published library, which their simulator made that way (sim/README.md, validation).
+    p.add_argument("--controller", choices=("authors", "firmware"), default="firmware",
+                   help="gait execution: firmware (default) = the strut firmware's PID and STEP_REACHED cycle "
+                        "with the robot file's lengths, i.e. what the robot does; authors = the authors' "
+                        "simulator's, which made the published library: a per-tendon PID that stops each motor "
+                        "on arrival and never pays out a slack tendon, site-to-site lengths "
+                        "(tensegrity_sim.authors_gait)")
+    p.add_argument("--site-offset-m", type=float, default=None,
+                   help="tendon attachment inset from each cap centre (m), overriding the robot file's "
+                        f"site_offset_m; default: the robot file's for --controller firmware, "
+                        f"{AUTHORS_SITE_OFFSET_M} (the authors' geometry) for --controller authors")
     p.add_argument("--compare", default=str(PUBLISHED_TABLES),
                    help="published primitive_tables.json to compare against ('' to skip)")
     p.set_defaults(func=run_primitives)
@@ -46,6 +62,15 @@ def register(sub) -> None:
 
 def run_primitives(args) -> int:
     model, params, terrain = setup(args)
+    site = args.site_offset_m if args.site_offset_m is not None else (
+        AUTHORS_SITE_OFFSET_M if args.controller == "authors" else None)
+    if site is not None:
+        if not 0.0 <= site < model.cap_radius + 1e-12:
+            raise InputError(f"--site-offset-m must be in [0, cap radius {model.cap_radius} m], got {site}")
+        model = RobotModel.build(dataclasses.replace(model.desc, site_offset_m=site), dtype=model.dtype,
+                                 device=model.device)
+    cfg = AuthorsGaitConfig()
+    shape_mm = cfg.min_length_mm["roll"] + 100.0 if args.controller == "authors" else None
     names = [n for n in args.only.split(",") if n] or all_primitive_names()
     unknown = [n for n in names if n not in all_primitive_names()]
     if unknown:
@@ -59,15 +84,17 @@ def run_primitives(args) -> int:
         rest = authors_start(model, params)
     else:
         print(f"settling rest states ({model.desc.platform}, dt = {args.dt} s, {terrain.describe()}) ...")
-        rest = rest_states(model, params, args.dt, terrain)
+        rest = rest_states(model, params, args.dt, terrain, shape_mm)
     print(f"rest faces: {', '.join(rest)}")
     results = []
     with tqdm(total=len(names), unit="primitive") as bar:
         for name in names:
             bar.set_postfix_str(name)
-            results.append(simulate_primitive(model, params, rest, name, terrain, args.dt, pert, gen))
+            results.append(simulate_primitive(model, params, rest, name, terrain, args.dt, pert, gen,
+                                              controller=args.controller, authors_cfg=cfg))
             bar.update(1)
-    lib = build_library(model.desc.platform, results, params, args.dt, terrain, pert)
+    setting = {"controller": args.controller, "site_offset_m": model.site_offset, "start": args.start}
+    lib = build_library(model.desc.platform, results, params, args.dt, terrain, pert, setting)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     save_library(lib, args.out)
     print(f"\n{'primitive':13s} {'dx m':>7s} {'dy m':>7s} {'dth deg':>8s} {'sd dx':>6s} {'sd dth':>6s} "

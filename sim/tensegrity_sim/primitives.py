@@ -18,6 +18,7 @@ from tensegrity_base.gaits import PRIMITIVE_NAMES, gait_targets_mm, primitive_in
 from tensegrity_base.planner.library import Primitive, PrimitiveLibrary
 
 from tensegrity_sim import __version__
+from tensegrity_sim.authors_gait import AuthorsGaitConfig, authors_targets, run_gait_authors
 from tensegrity_sim.model import RobotModel, SimParams, State
 from tensegrity_sim.physics import end_caps
 from tensegrity_sim.rest import face_of
@@ -86,18 +87,33 @@ def perturbed_starts(model: RobotModel, rest: State, n: int, pert: Perturbation,
 
 def simulate_primitive(model: RobotModel, params: SimParams, rest: dict[str, State], name: str,
                        terrain: Terrain, dt: float, pert: Perturbation, gen: torch.Generator,
-                       settle_s: float = 1.0, progress=None) -> PrimitiveSamples:
-    """Run `name` from every rest face with `pert.samples` perturbed starts and parameters each."""
+                       settle_s: float = 1.0, progress=None, controller: str = "firmware",
+                       authors_cfg: AuthorsGaitConfig | None = None) -> PrimitiveSamples:
+    """Run `name` from every rest face with `pert.samples` perturbed starts and parameters each.
+
+    controller: "firmware" (the strut firmware's STEP_REACHED cycle, `rollout.run_gait`) or
+    "authors" (the authors' simulator's gait execution, `authors_gait`, with `authors_cfg`).
+    """
     faces = list(rest)
     n = pert.samples
     starts = State.cat([perturbed_starts(model, rest[f], n, pert, gen) for f in faces])
     p = perturbed_params(params, n * len(faces), pert, gen)
-    targets = torch.tensor([gait_targets_mm(name, f) for f in faces for _ in range(n)], dtype=model.dtype,
-                           device=model.device)
-    tol = torch.tensor([step_tolerances_mm(name, f) for f in faces for _ in range(n)], dtype=model.dtype,
-                       device=model.device)
+    kw = {"dtype": model.dtype, "device": model.device}
     with torch.no_grad():
-        res = run_gait(model, p, starts, targets, tol, terrain, dt, settle_s=settle_s, progress=progress)
+        if controller == "authors":
+            cfg = authors_cfg or AuthorsGaitConfig()
+            per_face = {f: authors_targets(name, f, cfg) for f in faces}
+            targets = torch.tensor([per_face[f][0] for f in faces for _ in range(n)], **kw)
+            ranges = torch.tensor([per_face[f][1] for f in faces for _ in range(n)], **kw)
+            lo = torch.full((len(faces) * n,), cfg.min_length_mm.get(primitive_info(name).gait, 100.0), **kw)
+            res = run_gait_authors(model, p, starts, targets, ranges, lo, terrain, dt, cfg, settle_s=settle_s,
+                                   progress=progress)
+        elif controller == "firmware":
+            targets = torch.tensor([gait_targets_mm(name, f) for f in faces for _ in range(n)], **kw)
+            tol = torch.tensor([step_tolerances_mm(name, f) for f in faces for _ in range(n)], **kw)
+            res = run_gait(model, p, starts, targets, tol, terrain, dt, settle_s=settle_s, progress=progress)
+        else:
+            raise ValueError(f"controller must be 'firmware' or 'authors', got {controller!r}")
         d = se2_delta(se2_pose(end_caps(model, starts)), se2_pose(end_caps(model, res.state)))
     return PrimitiveSamples(name, d.cpu().numpy(), res.done_time_s.cpu().numpy(),
                             res.max_cap_height_m.cpu().numpy(), res.timed_out.cpu().numpy(),
@@ -119,12 +135,15 @@ def to_primitive(s: PrimitiveSamples) -> Primitive:
 
 
 def build_library(platform: str, samples: list[PrimitiveSamples], params: SimParams, dt: float,
-                  terrain: Terrain, pert: Perturbation) -> PrimitiveLibrary:
+                  terrain: Terrain, pert: Perturbation, setting: dict | None = None) -> PrimitiveLibrary:
+    """The planner's library from simulated samples; `setting` (e.g. controller, site offset) is
+    recorded in source.params next to the physics parameters."""
     source = {
         "kind": "simulated", "from": f"tensegrity-sim primitives on {terrain.describe()}",
         "generator": f"tensegrity_sim {__version__}", "generated": dt_.date.today().isoformat(),
         "params": {**params.as_dict(), "dt_s": dt, "samples_per_face": pert.samples,
-                   "faces": sorted(set(samples[0].start_faces)), "perturbation": pert.__dict__},
+                   "faces": sorted(set(samples[0].start_faces)), "perturbation": pert.__dict__,
+                   **(setting or {})},
     }
     return PrimitiveLibrary(platform, tuple(to_primitive(s) for s in samples), source)
 

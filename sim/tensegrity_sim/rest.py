@@ -27,9 +27,11 @@ def face_of(model: RobotModel, state: State) -> list[str]:
 
 
 def settle(model: RobotModel, params: SimParams, state: State, terrain: Terrain, dt: float,
-           seconds: float = 2.0) -> State:
-    """Hold the rest shape (all actuated tendons at 200 mm) for `seconds`."""
+           seconds: float = 2.0, shape_mm: float | None = None) -> State:
+    """Hold the rest shape (all actuated tendons at 200 mm, or at `shape_mm`) for `seconds`."""
     rest = torch.tensor([gait_targets_mm(REST_PRIMITIVE)[-1]], dtype=model.dtype, device=model.device)
+    if shape_mm is not None:
+        rest = torch.full_like(rest, float(shape_mm))
     targets = rest.view(1, 1, 6).expand(state.batch, 1, 6)
     tol = torch.tensor(step_tolerances_mm(REST_PRIMITIVE), dtype=model.dtype, device=model.device)
     return run_gait(model, params, state, targets, tol, terrain, dt, settle_s=seconds).state
@@ -105,20 +107,22 @@ def relabel(model: RobotModel, state: State, times: int = 1) -> State:
     return state_from_caps(model, caps, rest=rest)
 
 
-def rest_states(model: RobotModel, params: SimParams, dt: float, terrain: Terrain | None = None) -> dict[str, State]:
+def rest_states(model: RobotModel, params: SimParams, dt: float, terrain: Terrain | None = None,
+                shape_mm: float | None = None) -> dict[str, State]:
     """{face: settled State (B = 1)} for the three faces of the roll cycle (0,2,5; 1,2,4; 0,3,4).
 
-    The start end caps are settled under the rest shape and set down on the canonical face 0,2,5;
-    the other two are that rest state relabelled by the robot's symmetry, settled again (a face
-    that ends elsewhere is reported under the face it reached).
+    The start end caps are settled under the rest shape (the gait tables' 200 mm, or every actuated
+    tendon at `shape_mm`, e.g. the authors' 180 mm site to site) and set down on the canonical face
+    0,2,5; the other two are that rest state relabelled by the robot's symmetry, settled again (a
+    face that ends elsewhere is reported under the face it reached).
     """
     terrain = terrain or Flat()
     with torch.no_grad():
-        shape = settle(model, params, start_state(model), terrain, dt)
-        canon = settle(model, params, on_face(model, shape, ROLL_CYCLE_FACES[0]), terrain, dt)
+        shape = settle(model, params, start_state(model), terrain, dt, shape_mm=shape_mm)
+        canon = settle(model, params, on_face(model, shape, ROLL_CYCLE_FACES[0]), terrain, dt, shape_mm=shape_mm)
         out = {face_of(model, canon)[0]: canon}
         for k in (1, 2):
-            state = settle(model, params, relabel(model, canon, k), terrain, dt, 1.0)
+            state = settle(model, params, relabel(model, canon, k), terrain, dt, 1.0, shape_mm=shape_mm)
             out.setdefault(face_of(model, state)[0], state)
     return out
 

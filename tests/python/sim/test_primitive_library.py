@@ -74,3 +74,73 @@ def test_authors_start_is_their_unsettled_pose_with_balanced_prestress(model, pa
     assert lengths_mm.tolist() == pytest.approx([212, 231, 151, 171, 211, 192], abs=1.0)
     rest_mm = s.rest[0, :6] * 1000
     assert bool((rest_mm <= lengths_mm + 1e-9).all()) and bool((lengths_mm - rest_mm < 1.0).all())
+
+
+# --- the authors' gait execution (tensegrity_sim.authors_gait) ---------------------------------------
+
+def test_authors_targets_are_their_runners_min_length_plus_range():
+    # run_primitive (experiments/simulation_runner.py of nchen9191/tensegrity_diff_physics_public):
+    # rolls target 80 mm + pos x RANGE site to site (RANGE A on even tendons), cw 70 mm + pos x 120 mm,
+    # ccw 100 mm + pos x 100 mm; done tolerance 0.1 of RANGE.
+    from tensegrity_sim.authors_gait import AuthorsGaitConfig, authors_targets
+
+    cfg = AuthorsGaitConfig()
+    rows, ranges = authors_targets("roll_140_120", "0,2,5", cfg)
+    assert ranges == pytest.approx([140, 120, 140, 120, 140, 120])
+    assert rows[0] == pytest.approx([220, 200, 94, 200, 220, 92])  # gait row [1, 1, 0.1, 1, 1, 0.1]
+    assert rows[-1] == pytest.approx([220, 200, 220, 200, 220, 200])
+    rows, ranges = authors_targets("cw", "0,2,5", cfg)
+    assert ranges == pytest.approx([120] * 6) and rows[0] == pytest.approx([70, 70, 70, 190, 70, 190])
+    rows, _ = authors_targets("ccw", "0,2,5", cfg)
+    from tensegrity_base.gaits import gait_targets_mm
+
+    assert np.allclose(rows, gait_targets_mm("ccw", "0,2,5"))
+    # On another face the RANGE travels with its gait column, as the gait tables re-map it.
+    rows, ranges = authors_targets("roll_140_120", "1,2,4", cfg)
+    assert ranges == pytest.approx([120, 140, 140, 140, 120, 120])  # canonical columns [1, 2, 0, 4, 5, 3]
+
+
+@pytest.fixture(scope="module")
+def authors_model():
+    import dataclasses
+
+    from tensegrity_sim.authors_gait import AUTHORS_SITE_OFFSET_M
+    from tensegrity_sim.model import RobotModel
+    from tensegrity_sim.robot import load_robot
+
+    desc = dataclasses.replace(load_robot("open_source_platform"), site_offset_m=AUTHORS_SITE_OFFSET_M)
+    return RobotModel.build(desc, dtype=torch.float64)
+
+
+@pytest.mark.slow
+def test_authors_setting_rolls_a_long_range_roll_without_timing_out(authors_model):
+    # The firmware's STEP_REACHED cycle leaves the robot collapsed after a RANGE 140 step (tendons 0 and
+    # 3 slack far below their targets, later steps time out); the authors' per-tendon stop and no-payout
+    # of slack tendons finish every step. One nominal run from their start (deterministic; a single
+    # tip-over is chaotic, so the distance bound is generous: published 0.201 m).
+    from tensegrity_sim.model import SimParams
+    from tensegrity_sim.rest import authors_start
+
+    params = SimParams.from_robot(authors_model)
+    rest = authors_start(authors_model, params)
+    pert = Perturbation(samples=1)
+    s = simulate_primitive(authors_model, params, rest, "roll_140_100", Flat(), 0.01, pert,
+                           torch.Generator().manual_seed(0), controller="authors")
+    assert not bool(s.timed_out.any())
+    assert 0.05 < float(s.delta[0, 0]) < 0.35
+    assert 2.0 < float(s.duration_s[0]) < 20.0
+
+
+def test_primitives_cli_records_the_authors_setting_and_rejects_a_bad_site_offset(tmp_path, capsys):
+    from tensegrity_sim.cli import main
+
+    out = tmp_path / "lib.json"
+    assert main(["primitives", "--out", str(out), "--controller", "authors", "--start", "authors",
+                 "--only", "roll_100_100", "--samples", "1", "--compare", ""]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["source"]["params"]["controller"] == "authors"
+    assert doc["source"]["params"]["site_offset_m"] == pytest.approx(0.00775)
+    assert load_library(out, platform="open_source_platform").names == ["roll_100_100"]
+    capsys.readouterr()
+    assert main(["primitives", "--out", str(out), "--site-offset-m", "0.05"]) == 2
+    assert "--site-offset-m must be in" in capsys.readouterr().err
