@@ -4,7 +4,8 @@ and without datagram loss, each a full `tensegrity-base run --robot sil` (three 
 the primitive-level plant, the SIL camera), seeds 0..N-1.
 
 Prints, per configuration: success rate, collision rate, short-of-goal rate, mean primitives,
-time from a primitive's end to the next EXECUTE (median, p95, pooled over all runs), and the
+time from a primitive's end to the next EXECUTE (wall clock, median and p95 pooled over all runs,
+with the median of each part: settle, pose = frame wait + estimate + sim drawing, plan, load), and the
 heartbeat check (telemetry frames showing a running motor more than 350 ms after the last
 heartbeat that left the base station). Writes everything to --out as JSON.
 
@@ -33,14 +34,20 @@ def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str]) -> dict:
     t0 = time.monotonic()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
     wall = time.monotonic() - t0
-    records = [json.loads(x) for x in (run_dir / "log.jsonl").read_text().splitlines() if x.strip()]
+    log = run_dir / "log.jsonl"
+    records = [json.loads(x) for x in log.read_text().splitlines() if x.strip()] if log.is_file() else []
+    if not records:  # the run died before its log: count it as a failure, say why
+        records = [{"kind": "end", "success": False, "ended_by": "crash", "reason": (r.stderr or r.stdout)[-300:]}]
     end = next((x for x in reversed(records) if x["kind"] == "end"), {})
-    lat = [x["latency_s"] - (x.get("sim_s") or 0.0) for x in records
-           if x["kind"] == "execute" and x.get("latency_s") is not None]
+    ex = [x for x in records if x["kind"] == "execute" and x.get("latency_s") is not None]
+    lat = [x["latency_s"] - (x.get("sim_s") or 0.0) for x in ex]
+    parts = [x["latency_parts"] for x in ex if x.get("latency_parts")]
+    faults = sorted({str(x["message"].get("cause")) for x in records if x["kind"] == "strut_fault"})
     health = next((x for x in reversed(records) if x["kind"] == "health"), {}).get("struts", {})
     return {"seed": seed, "rc": r.returncode, "wall_s": wall, "success": bool(end.get("success")),
             "ended_by": end.get("ended_by"), "reason": end.get("reason"), "primitives": end.get("primitives", 0),
             "collisions": end.get("collisions", 0), "latencies_s": lat,
+            "latencies_wall_s": [x["latency_s"] for x in ex], "latency_parts": parts, "fault_causes": faults,
             "motor_without_heartbeat": sum(h.get("motor_without_heartbeat", 0) for h in health.values()),
             "max_motor_heartbeat_gap_s": max([h.get("max_motor_heartbeat_gap_s", 0.0) for h in health.values()] or [0]),
             "loss_rate_seen": float(np.mean([h.get("loss_rate", 0.0) for h in health.values()])) if health else None}
@@ -49,7 +56,14 @@ def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str]) -> dict:
 def summarize(rows: list[dict]) -> dict:
     n = len(rows)
     lat = [v for r in rows for v in r["latencies_s"]]
+    wall = [v for r in rows for v in r.get("latencies_wall_s", [])]
+    parts = [p for r in rows for p in r.get("latency_parts", [])]
+    names = sorted({k for p in parts for k in p})
     return {"trials": n, "success_rate": sum(r["success"] for r in rows) / n,
+            "end_to_execute_wall_median_s": float(np.median(wall)) if wall else None,
+            "end_to_execute_wall_p95_s": float(np.percentile(wall, 95)) if wall else None,
+            "latency_parts_median_s": {k: float(np.median([p.get(k, 0.0) for p in parts])) for k in names},
+            "latency_parts_p95_s": {k: float(np.percentile([p.get(k, 0.0) for p in parts], 95)) for k in names},
             "collision_rate": sum(r["ended_by"] == "collision" for r in rows) / n,
             "short_of_goal_rate": sum((not r["success"]) and r["ended_by"] != "collision" for r in rows) / n,
             "mean_primitives": float(np.mean([r["primitives"] for r in rows])),
@@ -97,11 +111,15 @@ def main() -> int:
           f"{'lat med':>8} {'lat p95':>8} {'hb viol':>7}")
     for k, v in out["configs"].items():
         s = v["summary"]
-        med = "-" if s["end_to_execute_median_s"] is None else f"{s['end_to_execute_median_s'] * 1e3:.0f} ms"
-        p95 = "-" if s["end_to_execute_p95_s"] is None else f"{s['end_to_execute_p95_s'] * 1e3:.0f} ms"
+        med = "-" if s["end_to_execute_wall_median_s"] is None else f"{s['end_to_execute_wall_median_s'] * 1e3:.0f} ms"
+        p95 = "-" if s["end_to_execute_wall_p95_s"] is None else f"{s['end_to_execute_wall_p95_s'] * 1e3:.0f} ms"
         print(f"{k:<15} {s['trials']:>4} {s['success_rate']:>8.0%} {s['collision_rate']:>8.0%} "
               f"{s['short_of_goal_rate']:>6.0%} {s['mean_primitives']:>6.1f} {med:>8} {p95:>8} "
               f"{s['motor_without_heartbeat_frames']:>7}")
+    for k, v in out["configs"].items():
+        pm = v["summary"]["latency_parts_median_s"]
+        if pm:
+            print(f"{k}: end -> EXECUTE parts, median ms: " + ", ".join(f"{n} {t * 1e3:.1f}" for n, t in pm.items()))
     print(f"results: {a.out}")
     return 0
 

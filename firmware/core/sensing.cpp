@@ -61,13 +61,22 @@ void Sensing::update(const uint16_t counts[3], bool bus_ok, uint32_t now_ms, con
         } else if ((uint32_t)(now_ms - same_since_ms_[i]) >= kStuckMs) {
             faults_[i] |= TG_FAULT_SENSOR_STUCK;
         }
-        // median of the last three samples
+        // median of the last three samples; `oldest_ms` is the time of the sample that leaves the
+        // window, the oldest one the filtered length can rest on
+        uint32_t oldest_ms = hist_ms_[i][0];
         hist_[i][0] = hist_[i][1];
         hist_[i][1] = hist_[i][2];
         hist_[i][2] = c;
+        hist_ms_[i][0] = hist_ms_[i][1];
+        hist_ms_[i][1] = hist_ms_[i][2];
+        hist_ms_[i][2] = now_ms;
         if (nhist_[i] < 3) {
             ++nhist_[i];
-            if (nhist_[i] == 1) hist_[i][0] = hist_[i][1] = c;
+            if (nhist_[i] == 1) {
+                hist_[i][0] = hist_[i][1] = c;
+                hist_ms_[i][0] = hist_ms_[i][1] = now_ms;
+                oldest_ms = now_ms;
+            }
         }
         uint16_t med = median3(hist_[i][0], hist_[i][1], hist_[i][2]);
         median_[i] = med;
@@ -90,8 +99,14 @@ void Sensing::update(const uint16_t counts[3], bool bus_ok, uint32_t now_ms, con
             continue;
         }
         float jump = l - len_[i];
-        if (jump > kJumpMm || jump < -kJumpMm) {
+        float span_s = (float)(uint32_t)(now_ms - oldest_ms) * 0.001f;
+        float limit = kJumpMm + kJumpRateMmS * span_s;
+        if (jump > limit || jump < -limit) {
             faults_[i] |= TG_FAULT_SENSOR_JUMP;
+            continue;
+        }
+        if (jump > kJumpMm || jump < -kJumpMm) {
+            len_[i] = l;  // a real move across a late sample: no low-pass across the gap
             continue;
         }
         len_[i] += alpha_ * (l - len_[i]);

@@ -8,8 +8,13 @@
 //   SENSOR_I2C    3 bus reads in a row failed
 //   SENSOR_RANGE  counts 0 or 1023 (open / shorted electrode) or length outside
 //                 [sensor_min_mm, sensor_max_mm] for 3 samples in a row
-//   SENSOR_JUMP   the median length moved more than kJumpMm from the filtered length in one
-//                 sample (a winch moves about 0.4 mm per 5 ms tick)
+//   SENSOR_JUMP   the median length moved away from the filtered length by more than
+//                 kJumpMm + kJumpRateMmS * (time since the oldest sample behind the filtered
+//                 value): a rate check, not a per-sample one, so a late control tick (a busy
+//                 SIL host, a long I2C stall) that sees a real tendon move of 60 ms is no fault,
+//                 while 60 mm within three on-time samples still is (a winch moves about 0.4 mm
+//                 per 5 ms tick). A move larger than kJumpMm that passes the rate check re-seeds
+//                 the low-pass: the filter's fixed step is meant for on-time samples only.
 //   SENSOR_STUCK  counts bit-identical for kStuckMs while that tendon's motor is driven
 #pragma once
 #include <stdint.h>
@@ -28,6 +33,10 @@ struct SensingSettings {
 class Sensing {
 public:
     static constexpr float kJumpMm = 25.0f;
+    // Fastest believable tendon speed: about 6x the winch's no-load speed (220 rpm at a 3.5 mm
+    // winch radius = 80.6 mm/s, robot_3bar.json motors), so the SIL's 4x motor model
+    // (strut-sil --plant-speed 4) still passes.
+    static constexpr float kJumpRateMmS = 500.0f;
     static constexpr uint32_t kStuckMs = 1500;
     static constexpr uint8_t kRangeSamples = 3;
     static constexpr uint8_t kI2cSamples = 3;
@@ -52,6 +61,7 @@ private:
     float k_ = 0.0f;  // I*T*1024/Vdd
     float alpha_ = 1.0f;
     uint16_t hist_[3][3] = {};
+    uint32_t hist_ms_[3][3] = {};  // sample time of each history entry
     uint8_t nhist_[3] = {};
     uint16_t median_[3] = {};
     float len_[3] = {};

@@ -10,9 +10,23 @@ SIL plant reports it), planning failed with no fallback left, no valid pose for 
 fault or a lost strut, the primitive limit. It never uses a pose captured before the primitive
 ended or older than `max_pose_age_s`. It does not stop motors itself: the caller wraps it in
 `daemon.session`, which sends ESTOP on every way out.
+
+A strut that reboots mid-run (a new boot id), or goes silent and comes back, does not end the run
+(protocol SPEC section 9): the primitive in flight is aborted (DISARM to all), the strut's CONFIG is
+pushed again, all three are re-armed (link.recovery), and the loop re-plans from a fresh pose; the
+next primitive is loaded as always. A strut that is not back within `reboot_wait_s`, or reboots
+more than `max_reboots` times in a run, ends it with that reason.
+
+Cameras: a pose source whose `read` takes `not_before` (the SIL render stream, the real cameras'
+threaded source) is asked for the first reading of a frame captured after the robot came to rest;
+others are polled. Each `execute` record splits its `latency_s` (previous primitive's end to this
+EXECUTE) into `latency_parts`: settle (the SIL plant moving), pose (waiting for a frame captured
+after rest + estimating it; of that, frame_wait, estimate and sim, the simulator's drawing), plan,
+load (LOAD_PRIMITIVE round trip) and other (logging).
 """
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from collections.abc import Callable
@@ -24,7 +38,8 @@ from tensegrity_base.daemon.runlog import RunLog
 from tensegrity_base.dispatch.execute import drain_events, execute
 from tensegrity_base.dispatch.load import load_messages, n_steps
 from tensegrity_base.gaits import canonical_face, next_face_after
-from tensegrity_base.link.link import LinkError, StrutLink
+from tensegrity_base.link.link import CommandRejected, LinkError, StrutLink
+from tensegrity_base.link.recovery import recover_struts
 from tensegrity_base.sil.plant import compose, relative, wrap_angle
 
 
@@ -45,6 +60,25 @@ class LoopConfig:
     max_primitives: int = 80
     step_timeout_s: float = 8.0
     start_face: str = "0,2,5"
+    reboot_wait_s: float = 5.0  # a rebooted or silent strut must be back within this
+    max_reboots: int = 3  # per strut and run; one more ends the run
+    max_recoveries: int = 8  # per run, whatever the cause
+
+
+@dataclass
+class RobotHooks:
+    """What happens around each primitive besides the struts (all optional; the SIL robot fills
+    the first three, the session the last).
+
+    on_start(name): the struts accepted EXECUTE. on_done(name) -> dict of facts to log: they
+    completed it. on_aborted(name): it did not finish. reconfigure(struts): push CONFIG again to
+    struts that rebooted.
+    """
+
+    on_start: Callable[[str], None] | None = None
+    on_done: Callable[[str], dict[str, Any]] | None = None
+    on_aborted: Callable[[str], None] | None = None
+    reconfigure: Callable[[list[int]], None] | None = None
 
 
 @dataclass
@@ -63,21 +97,37 @@ class Navigator:
     """One run of the loop on `link` (struts) with `camera`, writing to `log`.
 
     on_primitive_done(name) is called after the struts completed primitive `name` and returns a
-    dict of extra facts to log (the SIL plant moves the robot there and reports collisions).
+    dict of extra facts to log (the SIL plant moves the robot there and reports collisions);
+    `hooks` (RobotHooks) gives the other hooks, and its on_done wins over on_primitive_done.
     """
 
     def __init__(self, course: Any, library: Any, planner: Any, link: StrutLink, camera: PoseSource, log: RunLog,
-                 config: LoopConfig, on_primitive_done: Callable[[str], dict[str, Any]] | None = None):
+                 config: LoopConfig, on_primitive_done: Callable[[str], dict[str, Any]] | None = None,
+                 hooks: RobotHooks | None = None):
         self.course, self.library, self.planner = course, library, planner
         self.link, self.camera, self.log, self.cfg = link, camera, log, config
-        self.on_done = on_primitive_done or (lambda name: {})
+        self.hooks = hooks or RobotHooks()
+        self.on_done = self.hooks.on_done or on_primitive_done or (lambda name: {})
         self.ids = {name: i for i, name in enumerate(library.names)}
         self.executed = 0
         self.collisions = 0
+        self.recoveries = 0
         self.face = canonical_face(config.start_face)
         self._exec_id = 0
         self._last_end: float | None = None
+        self._rest_t: float | None = None  # when the robot was known at rest after the last primitive
         self._sim_s = 0.0  # SIL frame-drawing time since the last primitive ended (not a real cost)
+        self._parts: dict[str, float] = {}  # pieces of the time from the last primitive's end
+        self._reboots_handled = dict(link.reboots)
+        try:
+            self._read_since = "not_before" in inspect.signature(camera.read).parameters
+        except (TypeError, ValueError):
+            self._read_since = False
+
+    @property
+    def exec_id(self) -> int:
+        """exec_id of the primitive loaded last (1, 2, ...; 0 before the first)."""
+        return self._exec_id
 
     # ------------------------------------------------------------------ pieces
     def distance_to_goal(self, pose: tuple[float, float, float]) -> float:
@@ -86,9 +136,11 @@ class Navigator:
     def fresh_pose(self, not_before: float) -> PoseReading | None:
         """A valid reading captured after `not_before` and not older than max_pose_age_s, or None
         after invalid_pose_limit_s without one."""
-        give_up = time.monotonic() + self.cfg.invalid_pose_limit_s
+        t0 = time.monotonic()
+        give_up = t0 + self.cfg.invalid_pose_limit_s
+        since = not_before
         while True:
-            r = self.camera.read()
+            r = self.camera.read(not_before=since) if self._read_since else self.camera.read()
             now = time.monotonic()
             fresh = r.t >= not_before and now - r.t <= self.cfg.max_pose_age_s
             used = bool(r.valid and r.pose is not None and fresh)
@@ -96,10 +148,15 @@ class Navigator:
             self.log.write("pose", valid=r.valid, used=used, pose=r.pose, face=r.face, confidence=r.confidence,
                            age_s=now - r.t, compute_s=r.compute_s, sim_s=r.sim_s, truth=r.truth, reason=r.reason)
             if used:
+                self._parts.update(pose_s=now - t0, frame_wait_s=r.t - not_before, estimate_s=r.compute_s,
+                                   sim_s=self._sim_s)
                 return r
             if now >= give_up:
                 return None
-            time.sleep(0.01)
+            if self._read_since:
+                since = max(since, r.t + 1e-6)  # the next frame, not this one again
+            else:
+                time.sleep(0.01)
 
     def plan(self, pose: tuple[float, float, float], first: bool) -> Any:
         t0 = time.monotonic()
@@ -108,41 +165,87 @@ class Navigator:
         else:
             result = self.planner.replan(pose)
         wall = time.monotonic() - t0
+        self._parts["plan_s"] = wall
         self.log.write("plan", success=bool(result.success), reason=reason_text(result),
                        primitives=list(result.primitives), poses=[list(p) for p in result.poses],
                        states_expanded=getattr(result, "states_expanded", None),
                        time_s=getattr(result, "time_s", wall), wall_s=wall, start=list(pose))
         return result
 
-    def run_primitive(self, name: str, before: PoseReading | None) -> tuple[bool, str]:
-        """Load and execute `name`; log it. Returns (ok, reason if not ok)."""
+    def run_primitive(self, name: str, before: PoseReading | None) -> tuple[bool, str, str]:
+        """Load and execute `name`; log it. Returns (ok, reason if not ok, status: "done", "load",
+        "rejected" or the dispatch status)."""
         face = self.face
         pid = self.ids[name]
         self._exec_id = (self._exec_id + 1) & 0xFFFF
         msgs = load_messages(pid, name, face, self.cfg.step_timeout_s)
+        t_load = time.monotonic()
         try:
             self.link.command_when_free(None, "LOAD_PRIMITIVE", messages=msgs)
+        except CommandRejected as exc:
+            return False, f"LOAD_PRIMITIVE failed: {exc}", "rejected"
         except LinkError as exc:
-            return False, f"LOAD_PRIMITIVE failed: {exc}"
+            return False, f"LOAD_PRIMITIVE failed: {exc}", "link"
         drain_events(self.link)
         t_before_exec = time.monotonic()
         tol = {s: [st["tolerance_dmm"] for st in m["steps"]] for s, m in msgs.items()}
-        res = execute(self.link, pid, n_steps(name), self._exec_id, self.cfg.step_timeout_s, tol)
+        on_start = self.hooks.on_start
+        res = execute(self.link, pid, n_steps(name), self._exec_id, self.cfg.step_timeout_s, tol,
+                      on_started=(lambda: on_start(name)) if on_start is not None else None)
         latency = res.t_execute - self._last_end if self._last_end is not None else None
+        parts = None
+        if latency is not None:
+            self._parts["load_s"] = t_before_exec - t_load
+            self._parts["other_s"] = latency - sum(self._parts.get(k, 0.0) for k in
+                                                   ("settle_s", "pose_s", "plan_s", "load_s"))
+            parts = {k: round(v, 6) for k, v in self._parts.items()}
         self.log.write("execute", name=name, primitive_id=pid, exec_id=self._exec_id, face=face,
                        latency_s=latency, sim_s=self._sim_s if latency is not None else None,
-                       load_s=res.t_execute - t_before_exec)
+                       load_s=res.t_execute - t_before_exec, latency_parts=parts)
         if not res.ok:
+            if self.hooks.on_aborted is not None:
+                self.hooks.on_aborted(name)
             self.log.write("primitive", name=name, completed=False, status=res.status, detail=res.detail,
                            exec_s=res.t_end - res.t_execute)
-            return False, f"{res.status}: {res.detail}"
+            self._last_end = None  # no latency across a failed primitive
+            return False, f"{res.status}: {res.detail}", res.status
         self._last_end = res.t_end
         self._sim_s = 0.0
         self.executed += 1
         extra = self.on_done(name) or {}
+        self._rest_t = time.monotonic()
+        self._parts = {"settle_s": self._rest_t - res.t_end}
         self.face = next_face_after(name, face)
         self._pending = (name, before, res, extra)
-        return True, ""
+        return True, "", "done"
+
+    # ------------------------------------------------------------------ recovery
+    def _recoverable(self, status: str) -> bool:
+        """A strut rebooted since the last recovery, or went silent / stopped answering."""
+        return self.link.reboots != self._reboots_handled or status in ("reboot", "lost", "link")
+
+    def recover(self, why: str) -> tuple[PoseReading | None, str | None]:
+        """Bring the struts back after `why` and take a fresh pose: (pose, None), or (None, the
+        reason the run ends)."""
+        self.recoveries += 1
+        if self.recoveries > self.cfg.max_recoveries:
+            return None, f"{why}; {self.cfg.max_recoveries} recoveries already in this run"
+        self.log.write("recovery", step="start", why=why, count=self.recoveries,
+                       reboots={str(s): n for s, n in sorted(self.link.reboots.items())})
+        rec = recover_struts(self.link, self._reboots_handled, why, self.log.write, self.hooks.reconfigure,
+                             wait_s=self.cfg.reboot_wait_s, max_reboots=self.cfg.max_reboots)
+        self._reboots_handled = dict(self.link.reboots)
+        if not rec.ok:
+            return None, rec.reason
+        t_back = time.monotonic()
+        pose = self.fresh_pose(t_back)
+        if pose is None:
+            return None, f"no valid pose for {self.cfg.invalid_pose_limit_s:.1f} s after recovering the struts"
+        if pose.face:
+            self.face = canonical_face(pose.face)
+        self.log.write("recovery", step="done", rebooted=rec.rebooted,
+                       took_s=round(rec.took_s + time.monotonic() - t_back, 3), pose=pose.pose, face=self.face)
+        return pose, None
 
     def record_primitive(self, after: PoseReading | None) -> None:
         """Log the primitive just executed with its prediction error (measured after vs library)."""
@@ -170,8 +273,8 @@ class Navigator:
 
     def _after_primitive(self, before: PoseReading | None) -> tuple[PoseReading | None, Outcome | None]:
         """Fresh pose after a primitive; an Outcome if the run must end now."""
-        assert self._last_end is not None
-        after = self.fresh_pose(self._last_end)
+        assert self._rest_t is not None
+        after = self.fresh_pose(self._rest_t)
         self.record_primitive(after)
         if self._pending[3].get("collided"):
             self.collisions += 1
@@ -214,9 +317,16 @@ class Navigator:
                 why = reason_text(result)
                 return self._end(False, f"planning failed ({why}) and no primitive of an earlier plan is left",
                                  "planning", pose)
-            ok, why = self.run_primitive(name, pose)
+            ok, why, status = self.run_primitive(name, pose)
             if not ok:
-                return self._end(False, why, "strut", pose)
+                if not self._recoverable(status):
+                    return self._end(False, why, "strut", pose)
+                back, end_reason = self.recover(why)
+                if back is None:
+                    return self._end(False, end_reason or why, "strut", pose)
+                pose = back  # re-plan from where the robot is now
+                last_plan, next_index = [], 0
+                continue
             after, end = self._after_primitive(pose)
             if end is not None:
                 return end
@@ -231,17 +341,26 @@ class Navigator:
         if not result.success:
             return self._end(False, f"planning failed ({reason_text(result)})", "planning", pose)
         last = pose
-        for name in result.primitives:
+        todo = list(result.primitives)
+        while todo:
+            name = todo[0]
             if self.executed >= self.cfg.max_primitives:
                 return self._end(False, f"primitive limit ({self.cfg.max_primitives}) reached", "limit", last)
-            ok, why = self.run_primitive(name, last)
+            ok, why, status = self.run_primitive(name, last)
             if not ok:
-                return self._end(False, why, "strut", last)
+                if not self._recoverable(status):
+                    return self._end(False, why, "strut", last)
+                back, end_reason = self.recover(why)  # no re-plan in open loop: the same primitive again
+                if back is None:
+                    return self._end(False, end_reason or why, "strut", last)
+                last = back
+                continue
+            todo.pop(0)
             after, end = self._after_primitive(last)
             if end is not None:
                 return end
             last = after or last
-        final = self.fresh_pose(self._last_end or time.monotonic())
+        final = self.fresh_pose(self._rest_t or time.monotonic())
         if final is None:
             return self._end(False, "no valid pose at the end of the open-loop plan", "pose", last)
         ok = self._at_goal(final) and self.collisions == 0

@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from tensegrity_base.daemon.loop import LoopConfig, Navigator, Outcome
+from tensegrity_base.daemon.loop import LoopConfig, Navigator, Outcome, RobotHooks
 from tensegrity_base.daemon.margin import inflate
 from tensegrity_base.daemon.plot import plot_run
 from tensegrity_base.daemon.runlog import RunLog
@@ -75,6 +75,9 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
     link: StrutLink | None = None
     end: dict[str, Any] = {"success": False, "reason": "not started", "ended_by": "setup"}
     old_term = signal.signal(signal.SIGTERM, _sigterm) if _main_thread() else None
+    # Ctrl-C must stop the robot even when the daemon was started with SIGINT ignored (a shell's
+    # background job, nohup, some CI runners): Python then leaves SIGINT ignored, so set it here.
+    old_int = signal.signal(signal.SIGINT, signal.default_int_handler) if _main_thread() else None
     try:
         if spec.robot == "sil":
             from tensegrity_base.sil.robot import SilRobot
@@ -97,12 +100,17 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
         found = link.discover(timeout_s=spec.discover_timeout_s)
         log.write("discovered", struts={s: {"fw": i.fw, "addr": list(i.addr), "boot_id": i.boot_id}
                                         for s, i in found.items()})
+        hooks = RobotHooks(on_done=on_done)
+        if robot is not None:
+            hooks.on_start, hooks.on_aborted = robot.on_primitive_start, robot.on_primitive_aborted
         if spec.calibration is not None:
-            push_calibration(link, load_calibration(spec.calibration))
+            cal = load_calibration(spec.calibration)
+            push_calibration(link, cal)
             log.write("calibration_pushed", source=str(spec.calibration))
+            hooks.reconfigure = _repush(link, cal, log, str(spec.calibration))
         link.arm(found)
         planner = make_planner(spec.library, inflate(spec.course, spec.plan_margin_m), spec.planner_config)
-        nav = Navigator(spec.course, spec.library, planner, link, camera, log, spec.loop, on_done)
+        nav = Navigator(spec.course, spec.library, planner, link, camera, log, spec.loop, hooks=hooks)
         if spec.on_started is not None:
             spec.on_started({"link": link, "robot": robot, "navigator": nav})
         out: Outcome = nav.run()
@@ -146,9 +154,19 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
                 robot.close()
             if old_term is not None:
                 signal.signal(signal.SIGTERM, old_term)
+            if old_int is not None:
+                signal.signal(signal.SIGINT, old_int)
     if spec.plot:
         end["plot"] = str(plot_run(run_dir))
     return end
+
+
+def _repush(link: StrutLink, cal: dict[str, list[float]], log: RunLog, source: str) -> Any:
+    """The recovery's CONFIG step: the strain calibration again, to the struts that rebooted."""
+    def push(struts: list[int]) -> None:
+        push_calibration(link, cal, struts)
+        log.write("calibration_pushed", source=source, struts=struts, after="reboot")
+    return push
 
 
 def _wait_stopped(link: StrutLink, since: float, timeout_s: float = 0.5) -> dict[int, Any]:

@@ -8,9 +8,11 @@ whose telemetry shows the current step within tolerance counts as having reached
 STEP_REACHED was lost (with 20 % loss each way a STEP_REACHED and all its retries are lost about
 once in 10^4). A timed-out step (status 1) counts as reached, as SPEC section 7 says, and is logged.
 
-The run ends early, with the reason, when a strut reports a FAULT, shows FAULT or ESTOP in its
-telemetry (or DISARMED: heartbeat loss, reboot), goes silent for longer than `lost_after_s` (SPEC: link down after 1 s without
-telemetry), or no step completes within the step's timeout plus 1 s. The caller sends ESTOP.
+The run ends early, with the reason, when a strut reboots (status "reboot": the link saw a new
+boot id), reports a FAULT, shows FAULT or ESTOP in its telemetry (or DISARMED: heartbeat loss),
+goes silent for longer than `lost_after_s` (status "lost"; SPEC: link down after 1 s without
+telemetry), or no step completes within the step's timeout plus 1 s. The caller decides what
+follows (daemon.loop: recovery after a reboot or a lost strut, else ESTOP).
 """
 from __future__ import annotations
 
@@ -31,7 +33,7 @@ WARNING_CAUSES = {"LOOP_OVERRUN", "LIMIT_CLAMPED"}
 
 @dataclass
 class ExecResult:
-    """Outcome of one primitive: status "done", "fault", "lost", "timeout" or "link"."""
+    """Outcome of one primitive: status "done", "fault", "reboot", "lost", "timeout" or "link"."""
 
     status: str
     detail: str = ""
@@ -79,9 +81,12 @@ def _telemetry_reached(link: StrutLink, s: int, primitive_id: int, step: int, to
 def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_timeout_s: float,
             tolerances_dmm: dict[int, list[int]] | None = None, start_lead_s: float = 0.04,
             lost_after_s: float = 1.0, struts: tuple[int, ...] = STRUTS,
-            on_step: Callable[[int], Any] | None = None) -> ExecResult:
+            on_step: Callable[[int], Any] | None = None,
+            on_started: Callable[[], Any] | None = None) -> ExecResult:
     """Start primitive `primitive_id` (already loaded on every strut, `steps` target shapes) and see
-    it through. tolerances_dmm: per strut, the tolerance of each step (from LOAD_PRIMITIVE)."""
+    it through. tolerances_dmm: per strut, the tolerance of each step (from LOAD_PRIMITIVE).
+    on_started() runs once every strut has accepted EXECUTE; on_step(k) after each STEP_ADVANCE."""
+    boots, boots_each = link.reboot_count(), dict(link.reboots)
     start_ms = (link.base_time_ms() + int(start_lead_s * 1000.0)) & 0xFFFFFFFF
     t_execute = time.monotonic()
     try:
@@ -90,12 +95,17 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
     except LinkError as exc:
         return ExecResult("link", str(exc), exec_id, t_execute, time.monotonic())
     res = ExecResult("running", "", exec_id, t_execute)
+    if on_started is not None:
+        on_started()
     reached: dict[int, set[int]] = {k: set() for k in range(steps)}
     step = 0
     step_since = time.monotonic() + start_lead_s
     step_since_ms = start_ms
     while True:
         now = time.monotonic()
+        if link.reboot_count() != boots:
+            again = [s for s in struts if link.reboots.get(s, 0) != boots_each.get(s, 0)]
+            return _end(res, "reboot", f"strut {', '.join(map(str, again))} rebooted (new boot id)")
         for s in struts:
             h = link.health.get(s)
             if h is None or h.age_s(now) > lost_after_s:

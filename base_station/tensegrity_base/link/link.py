@@ -12,6 +12,10 @@ One socket, one receive thread, one heartbeat process (link.heartbeat: immune to
     for all destinations, so each strut sees the base's seq grow whatever the destination;
   - intake: telemetry updates per-strut health; strut commands (STEP_REACHED, FAULT, CONFIG) are
     ACKed every time (retries included) and delivered once (duplicate suppression by seq);
+  - reboot detection (SPEC section 9): a frame from a known strut with a new boot id (HELLO,
+    TELEMETRY, anything) means the strut restarted, unarmed and without its primitives or pushed
+    CONFIG; it is logged (`strut_reboot`), counted in `reboots`, and its duplicate-suppression
+    state is cleared. What to do about it (DISARM, CONFIG, ARM, re-plan) is link.recovery's job;
   - a loss simulator (`loss`): drops that fraction of datagrams in each direction, for SIL tests.
 
 Node ids: base 0, strut k is node k + 1, 15 = all struts. Times: time.monotonic() seconds.
@@ -90,6 +94,8 @@ class StrutLink:
         self.struts: dict[int, StrutInfo] = {}
         self.health: dict[int, StrutHealth] = {}
         self.refusals: dict[int, str] = {}
+        #: reboots seen per strut since discovery (a new boot id from a known strut)
+        self.reboots: dict[int, int] = {}
         self._last_delivered_seq: dict[int, int] = {}
         self._pending: list[_Pending] = []
         self.events: queue.Queue[tuple[int, Frame]] = queue.Queue()
@@ -308,8 +314,12 @@ class StrutLink:
         health = self.health.setdefault(strut, StrutHealth(strut))
         health.frame(h.boot_id, h.counter)
         t = h.type
+        known = self.struts.get(strut)
+        rebooted = known is not None and h.boot_id != known.boot_id  # the replay guard let it in: newer
+        if rebooted:
+            self._on_reboot(strut, known, frame)
         if t == "HELLO":
-            self._on_hello(strut, frame, addr)
+            self._on_hello(strut, frame, addr, rebooted)
         elif t == "TELEMETRY":
             self._on_telemetry(strut, health, frame)
         elif t in ("ACK", "NACK"):
@@ -328,7 +338,19 @@ class StrutLink:
             self._record("strut_log", strut=strut, level=frame.message["level"], code=frame.message["code"],
                          text=frame.message["text"].decode("utf-8", "replace"))
 
-    def _on_hello(self, strut: int, frame: Frame, addr: tuple[str, int]) -> None:
+    def reboot_count(self) -> int:
+        """Reboots seen so far, all struts together (grows by one with each)."""
+        return sum(self.reboots.values())
+
+    def _on_reboot(self, strut: int, known: StrutInfo, frame: Frame) -> None:
+        old_boot = known.boot_id
+        known.boot_id = frame.header.boot_id
+        self._last_delivered_seq.pop(strut, None)
+        self.reboots[strut] = self.reboots.get(strut, 0) + 1
+        self._record("strut_reboot", strut=strut, old_boot_id=old_boot, boot_id=frame.header.boot_id,
+                     seen_in=frame.header.type, count=self.reboots[strut])
+
+    def _on_hello(self, strut: int, frame: Frame, addr: tuple[str, int], rebooted: bool = False) -> None:
         m = frame.message
         problems = []
         if m["strut_id"] != strut:
@@ -347,10 +369,10 @@ class StrutLink:
         self.struts[strut] = info
         self._shared.set_address(strut, addr)
         self.refusals.pop(strut, None)
-        if old is None or old.boot_id != info.boot_id or old.addr != addr:
+        if old is None or rebooted or old.boot_id != info.boot_id or old.addr != addr:
             self._last_delivered_seq.pop(strut, None)
             self._record("hello", strut=strut, addr=list(addr), fw=info.fw, boot_id=info.boot_id,
-                         rebooted=old is not None)
+                         rebooted=rebooted)
         self._send(strut, "ACK", {"acked_seq": frame.header.seq, "acked_type": self.table.by_name["HELLO"].id})
 
     def _on_telemetry(self, strut: int, health: StrutHealth, frame: Frame) -> None:

@@ -1,18 +1,31 @@
 """The SIL camera: the plant's pose as the overhead camera would report it.
 
 Two kinds (the `--sil-camera` option):
-  render  the synthetic renderer of the pose issue draws the robot at the plant's pose and ground
-          face (render.resting.endcaps_at_pose + render.renderer.render_frame) and the pose
-          estimator measures it, so the loop sees real estimator error and latency (the time spent
-          drawing the frame is reported apart as `sim_s`: a real camera delivers frames, it does not
-          draw them);
+  render  a camera stream (`RenderCamera`): a camera thread takes a frame every 1/fps s (30 fps),
+          stamped with its capture time, of the plant as it is at that moment; the synthetic
+          renderer of the pose issue draws it (render.resting.endcaps_at_pose +
+          render.renderer.render_frame) and the pose estimator measures it, so the loop sees real
+          estimator error and latency. `read(not_before)` gives the first reading of a frame
+          captured at or after `not_before`, as the real cameras' threaded PoseSource does.
+          Drawing (about 0.1-0.4 s of CPU here) is the simulator's cost, not the camera's: a
+          drawing thread draws each new scene once, ahead of time when it can (`prerender`: the
+          plant's prepared outcome of the primitive now running, drawn while the struts work),
+          and a frame of a scene not drawn yet waits for it (that wait is the reading's `sim_s`).
+          Frames of an unchanged scene reuse its valid estimate (same image, same estimate: no CPU
+          spent on a robot at rest); after an invalid estimate the next frame is drawn anew (new
+          sensor noise and lighting), as a real camera's next frame would be.
   truth   the plant's pose plus Gaussian noise (default sigma 3 mm and 0.3 deg, the published
-          tracker's accuracy on rendered frames, shared/reference/README.md), and the plant's face.
+          tracker's accuracy on rendered frames, shared/reference/README.md), and the plant's face,
+          taken when read() is called.
 """
 from __future__ import annotations
 
 import math
+import queue
+import threading
 import time
+from collections import OrderedDict
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -29,7 +42,8 @@ class TruthCamera:
         self.pos_sigma_m, self.ang_sigma_rad = pos_sigma_m, ang_sigma_rad
         self.invalid_fraction = invalid_fraction
 
-    def read(self) -> PoseReading:
+    def read(self, not_before: float | None = None) -> PoseReading:
+        """A reading taken now (so captured after `not_before`, which only the streaming camera needs)."""
         t = time.monotonic()
         x, y, h = self.plant.pose
         face = self.plant.face
@@ -42,23 +56,145 @@ class TruthCamera:
 
 
 class RenderCamera:
-    """Renderer + estimator on the plant's pose (see module docstring)."""
+    """The rendered SIL camera as a stream of frames (see module docstring).
 
-    def __init__(self, plant: PrimitivePlant, course: Any, camera_model: Any | None = None, seed: int = 0):
-        from tensegrity_base.render.renderer import render_frame  # noqa: F401 (fails early if missing)
-        from tensegrity_base.render.resting import endcaps_at_pose  # noqa: F401
+    plant: the PrimitivePlant it films. fps: frame rate. stall_s: a read() that waits this long
+    for a frame returns an invalid reading. glue: a render_glue.RenderEstimate (made from `course`
+    and `seed` when None).
+    """
+
+    def __init__(self, plant: PrimitivePlant, course: Any, camera_model: Any | None = None, seed: int = 0,
+                 fps: float = 30.0, stall_s: float = 2.0, glue: Any = None):
         from tensegrity_base.sil import render_glue
-        self.plant = plant
-        self._glue = render_glue.RenderEstimate(course, camera_model, seed)
 
-    def read(self) -> PoseReading:
-        t = time.monotonic()
-        x, y, h = self.plant.pose
-        face = self.plant.face
-        est = self._glue.measure(x, y, h, face)
-        # The frame shows the plant at the moment drawing finished (the robot is at rest while the
-        # loop asks for a pose), so that is its capture time: drawing is the simulator's cost, and a
-        # real camera delivers frames without it. Age then counts only the estimator's time.
-        t_capture = t + est.render_s
-        return PoseReading(t_capture, est.valid, est.pose, est.face, est.confidence, (x, y, h), est.estimate_s,
-                           sim_s=est.render_s, reason=est.reason)
+        if fps <= 0 or stall_s <= 0:
+            raise ValueError("RenderCamera: fps and stall_s must be > 0")
+        self.plant = plant
+        self._glue = glue or render_glue.RenderEstimate(course, camera_model, seed)
+        self.period_s = 1.0 / fps
+        self.stall_s = stall_s
+        self.frames = 0  # frames delivered
+        self.estimates = 0  # frames the estimator ran on (a new scene)
+        self._cond = threading.Condition()
+        self._drawn: OrderedDict[tuple, Any] = OrderedDict()  # scene -> Drawn (a few, newest last)
+        self._wanted: queue.Queue[tuple | None] = queue.Queue()
+        self._queued: set[tuple] = set()
+        self._latest: PoseReading | None = None
+        self._scene: tuple | None = None  # scene of the last estimate
+        self._failure: BaseException | None = None
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
+
+    # ------------------------------------------------------------------ lifecycle
+    def start(self) -> RenderCamera:
+        """Start the drawing and the camera threads (idempotent)."""
+        if not self._threads:
+            self._threads = [threading.Thread(target=self._draw_loop, name="sil-camera-draw", daemon=True),
+                             threading.Thread(target=self._camera_loop, name="sil-camera", daemon=True)]
+            for t in self._threads:
+                t.start()
+        return self
+
+    def close(self) -> None:
+        self._stop.set()
+        self._wanted.put(None)
+        with self._cond:
+            self._cond.notify_all()
+        for t in self._threads:
+            t.join(timeout=5.0)
+
+    # ------------------------------------------------------------------ the loop's side
+    def prerender(self, pose: tuple[float, float, float], face: str) -> None:
+        """Draw the scene with the robot at `pose` on `face` ahead of time (the plant's prepared
+        outcome of the primitive now running); frames show it only once the plant gets there."""
+        self._want((tuple(pose), face))
+
+    def read(self, not_before: float | None = None) -> PoseReading:
+        """The first reading of a frame captured at or after `not_before` (default now); an
+        invalid reading after `stall_s` without one."""
+        self.start()
+        now = time.monotonic()
+        since = now if not_before is None else float(not_before)
+        deadline = now + self.stall_s
+        with self._cond:
+            while True:
+                if self._failure is not None:
+                    raise RuntimeError(f"SIL camera failed: {self._failure!r}") from self._failure
+                r = self._latest
+                if r is not None and r.t >= since:
+                    return r
+                left = deadline - time.monotonic()
+                if left <= 0 or self._stop.is_set():
+                    break
+                self._cond.wait(timeout=left)
+        return PoseReading(time.monotonic(), False, None, reason=f"SIL camera: no frame for {self.stall_s:.1f} s")
+
+    # ------------------------------------------------------------------ threads
+    def _want(self, scene: tuple) -> None:
+        with self._cond:
+            if scene in self._drawn or scene in self._queued:
+                return
+            self._queued.add(scene)
+        self._wanted.put(scene)
+
+    def _draw_loop(self) -> None:
+        while not self._stop.is_set():
+            scene = self._wanted.get()
+            if scene is None:
+                return
+            try:
+                drawn = self._glue.draw(*scene[0], scene[1])
+            except Exception as exc:  # noqa: BLE001 - reaches the loop through read()
+                with self._cond:
+                    self._failure = exc
+                    self._cond.notify_all()
+                return
+            with self._cond:
+                self._drawn[scene] = drawn
+                self._queued.discard(scene)
+                while len(self._drawn) > 4:
+                    self._drawn.popitem(last=False)
+                self._cond.notify_all()
+
+    def _frame_of(self, scene: tuple) -> tuple[Any, float]:
+        """The drawn frame of `scene` (waiting for the drawing thread) and the seconds waited."""
+        with self._cond:
+            if scene in self._drawn:
+                return self._drawn[scene], 0.0  # drawn ahead: no wait
+        t0 = time.monotonic()
+        self._want(scene)
+        with self._cond:
+            while scene not in self._drawn and self._failure is None and not self._stop.is_set():
+                self._cond.wait(timeout=0.1)
+            return self._drawn.get(scene), time.monotonic() - t0
+
+    def _camera_loop(self) -> None:
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            if self._stop.wait(max(0.0, next_t - time.monotonic())):
+                return
+            next_t += self.period_s
+            t_capture = time.monotonic()  # the frame shows the plant as read right after this
+            _, pose, face = self.plant.snapshot()
+            scene = (pose, face)
+            if scene != self._scene or self._latest is None or not self._latest.valid:
+                if scene == self._scene:  # the estimator failed on this image: the next frame is a new one
+                    with self._cond:
+                        self._drawn.pop(scene, None)
+                drawn, waited = self._frame_of(scene)
+                if drawn is None:
+                    return  # stopping, or the drawing thread failed (read() says so)
+                t0 = time.monotonic()
+                m = self._glue.estimate(drawn)
+                reading = PoseReading(t_capture, m.valid, m.pose, m.face, m.confidence, pose,
+                                      time.monotonic() - t0, sim_s=waited, reason=m.reason)
+                self._scene = scene
+                self.estimates += 1
+            else:  # the same scene: the same image, so the same estimate, captured again
+                reading = replace(self._latest, t=t_capture, compute_s=0.0, sim_s=0.0)
+            with self._cond:
+                self._latest = reading
+                self.frames += 1
+                self._cond.notify_all()
+            if next_t < time.monotonic():  # busy: frames were skipped, as a camera drops them
+                next_t = time.monotonic() + self.period_s

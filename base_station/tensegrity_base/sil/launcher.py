@@ -46,7 +46,7 @@ def find_strut_sil(explicit: str | None = None) -> Path:
 
 
 class StrutSilProcesses:
-    """Three strut-sil processes; `start()`, `kill(strut)` (tests), `stop()`."""
+    """Three strut-sil processes; `start()`, `kill(strut)` and `restart(strut)` (tests), `stop()`."""
 
     def __init__(self, binary: Path, key_file: Path, base_port: int, workdir: Path, ports: dict[int, int],
                  extra_args: list[str] | None = None, struts: tuple[int, ...] = STRUTS,
@@ -66,17 +66,31 @@ class StrutSilProcesses:
                 "--base", f"127.0.0.1:{self.base_port}", "--key-file", str(self.key_file),
                 "--state-dir", str(state), *self.extra_args, *self.args_for.get(strut, [])]
 
-    def start(self) -> None:
-        for s in self.struts:
-            log = (self.workdir / f"strut{s}.log").open("w")
-            self._logs.append(log)
-            self.procs[s] = subprocess.Popen(self.command_line(s), stdout=log, stderr=subprocess.STDOUT,
+    def _launch(self, strut: int, mode: str) -> None:
+        log = (self.workdir / f"strut{strut}.log").open(mode)
+        self._logs.append(log)
+        self.procs[strut] = subprocess.Popen(self.command_line(strut), stdout=log, stderr=subprocess.STDOUT,
                                              stdin=subprocess.DEVNULL, start_new_session=True)
+
+    def _check_started(self, struts: tuple[int, ...]) -> None:
         time.sleep(0.05)
-        for s, p in self.procs.items():
+        for s in struts:
+            p = self.procs[s]
             if p.poll() is not None:
                 raise InputError(f"strut-sil for strut {s} exited at once (status {p.returncode}); see "
                                  f"{self.workdir / f'strut{s}.log'}: {self.log_tail(s)}")
+
+    def start(self) -> None:
+        for s in self.struts:
+            self._launch(s, "w")
+        self._check_started(self.struts)
+
+    def restart(self, strut: int) -> None:
+        """SIGKILL strut `strut` and start it again: same port, key and state folder (its boot
+        counter and saved configuration), as a board that lost power and came back."""
+        self.kill(strut)
+        self._launch(strut, "a")
+        self._check_started((strut,))
 
     def log_tail(self, strut: int, n: int = 400) -> str:
         p = self.workdir / f"strut{strut}.log"

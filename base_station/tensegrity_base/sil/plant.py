@@ -8,6 +8,10 @@ tracks the ground face (the three lowest end caps) and whether the robot's footp
 obstacle anywhere along the move (checked at interpolated poses by a `collides(pose, face)`
 callable the caller supplies, normally sil.contact; the start face's shape for the first half of
 the move, the end face's for the second).
+
+A primitive's outcome can be drawn when it starts (`prepare`, so that the SIL camera can draw
+the final scene while the struts work) and takes effect when it ends (`apply`); an aborted
+primitive's outcome is dropped (`discard`): the robot stays where it was.
 """
 from __future__ import annotations
 
@@ -86,6 +90,9 @@ class PrimitivePlant:
         self._lock = threading.Lock()
         self.collisions = 0
         self.history: list[PlantStep] = []
+        self._prepared: PlantStep | None = None
+        #: grows by one with every applied primitive (the SIL camera re-draws when it changes)
+        self.version = 0
 
     @property
     def pose(self) -> Pose:
@@ -97,28 +104,52 @@ class PrimitivePlant:
         with self._lock:
             return self._face
 
+    def snapshot(self) -> tuple[int, Pose, str]:
+        """(version, pose, face) read together."""
+        with self._lock:
+            return self.version, self._pose, self._face
+
+    def prepare(self, name: str) -> PlantStep:
+        """Draw the outcome of primitive `name` from the current pose (library mean + one noise
+        draw) without moving the robot; the next `apply(name)` makes it happen."""
+        with self._lock:
+            self._prepared = self._outcome(name)
+            return self._prepared
+
+    def discard(self) -> None:
+        """Forget a prepared outcome (the primitive was aborted; the robot did not move)."""
+        with self._lock:
+            self._prepared = None
+
     def apply(self, name: str) -> PlantStep:
-        """Move the robot by primitive `name` (library mean + one noise draw)."""
+        """Move the robot by primitive `name`: its prepared outcome, else a fresh draw."""
+        with self._lock:
+            step = self._prepared if self._prepared is not None and self._prepared.name == name \
+                and self._prepared.before == self._pose else self._outcome(name)
+            self._prepared = None
+            self._pose, self._face = step.after, step.face_after
+            self.collisions += int(step.collided)
+            self.history.append(step)
+            self.version += 1
+            return step
+
+    def _outcome(self, name: str) -> PlantStep:
+        """What primitive `name` does from the current state (caller holds the lock)."""
         if name not in self._motions:
             raise KeyError(f"plant: primitive {name!r} is not in the library")
-        with self._lock:
-            before = self._pose
-            predicted = compose(before, self._motions[name])
-            ex, ey, eth = self._noise.draw(self._rng)
-            after = (predicted[0] + ex, predicted[1] + ey, wrap_angle(predicted[2] + eth))
-            collided = False
-            face_after = self._next_face(name, self._face)
-            if self._collides is not None:
-                dth = wrap_angle(after[2] - before[2])
-                for k in range(1, self._samples + 1):
-                    f = k / self._samples
-                    p = (before[0] + f * (after[0] - before[0]), before[1] + f * (after[1] - before[1]),
-                         wrap_angle(before[2] + f * dth))
-                    if self._collides(p, self._face if f <= 0.5 else face_after):
-                        collided = True
-                        break
-            step = PlantStep(name, before, after, predicted, self._face, face_after, collided)
-            self._pose, self._face = after, face_after
-            self.collisions += int(collided)
-            self.history.append(step)
-            return step
+        before = self._pose
+        predicted = compose(before, self._motions[name])
+        ex, ey, eth = self._noise.draw(self._rng)
+        after = (predicted[0] + ex, predicted[1] + ey, wrap_angle(predicted[2] + eth))
+        collided = False
+        face_after = self._next_face(name, self._face)
+        if self._collides is not None:
+            dth = wrap_angle(after[2] - before[2])
+            for k in range(1, self._samples + 1):
+                f = k / self._samples
+                p = (before[0] + f * (after[0] - before[0]), before[1] + f * (after[1] - before[1]),
+                     wrap_angle(before[2] + f * dth))
+                if self._collides(p, self._face if f <= 0.5 else face_after):
+                    collided = True
+                    break
+        return PlantStep(name, before, after, predicted, self._face, face_after, collided)

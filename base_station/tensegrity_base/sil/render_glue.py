@@ -38,6 +38,18 @@ class Measurement:
     estimate_s: float = 0.0
 
 
+@dataclass
+class Drawn:
+    """One rendered frame: which camera, colour (H, W, 3) uint8, depth (H, W) uint16, the strain
+    sensors' tendon lengths (9,) mm, and the drawing time (s)."""
+
+    camera: int
+    rgb: np.ndarray
+    depth: np.ndarray
+    strain_mm: np.ndarray
+    render_s: float
+
+
 def camera_grid(course: Any) -> list[CameraModel]:
     """Overhead cameras whose views cover the course boundary."""
     b = course.boundary
@@ -64,19 +76,30 @@ class RenderEstimate:
         self.geometry = default_geometry()
         self.frame = 0
 
-    def measure(self, x: float, y: float, heading: float, face: str) -> Measurement:
+    def draw(self, x: float, y: float, heading: float, face: str) -> Drawn:
+        """Render the robot at (x m, y m, heading rad) on `face` with the nearest camera."""
         t0 = time.perf_counter()
         k = int(np.argmin(np.hypot(self.centres[:, 0] - x, self.centres[:, 1] - y)))
         caps = endcaps_at_pose(x, y, heading, tuple(int(c) for c in face.split(",")))
         rgb, depth = render_frame(self.cameras[k], caps, self.obstacles, rng=self.rng)
         # The strain sensors, calibrated, measure the tendon lengths of the shape drawn (+- 2 mm).
         strain_mm = self.geometry.tendon_lengths(caps) * 1000.0 + self.rng.normal(0.0, 2.0, 9)
+        return Drawn(k, rgb, depth, strain_mm, time.perf_counter() - t0)
+
+    def estimate(self, drawn: Drawn) -> Measurement:
+        """Run camera `drawn.camera`'s pose estimator on a drawn frame."""
         t1 = time.perf_counter()
         self.frame += 1
-        est = self.estimators[k].estimate(rgb, depth, strain_mm=strain_mm, frame=self.frame)
+        est = self.estimators[drawn.camera].estimate(drawn.rgb, drawn.depth, strain_mm=drawn.strain_mm,
+                                                     frame=self.frame)
         t2 = time.perf_counter()
+        k = drawn.camera
         if not est.valid or est.pose is None:
-            return Measurement(False, None, None, 0.0, est.reason, k, t1 - t0, t2 - t1)
+            return Measurement(False, None, None, 0.0, est.reason, k, drawn.render_s, t2 - t1)
         f = ",".join(str(c) for c in sorted(est.ground_face)) if est.ground_face else None
         return Measurement(True, tuple(float(v) for v in est.pose), f, float(np.mean(est.confidence)), "", k,
-                           t1 - t0, t2 - t1)
+                           drawn.render_s, t2 - t1)
+
+    def measure(self, x: float, y: float, heading: float, face: str) -> Measurement:
+        """Draw and estimate in one go."""
+        return self.estimate(self.draw(x, y, heading, face))

@@ -1,8 +1,12 @@
 """The SIL robot: three strut-sil processes + the primitive-level plant + the SIL camera.
 
-`SilRobot.start(base_port)` launches the struts against the base station's port;
-`on_primitive_done(name)` is the loop's hook: the plant moves by the primitive (library mean plus
-noise) and reports what happened (collision, faces, true poses) for the log.
+`SilRobot.start(base_port)` launches the struts against the base station's port (and starts the
+camera stream). The loop's hooks: `on_primitive_start(name)` (the struts accepted EXECUTE) draws the
+primitive's outcome (library mean plus noise) so the rendered camera can draw the final scene while
+the struts work; `on_primitive_done(name)` moves the plant there and reports what happened
+(collision, faces, true poses) for the log; `on_primitive_aborted(name)` drops the outcome (the
+primitive did not finish: the robot stays where it was). `restart_strut(k)` kills strut k's
+process and starts it again on the same state folder (a board that reboots).
 """
 from __future__ import annotations
 
@@ -72,6 +76,23 @@ class SilRobot:
         self.struts = StrutSilProcesses(self.binary, self.key_file, base_port, self.workdir, ports,
                                         self.opts.strut_args, args_for=self.opts.args_for)
         self.struts.start()
+        start_camera = getattr(self.camera, "start", None)
+        if start_camera is not None:
+            start_camera()  # its first frame is drawn while the struts are discovered and armed
+
+    def restart_strut(self, strut: int) -> None:
+        """Kill strut `strut`'s process (power loss) and start it again with the same options."""
+        assert self.struts is not None
+        self.struts.restart(strut)
+
+    def on_primitive_start(self, name: str) -> None:
+        step = self.plant.prepare(name)
+        prerender = getattr(self.camera, "prerender", None)
+        if prerender is not None:
+            prerender(step.after, step.face_after)
+
+    def on_primitive_aborted(self, name: str) -> None:
+        self.plant.discard()
 
     def on_primitive_done(self, name: str) -> dict[str, Any]:
         step = self.plant.apply(name)
@@ -79,5 +100,10 @@ class SilRobot:
                 "truth_before": list(step.before), "truth_after": list(step.after)}
 
     def close(self) -> None:
-        if self.struts is not None:
-            self.struts.stop()
+        try:
+            close_camera = getattr(self.camera, "close", None)
+            if close_camera is not None:
+                close_camera()
+        finally:
+            if self.struts is not None:
+                self.struts.stop()

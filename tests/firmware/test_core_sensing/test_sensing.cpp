@@ -132,6 +132,44 @@ void test_sudden_jump_is_a_sensor_fault(void)
     TEST_ASSERT_EQUAL_UINT16(0, s.faults(1));
 }
 
+// A strut process descheduled for 200 ms (a loaded SIL host: strut.cpp then restarts its tick
+// schedule and flags LOOP_OVERRUN) while its tendon winds at 4x the winch's no-load speed
+// (80.6 mm/s, robot_3bar.json; the SIL bench's --plant-speed 4) reads a real 64 mm move in one
+// sample. That is no sensor fault, and the filtered length (with the strut's 10 ms low-pass,
+// strut.cpp kLengthTauS) follows the tendon again within a few samples.
+void test_late_tick_during_a_fast_move_is_not_a_jump(void)
+{
+    SensingSettings st = settings_for(kTendons);
+    st.lpf_tau_s = 0.01f;
+    Sensing s;
+    s.configure(st, 0.005f);
+    const float v_mm_ms = 4.0f * 80.6f / 1000.0f;
+    const uint16_t b = counts_for(2, 180.0f), c = counts_for(8, 290.0f);
+    uint32_t t = 0;
+    for (; t <= 100; t += 5) feed(s, counts_for(4, 110.0f + v_mm_ms * (float)t), b, c, t, 1, true);
+    TEST_ASSERT_EQUAL_UINT16(0, s.all_faults());
+    for (t = 300; t <= 330; t += 5) {  // the first sample 200 ms late, then on time again
+        feed(s, counts_for(4, 110.0f + v_mm_ms * (float)t), b, c, t, 1, true);
+        TEST_ASSERT_EQUAL_UINT16_MESSAGE(0, s.all_faults(), "a late sample of a real move raised a fault");
+    }
+    TEST_ASSERT_TRUE(s.valid(0));
+    // median (one sample behind) + low-pass lag at 0.32 mm/ms: about 5 mm, plus quantisation
+    TEST_ASSERT_FLOAT_WITHIN(8.0f, 110.0f + v_mm_ms * 330.0f, s.length_mm(0));
+}
+
+// The rate check still catches what no tendon does: 80 mm across a 40 ms gap (2000 mm/s, the
+// check allows 25 mm + 500 mm/s), and 60 mm between on-time samples (test above).
+void test_jump_faster_than_any_tendon_across_a_gap_is_a_fault(void)
+{
+    Sensing s;
+    s.configure(settings_for(kTendons), 0.005f);
+    uint16_t b = counts_for(2, 180.0f), c = counts_for(8, 290.0f);
+    feed(s, counts_for(4, 200.0f), b, c, 0, 5);
+    feed(s, counts_for(4, 120.0f), b, c, 60, 3);
+    TEST_ASSERT_TRUE((s.faults(0) & TG_FAULT_SENSOR_JUMP) != 0);
+    TEST_ASSERT_EQUAL_UINT16(0, s.faults(1));
+}
+
 void test_stuck_reading_while_driven_is_a_fault(void)
 {
     Sensing s;
@@ -171,6 +209,8 @@ int main(void)
     RUN_TEST(test_median_rejects_single_spike);
     RUN_TEST(test_out_of_range_is_a_sensor_fault);
     RUN_TEST(test_sudden_jump_is_a_sensor_fault);
+    RUN_TEST(test_late_tick_during_a_fast_move_is_not_a_jump);
+    RUN_TEST(test_jump_faster_than_any_tendon_across_a_gap_is_a_fault);
     RUN_TEST(test_stuck_reading_while_driven_is_a_fault);
     RUN_TEST(test_bus_failure_is_an_i2c_fault_and_clears);
     return UNITY_END();

@@ -54,6 +54,12 @@ def _spec(tmp_path, course, *extra):
     return build_spec(args, tmp_path / "run")
 
 
+def running(link, strut) -> bool:
+    """Strut `strut`'s latest telemetry (at most 0.2 s old) says RUNNING: a primitive is under way."""
+    h = link.health.get(strut)
+    return h is not None and h.state == "RUNNING" and h.age_s() < 0.2
+
+
 def _assert_all_stopped(records, struts=(0, 1, 2)):
     stopped = last(records, "stopped")["struts"]
     for s in struts:
@@ -74,6 +80,14 @@ def test_short_course_reaches_the_goal_with_the_rendered_camera(strut_sil, tmp_p
     assert [x["kind"] for x in records].count("primitive") >= 2
     assert all(p["completed"] for p in records if p["kind"] == "primitive")
     assert any(x["kind"] == "pose" and x["used"] and x["compute_s"] > 0 for x in records)  # estimator ran
+    # end -> EXECUTE is split into its parts (daemon.loop), which add up to it
+    timed = [x for x in records if x["kind"] == "execute" and x["latency_s"] is not None]
+    assert timed
+    for x in timed:
+        parts = x["latency_parts"]
+        assert sum(parts[k] for k in ("settle_s", "pose_s", "plan_s", "load_s", "other_s")) == \
+            pytest.approx(x["latency_s"], abs=1e-4)
+        assert parts["frame_wait_s"] >= 0.0  # never a frame captured before the robot was at rest
     _assert_all_stopped(records)
     assert (run / "trajectory.png").stat().st_size > 10_000
     rep = subprocess.run([sys.executable, "-m", "tensegrity_base.cli", "report", str(run)], capture_output=True,
@@ -87,20 +101,25 @@ def test_a_strut_killed_mid_primitive_ends_the_run_and_the_others_stop(strut_sil
 
     def kill_later(ctx):
         def go():
-            deadline = time.monotonic() + 20
-            while ctx["navigator"].executed < 1 and time.monotonic() < deadline:
-                time.sleep(0.05)
-            time.sleep(1.0)  # well inside the second primitive (about 5 s at real motor speed)
+            deadline = time.monotonic() + 30
+            # inside the second primitive (about 5 s at real motor speed), past its first step
+            while time.monotonic() < deadline and not mid_primitive(ctx["link"], ctx["navigator"], 1, 1):
+                time.sleep(0.01)
             ctx["robot"].struts.kill(1)
         threading.Thread(target=go, daemon=True).start()
 
     spec.on_started = kill_later
     t0 = time.monotonic()
     end = run_session(spec)
-    assert time.monotonic() - t0 < 40
+    assert time.monotonic() - t0 < 60
     assert not end["success"] and end["ended_by"] == "strut"
-    assert "strut 1" in end["reason"]
+    # it never came back: the recovery waited for it (link.recovery) and gave up, naming it
+    assert "strut 1" in end["reason"] and "not back within" in end["reason"]
     records = read_records(spec.run_dir)
+    steps = [r for r in records if r["kind"] == "recovery"]
+    disarm = next(r for r in steps if r["step"] == "disarm")
+    assert disarm["unacknowledged"] == [1]  # the others were stopped at once, not at the end
+    assert steps[-1]["step"] == "gave_up" and steps[-1]["silent"] == [1]
     assert last(records, "estop")["unacknowledged"] == [1]
     _assert_all_stopped(records, struts=(0, 2))
     assert last(records, "stopped")["struts"]["1"] is None
@@ -189,3 +208,76 @@ def test_twenty_percent_loss_each_way_still_reaches_the_goal_with_heartbeats_kep
         assert 0.1 < h["loss_rate"] < 0.3  # the struts' frames really were lost at about 20 %
         assert h["motor_on_frames"] > 0
         assert h["motor_without_heartbeat"] == 0
+
+
+def mid_primitive(link, nav, strut, after_exec_id=0) -> bool:
+    """A primitive loaded after `after_exec_id` is in its step 1 on `strut` (every primitive has 3
+    or 4 steps, so step 1 is never the last one, which a stale frame of the previous would show)."""
+    h = link.health.get(strut)
+    return (nav.exec_id > after_exec_id and running(link, strut) and h.telemetry is not None
+            and h.telemetry["step"] == 1)
+
+
+def _restart_when_running(ctx, strut, times, done):
+    """Restart `strut` `times` times, each in the middle of a primitive started after the last one."""
+    link, nav, robot = ctx["link"], ctx["navigator"], ctx["robot"]
+
+    def go():
+        deadline = time.monotonic() + 60
+        last_exec = 1  # not during the first primitive: the loop has a completed one behind it
+        for _ in range(times):
+            while time.monotonic() < deadline and not mid_primitive(link, nav, strut, last_exec):
+                time.sleep(0.01)
+            if time.monotonic() >= deadline:
+                break
+            last_exec = nav.exec_id
+            robot.restart_strut(strut)
+            done.append(time.monotonic())
+    threading.Thread(target=go, daemon=True).start()
+
+
+def test_a_strut_rebooted_mid_primitive_is_recovered_and_the_run_reaches_the_goal(strut_sil, tmp_path):
+    spec = _spec(tmp_path, write_course(tmp_path / "c.json", goal=(1.6, 0.6)), "--seed=3", "--tendon-speed=2")
+    spec.plot = False
+    restarts: list[float] = []
+    spec.on_started = lambda ctx: _restart_when_running(ctx, 1, 1, restarts)
+    t0 = time.monotonic()
+    end = run_session(spec)
+    assert time.monotonic() - t0 < 120
+    assert len(restarts) == 1, "the test never saw strut 1 running a primitive"
+    assert end["success"] and end["ended_by"] == "goal", end
+    records = read_records(spec.run_dir)
+    reboot = last(records, "strut_reboot")
+    assert reboot["strut"] == 1 and reboot["boot_id"] > reboot["old_boot_id"]
+    # the primitive in flight was aborted, not completed
+    aborted = [r for r in records if r["kind"] == "primitive" and not r["completed"]]
+    assert len(aborted) == 1 and aborted[0]["status"] in ("reboot", "lost")  # lost: a restart slower than 1 s
+    steps = [r for r in records if r["kind"] == "recovery"]
+    assert [r["step"] for r in steps] == ["start", "disarm", "back", "config", "arm", "done"]
+    assert next(r for r in steps if r["step"] == "back")["rebooted"] == [1]
+    assert next(r for r in steps if r["step"] == "config")["struts"] == [1]
+    assert any(r["kind"] == "calibration_pushed" and r.get("struts") == [1] for r in records)
+    # after the recovery: a fresh pose, a new plan and more completed primitives
+    i_done = next(i for i, r in enumerate(records) if r["kind"] == "recovery" and r["step"] == "done")
+    after = records[i_done:]
+    assert any(r["kind"] == "plan" and r["success"] for r in after)
+    assert any(r["kind"] == "primitive" and r["completed"] for r in after)
+    assert last(records, "estop")["unacknowledged"] == []
+    _assert_all_stopped(records)
+
+
+def test_a_strut_that_keeps_rebooting_ends_the_run_with_that_reason(strut_sil, tmp_path):
+    spec = _spec(tmp_path, write_course(tmp_path / "c.json", goal=(1.8, 0.6)), "--seed=4", "--tendon-speed=2")
+    spec.plot = False
+    spec.loop.max_reboots = 1  # the second reboot is one too many
+    restarts: list[float] = []
+    spec.on_started = lambda ctx: _restart_when_running(ctx, 1, 2, restarts)
+    end = run_session(spec)
+    assert len(restarts) == 2
+    assert not end["success"] and end["ended_by"] == "strut"
+    assert "strut 1 rebooted 2 times" in end["reason"] and "limit 1" in end["reason"]
+    records = read_records(spec.run_dir)
+    steps = [r["step"] for r in records if r["kind"] == "recovery"]
+    assert steps.count("done") == 1 and steps[-1] == "gave_up"
+    assert last(records, "estop")["unacknowledged"] == []
+    _assert_all_stopped(records)
