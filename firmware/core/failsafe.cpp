@@ -7,7 +7,7 @@ bool StallDetector::update(float cmd, float length_mm, uint32_t now_ms)
 {
     bool full = cmd >= full_ || cmd <= -full_;
     if (!full) {
-        active_ = false;
+        reset();
         return false;
     }
     float moved = length_mm - anchor_mm_;
@@ -15,9 +15,15 @@ bool StallDetector::update(float cmd, float length_mm, uint32_t now_ms)
         active_ = true;
         anchor_mm_ = length_mm;
         anchor_ms_ = now_ms;
+        over_ = 0;
         return false;
     }
-    return (uint32_t)(now_ms - anchor_ms_) >= stall_ms_;
+    if ((uint32_t)(now_ms - anchor_ms_) < stall_ms_) {
+        over_ = 0;
+        return false;
+    }
+    if (over_ < kConfirmSamples) ++over_;
+    return over_ >= kConfirmSamples;
 }
 
 float limit_target(float target_mm, float lo, float hi, bool *clamped)

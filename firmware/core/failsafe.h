@@ -2,7 +2,8 @@
 //   HeartbeatWatch  motors brake when no valid heartbeat came for timeout_ms, and the driver goes
 //                   to standby kStandbyAfterMs later (both within 250 ms with timeout <= 200 ms)
 //   StallDetector   a motor at (nearly) full command whose tendon length has not changed by
-//                   kStallMinMm within stall_ms is stalled
+//                   kStallMinMm within stall_ms is stalled, once kConfirmSamples samples in a
+//                   row say so (a late tick otherwise judges a length that is still stale)
 //   limit_target / limit_output  tendon lengths stay inside the configured hard limits: targets
 //                   are clamped, and an output that would drive a tendon further past a limit is 0
 #pragma once
@@ -36,12 +37,19 @@ class StallDetector {
 public:
     static constexpr float kStallMinMm = 2.0f;
     static constexpr float kFullFraction = 0.9f;
+    // The lengths come through a median of three, so after a late tick (a busy host in SIL) the
+    // first sample or two still show the length from before the gap; three in a row are fresh.
+    static constexpr uint8_t kConfirmSamples = 3;
     void configure(uint32_t stall_ms, float max_pwm)
     {
         stall_ms_ = stall_ms;
         full_ = max_pwm * kFullFraction;
     }
-    void reset() { active_ = false; }
+    void reset()
+    {
+        active_ = false;
+        over_ = 0;
+    }
     // One sample; returns true when the motor is stalled.
     bool update(float cmd, float length_mm, uint32_t now_ms);
 
@@ -51,6 +59,7 @@ private:
     bool active_ = false;
     float anchor_mm_ = 0.0f;
     uint32_t anchor_ms_ = 0;
+    uint8_t over_ = 0;  // consecutive samples past stall_ms
 };
 
 // Clamps target into [lo, hi]; sets *clamped when it had to.

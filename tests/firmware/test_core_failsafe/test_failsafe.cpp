@@ -218,6 +218,32 @@ void test_boot_comes_up_disarmed_in_standby(void)
     TEST_ASSERT_EQUAL_UINT8(TG_NACK_FAULT_ACTIVE, base.frame(base.last(TG_MSG_NACK)).msg.nack.error);
 }
 
+// A late tick (the SIL host descheduled the strut for 700 ms while the motor ran) hands the detector
+// a length that is still the one from before the gap: that alone is not a stall. A real jam, at
+// 100 Hz, is still one within stall_ms plus two ticks.
+void test_stall_detector_needs_fresh_samples_after_a_late_tick(void)
+{
+    StallDetector d;
+    d.configure(600, 0.7f);
+    TEST_ASSERT_FALSE(d.update(0.7f, 150.0f, 1000));
+    TEST_ASSERT_FALSE(d.update(0.7f, 150.5f, 1010));
+    TEST_ASSERT_FALSE(d.update(0.7f, 150.5f, 1710));  // late tick, stale length
+    TEST_ASSERT_FALSE(d.update(0.7f, 151.0f, 1720));  // the median still lags
+    TEST_ASSERT_FALSE(d.update(0.7f, 180.0f, 1730));  // fresh: it had moved 30 mm
+    // a jam from here on
+    uint32_t t = 1730;
+    bool stalled = false;
+    while (!stalled && t < 3000) {
+        t += 10;
+        stalled = d.update(0.7f, 180.0f, t);
+    }
+    TEST_ASSERT_TRUE(stalled);
+    TEST_ASSERT_UINT32_WITHIN(10, 1730 + 600 + 20, t);
+    // below full command nothing is judged, and the count starts again
+    TEST_ASSERT_FALSE(d.update(0.2f, 180.0f, t + 10));
+    TEST_ASSERT_FALSE(d.update(0.7f, 180.0f, t + 20));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -225,6 +251,7 @@ int main(void)
     RUN_TEST(test_arm_refused_without_heartbeat);
     RUN_TEST(test_hard_limits_hold_under_hostile_targets);
     RUN_TEST(test_stall_stops_that_motor_and_reports);
+    RUN_TEST(test_stall_detector_needs_fresh_samples_after_a_late_tick);
     RUN_TEST(test_sensor_fault_stops_the_affected_motor);
     RUN_TEST(test_i2c_failure_stops_both_motors);
     RUN_TEST(test_link_down_disarms);
