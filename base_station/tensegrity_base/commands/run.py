@@ -75,6 +75,11 @@ def add_common_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--step-timeout-s", type=float, default=8.0,
                    help="per-step timeout loaded into the struts (s); the base gives up 1 s later")
     p.add_argument("--heartbeat-hz", type=float, default=50.0, help="heartbeat rate to the struts (>= 10 Hz)")
+    p.add_argument("--reboot-wait-s", type=float, default=5.0,
+                   help="a strut that rebooted or went silent must be heard again within this (s), else the "
+                        "run ends; after it is back it is re-configured, re-armed and the loop re-plans")
+    p.add_argument("--max-reboots", type=int, default=3,
+                   help="reboots of one strut recovered in a run; one more ends the run with that reason")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -122,11 +127,15 @@ def build_spec(args: argparse.Namespace, run_dir: Path, robot: str = "sil") -> o
 
     course = load_course(args.course)
     library = load_library(args.library, args.platform)
+    if args.reboot_wait_s <= 0 or args.max_reboots < 0:
+        raise InputError(f"--reboot-wait-s {args.reboot_wait_s} / --max-reboots {args.max_reboots}: "
+                         "the wait must be positive and the count zero or more")
     if args.heartbeat_hz < 10:
         raise InputError(f"--heartbeat-hz {args.heartbeat_hz}: the struts need at least 10 Hz")
     loop = LoopConfig(mode=args.mode, max_pose_age_s=args.max_pose_age_s,
                       invalid_pose_limit_s=args.invalid_pose_limit_s, plan_budget_s=args.plan_budget_s,
-                      max_primitives=args.max_primitives, step_timeout_s=args.step_timeout_s)
+                      max_primitives=args.max_primitives, step_timeout_s=args.step_timeout_s,
+                      reboot_wait_s=args.reboot_wait_s, max_reboots=args.max_reboots)
     sil = SilOptions(noise=noise_model(args.noise, args.noise_pos_m, args.noise_ang_deg), seed=args.seed,
                      camera=args.sil_camera, strut_sil=args.strut_sil,
                      strut_args=[*([f"--plant-speed={args.tendon_speed}"] if args.tendon_speed != 1.0 else []),

@@ -267,9 +267,9 @@ def test_a_strut_rebooted_mid_primitive_is_recovered_and_the_run_reaches_the_goa
 
 
 def test_a_strut_that_keeps_rebooting_ends_the_run_with_that_reason(strut_sil, tmp_path):
-    spec = _spec(tmp_path, write_course(tmp_path / "c.json", goal=(1.8, 0.6)), "--seed=4", "--tendon-speed=2")
+    spec = _spec(tmp_path, write_course(tmp_path / "c.json", goal=(1.8, 0.6)), "--seed=4", "--tendon-speed=2",
+                 "--max-reboots=1")  # the second reboot is one too many
     spec.plot = False
-    spec.loop.max_reboots = 1  # the second reboot is one too many
     restarts: list[float] = []
     spec.on_started = lambda ctx: _restart_when_running(ctx, 1, 2, restarts)
     end = run_session(spec)
