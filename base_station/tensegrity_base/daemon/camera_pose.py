@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 from tensegrity_base.camera.clock import FrameClock
-from tensegrity_base.daemon.pose_source import PoseReading
+from tensegrity_base.daemon.pose_source import PoseReading, wait_for_reading
 
 
 class CameraFailed(RuntimeError):
@@ -116,21 +116,8 @@ class CameraPoseSource:
         Blocks for at most `stall_s`; then returns an invalid reading saying so. Raises CameraFailed
         once the camera or the estimator has stopped."""
         self.start()
-        now = time.monotonic()
-        since = now if not_before is None else float(not_before)
-        deadline = now + self.stall_s
-        with self._cond:
-            while True:
-                latest = self._latest
-                if latest is not None and latest.t >= since:
-                    return latest
-                if self.failure is not None:
-                    raise self.failure
-                left = deadline - time.monotonic()
-                if left <= 0 or self._stop.is_set():
-                    break
-                self._cond.wait(timeout=left)
-        return PoseReading(time.monotonic(), False, None, reason=f"{self.name}: no new frame for {self.stall_s:.1f} s")
+        return wait_for_reading(self._cond, lambda: self._latest, lambda: self.failure, self._stop.is_set,
+                                not_before, self.stall_s, self.name)
 
     # ------------------------------------------------------------------ the thread
     def _fail(self, message: str, cause: BaseException | None) -> None:

@@ -5,6 +5,9 @@ a reading captured before the moment it asks from, or older than its configured 
 """
 from __future__ import annotations
 
+import threading
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -37,3 +40,28 @@ class PoseSource(Protocol):
     def read(self) -> PoseReading:
         """Capture and estimate one pose now (blocking for at most about one frame)."""
         ...
+
+
+def wait_for_reading(cond: threading.Condition, latest: Callable[[], PoseReading | None],
+                     failure: Callable[[], BaseException | None], stopped: Callable[[], bool],
+                     not_before: float | None, stall_s: float, name: str) -> PoseReading:
+    """The streaming sources' `read()`: under `cond` (notified on every new reading), wait for
+    `latest()` to be a reading captured at or after `not_before` (default: now) and return it;
+    raise `failure()` once it is not None; after `stall_s` (or once `stopped()`) return an invalid
+    reading that says the camera `name` gave no new frame."""
+    now = time.monotonic()
+    since = now if not_before is None else float(not_before)
+    deadline = now + stall_s
+    with cond:
+        while True:
+            r = latest()
+            if r is not None and r.t >= since:
+                return r
+            exc = failure()
+            if exc is not None:
+                raise exc
+            left = deadline - time.monotonic()
+            if left <= 0 or stopped():
+                break
+            cond.wait(timeout=left)
+    return PoseReading(time.monotonic(), False, None, reason=f"{name}: no new frame for {stall_s:.1f} s")

@@ -29,7 +29,7 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-from tensegrity_base.daemon.pose_source import PoseReading
+from tensegrity_base.daemon.pose_source import PoseReading, wait_for_reading
 from tensegrity_base.sil.plant import PrimitivePlant, wrap_angle
 
 
@@ -113,21 +113,16 @@ class RenderCamera:
         """The first reading of a frame captured at or after `not_before` (default now); an
         invalid reading after `stall_s` without one."""
         self.start()
-        now = time.monotonic()
-        since = now if not_before is None else float(not_before)
-        deadline = now + self.stall_s
-        with self._cond:
-            while True:
-                if self._failure is not None:
-                    raise RuntimeError(f"SIL camera failed: {self._failure!r}") from self._failure
-                r = self._latest
-                if r is not None and r.t >= since:
-                    return r
-                left = deadline - time.monotonic()
-                if left <= 0 or self._stop.is_set():
-                    break
-                self._cond.wait(timeout=left)
-        return PoseReading(time.monotonic(), False, None, reason=f"SIL camera: no frame for {self.stall_s:.1f} s")
+        return wait_for_reading(self._cond, lambda: self._latest, self._failed, self._stop.is_set, not_before,
+                                self.stall_s, "SIL camera")
+
+    def _failed(self) -> BaseException | None:
+        """The error `read()` raises once the drawing or estimating thread has died."""
+        if self._failure is None:
+            return None
+        exc = RuntimeError(f"SIL camera failed: {self._failure!r}")
+        exc.__cause__ = self._failure
+        return exc
 
     # ------------------------------------------------------------------ threads
     def _want(self, scene: tuple) -> None:
