@@ -98,12 +98,14 @@ def run_primitives(args) -> int:
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     save_library(lib, args.out)
     print(f"\n{'primitive':13s} {'dx m':>7s} {'dy m':>7s} {'dth deg':>8s} {'sd dx':>6s} {'sd dth':>6s} "
-          f"{'dur s':>6s} {'timeouts':>8s}")
+          f"{'dur s':>6s} {'timeouts':>8s} {'excluded':>8s}")
+    excluded = lib.source["excluded_samples"]
     for prim, res in zip(lib.primitives, results, strict=True):
         sd = [math.sqrt(max(prim.cov[i][i], 0.0)) for i in range(3)]
         print(f"{prim.name:13s} {prim.mean[0]:+7.3f} {prim.mean[1]:+7.3f} {math.degrees(prim.mean[2]):+8.1f} "
-              f"{sd[0]:6.3f} {math.degrees(sd[2]):6.1f} {prim.duration_s:6.2f} {int(res.timed_out.sum()):8d}")
-    print(f"wrote {args.out} ({len(lib.primitives)} primitives, {results[0].delta.shape[0]} samples each)")
+              f"{sd[0]:6.3f} {math.degrees(sd[2]):6.1f} {prim.duration_s:6.2f} {int(res.timed_out.sum()):8d} {excluded[prim.name]:8d}")
+    print(f"wrote {args.out} ({len(lib.primitives)} primitives, {results[0].delta.shape[0]} samples each; "
+          f"{sum(excluded.values())} non-physical samples excluded, bounds {lib.source['plausibility']})")
     if args.compare:
         _print_comparison(lib, load_published(model.desc.platform, Path(args.compare)))
     return 0

@@ -11,6 +11,10 @@ face that is 3 of the 6 caps, so the pass systems are 9 x 9 instead of 18 x 18 (
 the LU factorisations and their solves shrink about 4x, 8x and 4x), and on non-planar terrain 3-4 of
 the 21 cap and body spheres. Robots with fewer live contacts than K carry inactive slots, which get
 identity rows (lambda = 0), exactly as inactive contacts did in the full system.
+
+A sliding pass whose kinetic friction would drive a sliding contact along the friction direction (i.e.
+reverse its slip) faster than SLIP_REVERSAL_TOL_MPS is ill-posed (the Painleve case): that robot falls
+back to the first pass's sticking impulses, projected onto the cone (sim/README.md, Physics).
 """
 from __future__ import annotations
 
@@ -27,6 +31,12 @@ def _eye(n: int, dtype: torch.dtype, device: torch.device) -> torch.Tensor:
 
 #: Regularisation of the pass systems, relative to the mean Delassus diagonal over all contact spheres.
 REG = 1e-4
+
+#: Slip reversal (m/s) beyond which a sliding pass's solution is rejected (`solve_impulses`): kinetic
+#: friction can at most stop a slip, so a solution whose friction drives a sliding contact backwards
+#: faster than this is the ill-posed sliding system (the Painleve case: a steep rod whose friction row
+#: cancels its normal row), not physics. Ordinary sliding overshoots by at most about mu g dt (0.1 m/s).
+SLIP_REVERSAL_TOL_MPS = 5.0
 
 
 def compact(active: torch.Tensor) -> tuple[torch.Tensor, int]:
@@ -63,6 +73,7 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
     d_minus_eye_t = dmat
     slide = torch.zeros_like(active)
     direction = torch.zeros_like(vt)
+    ill_posed = torch.zeros(b, dtype=torch.bool, device=dev)
     for it in range(max(passes, 1)):
         stick = active & ~slide
         row_eq = torch.stack((active, stick, stick), dim=-1).reshape(b, 3 * ncon).to(dtype)
@@ -80,6 +91,10 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
         target = (rhs_c * row_eq).unsqueeze(-1)
         lu, piv, _ = torch.linalg.lu_factor_ex(system)
         lam = torch.linalg.lu_solve(lu, piv, target)
+        if it == 0:
+            lam_stick, active_stick = lam, active
+        elif bool(slide.any()):
+            ill_posed = ill_posed | _reverses_slip(d_minus_eye_t, reg, lam, vt, slide & active, direction)
         if it == passes - 1:
             break
         lam3 = lam.reshape(b, ncon, 3)
@@ -100,6 +115,11 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
     # contact sets stable, the refinement removes the creep it would cause.
     residual = torch.baddbmm(target, system, lam, alpha=-1.0) + (reg.view(b, 1) * row_eq).unsqueeze(-1) * lam
     lam = (lam + torch.linalg.lu_solve(lu, piv, residual)).squeeze(-1)
+    if bool(ill_posed.any()):
+        # Where a sliding system was ill-posed, fall back to the sticking solution of the first pass,
+        # projected onto the cone below (bounded: what the contacts needed to stop every slip).
+        lam = torch.where(ill_posed.view(b, 1), lam_stick.squeeze(-1), lam)
+        active = torch.where(ill_posed.view(b, 1), active_stick, active)
     lam3 = lam.reshape(b, ncon, 3)
     act = active.to(dtype)
     ln = torch.relu(lam3[..., 0]) * act
@@ -108,3 +128,15 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
     limit = mu * ln
     scale = torch.where(ltn > limit, limit / (ltn + 1e-30), torch.ones_like(ltn))
     return torch.cat((ln.unsqueeze(-1), lt * scale.unsqueeze(-1)), dim=-1).reshape(b, 3 * ncon)
+
+
+def _reverses_slip(d_minus_eye_t: torch.Tensor, reg: torch.Tensor, lam: torch.Tensor, vt: torch.Tensor,
+                   sliding: torch.Tensor, direction: torch.Tensor) -> torch.Tensor:
+    """(B,) bool: robots where the impulses lam (B,3K,1) drive a sliding contact (mask (B,K)) along its
+    friction direction (B,K,2), i.e. back against its slip velocity vt (B,K,2) m/s, faster than
+    SLIP_REVERSAL_TOL_MPS. `d_minus_eye_t` is D - (1 - reg) I as `solve_impulses` keeps it (D symmetric)."""
+    b, ncon = sliding.shape
+    dv = torch.bmm(d_minus_eye_t, lam) + (1.0 - reg).view(b, 1, 1) * lam            # D lam, (B,3K,1)
+    vt_after = vt + dv.view(b, ncon, 3)[..., 1:]
+    reversal = (vt_after * direction).sum(-1)                                          # m/s along friction
+    return (sliding & (reversal > SLIP_REVERSAL_TOL_MPS)).any(-1)

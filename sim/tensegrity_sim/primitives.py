@@ -5,6 +5,10 @@ SE(2) changes are measured in the planner frame of the start pose (x forward rol
 ccw; `states.se2_pose`), between the settled start and the pose `settle_s` after the last target
 shape was reached. Samples from every face are pooled: by the ground-face symmetry each face's
 re-mapped gait is the same motion.
+
+Non-physical samples (a robot thrown by a numerical blow-up, see sim/README.md "Physics") are
+detected against `PlausibilityBounds` and left out of the mean and covariance; how many were left
+out, per primitive, is recorded in the library's `source.excluded_samples`.
 """
 from __future__ import annotations
 
@@ -40,6 +44,18 @@ class Perturbation:
     cap_jitter_m: float = 0.002
 
 
+@dataclass(frozen=True)
+class PlausibilityBounds:
+    """What a physical sample of one primitive stays within. The published primitives move 0.03-0.26 m
+    and lift caps to 0.21-0.23 m (shared/reference/primitive_tables.json); the robot ends each
+    primitive holding its last shape for `settle_s`, nearly at rest. A sample beyond any bound is a
+    numerical blow-up (the blown-up roll_140_140 sample was thrown 2.4 m at 64 m/s)."""
+
+    max_translation_m: float = 1.0     # |(dx, dy)| of the SE(2) change
+    max_cap_height_m: float = 1.0      # highest cap centre during the rollout
+    max_end_speed_mps: float = 1.0     # fastest rod centre at the end
+
+
 @dataclass
 class PrimitiveSamples:
     name: str
@@ -49,6 +65,17 @@ class PrimitiveSamples:
     timed_out: np.ndarray
     start_faces: list[str]
     end_faces: list[str]
+    end_speed_mps: np.ndarray | None = None   # (N,) fastest rod centre at the end, m/s
+
+
+def implausible(s: PrimitiveSamples, bounds: PlausibilityBounds = PlausibilityBounds()) -> np.ndarray:
+    """(N,) bool: samples outside `bounds` or with non-finite values (excluded from the library)."""
+    dist = np.hypot(s.delta[:, 0], s.delta[:, 1])
+    bad = ~np.isfinite(s.delta).all(axis=1) | ~(dist <= bounds.max_translation_m)
+    bad |= ~(np.asarray(s.max_cap_height_m) <= bounds.max_cap_height_m)
+    if s.end_speed_mps is not None:
+        bad |= ~(np.asarray(s.end_speed_mps) <= bounds.max_end_speed_mps)
+    return bad
 
 
 def perturbed_params(params: SimParams, n: int, pert: Perturbation, gen: torch.Generator) -> SimParams:
@@ -115,37 +142,49 @@ def simulate_primitive(model: RobotModel, params: SimParams, rest: dict[str, Sta
         else:
             raise ValueError(f"controller must be 'firmware' or 'authors', got {controller!r}")
         d = se2_delta(se2_pose(end_caps(model, starts)), se2_pose(end_caps(model, res.state)))
+        speed = torch.linalg.vector_norm(res.state.vel, dim=-1).amax(-1)
     return PrimitiveSamples(name, d.cpu().numpy(), res.done_time_s.cpu().numpy(),
                             res.max_cap_height_m.cpu().numpy(), res.timed_out.cpu().numpy(),
-                            [f for f in faces for _ in range(n)], face_of(model, res.state))
+                            [f for f in faces for _ in range(n)], face_of(model, res.state),
+                            speed.cpu().numpy())
 
 
-def to_primitive(s: PrimitiveSamples) -> Primitive:
-    """Library entry: mean (dx, dy, dtheta) with dtheta averaged on the circle, covariance, duration."""
-    d = s.delta.copy()
+def to_primitive(s: PrimitiveSamples, bounds: PlausibilityBounds = PlausibilityBounds()) -> Primitive:
+    """Library entry over the plausible samples (`implausible`): mean (dx, dy, dtheta) with dtheta
+    averaged on the circle, covariance, duration; `samples` counts the samples kept."""
+    keep = ~implausible(s, bounds)
+    if not keep.any():
+        raise ValueError(f"primitive {s.name}: all {len(keep)} samples are non-physical "
+                         f"(beyond {bounds}); no library entry can be made")
+    d = s.delta[keep].copy()
     th = math.atan2(np.sin(d[:, 2]).mean(), np.cos(d[:, 2]).mean())
     d[:, 2] = th + np.arctan2(np.sin(d[:, 2] - th), np.cos(d[:, 2] - th))
     mean = d.mean(axis=0)
     cov = np.cov(d, rowvar=False) if len(d) > 1 else np.zeros((3, 3))
     info = primitive_info(s.name)
-    dur = s.duration_s[np.isfinite(s.duration_s)]
+    dur = s.duration_s[keep]
+    dur = dur[np.isfinite(dur)]
     return Primitive(s.name, info.gait, info.ranges_mm, tuple(float(v) for v in mean),  # type: ignore[arg-type]
                      tuple(tuple(float(v) for v in row) for row in cov),
-                     float(dur.mean()) if len(dur) else float("nan"), float(s.max_cap_height_m.max()), len(d))
+                     float(dur.mean()) if len(dur) else float("nan"), float(s.max_cap_height_m[keep].max()), len(d))
 
 
 def build_library(platform: str, samples: list[PrimitiveSamples], params: SimParams, dt: float,
-                  terrain: Terrain, pert: Perturbation, setting: dict | None = None) -> PrimitiveLibrary:
+                  terrain: Terrain, pert: Perturbation, setting: dict | None = None,
+                  bounds: PlausibilityBounds = PlausibilityBounds()) -> PrimitiveLibrary:
     """The planner's library from simulated samples; `setting` (e.g. controller, site offset) is
-    recorded in source.params next to the physics parameters."""
+    recorded in source.params next to the physics parameters, the plausibility bounds and the number of
+    samples excluded per primitive in source.plausibility and source.excluded_samples."""
     source = {
         "kind": "simulated", "from": f"tensegrity-sim primitives on {terrain.describe()}",
         "generator": f"tensegrity_sim {__version__}", "generated": dt_.date.today().isoformat(),
         "params": {**params.as_dict(), "dt_s": dt, "samples_per_face": pert.samples,
                    "faces": sorted(set(samples[0].start_faces)), "perturbation": pert.__dict__,
                    **(setting or {})},
+        "plausibility": dict(bounds.__dict__),
+        "excluded_samples": {s.name: int(implausible(s, bounds).sum()) for s in samples},
     }
-    return PrimitiveLibrary(platform, tuple(to_primitive(s) for s in samples), source)
+    return PrimitiveLibrary(platform, tuple(to_primitive(s, bounds) for s in samples), source)
 
 
 def all_primitive_names() -> list[str]:
