@@ -30,10 +30,9 @@ def _tendons(text: str) -> list[int]:
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("calibrate-strain", help="fit each tendon strain sensor's line and store it",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--robot", choices=["sil", "udp"], default="udp", help="the robot over UDP (default) or the SIL twin")
-    p.add_argument("--key-file", default=None, help="robot key (64 hex digits); needed with --robot udp")
-    p.add_argument("--bind", default=None, help="base station UDP address HOST:PORT (default: 0.0.0.0:9750 for "
-                   "--robot udp, the port the struts send to; a free loopback port for --robot sil)")
+    from tensegrity_base.commands.run import add_link_options
+
+    add_link_options(p, "udp")
     p.add_argument("--tendons", type=_tendons, default=list(range(9)), help="tendons to calibrate (default 0-8)")
     p.add_argument("--drive", action="store_true", help="hold actuated tendons with their motors (SET_TARGETS)")
     p.add_argument("--robot-file", default="robot_calibration.json",

@@ -41,6 +41,17 @@ def robot_bind(robot: str, text: str | None) -> tuple[str, int]:
     return ("127.0.0.1", 0) if robot == "sil" else ("0.0.0.0", 9750)
 
 
+def add_link_options(p: argparse.ArgumentParser, default_robot: str) -> None:
+    """--robot, --key-file and --bind of the interactive tools (teleop, calibrate-strain)."""
+    other = "udp" if default_robot == "sil" else "sil"
+    names = {"sil": "the SIL twin", "udp": "the robot over UDP"}
+    p.add_argument("--robot", choices=["sil", "udp"], default=default_robot,
+                   help=f"{names[default_robot]} (default) or {names[other]}")
+    p.add_argument("--key-file", default=None, help="robot key file (64 hex digits); needed with --robot udp")
+    p.add_argument("--bind", default=None, help="base station UDP address HOST:PORT (default: 0.0.0.0:9750 for "
+                   "--robot udp, the port the struts send to; a free loopback port for --robot sil)")
+
+
 def add_common_options(p: argparse.ArgumentParser) -> None:
     """Options shared by `run` and the SIL benchmark."""
     p.add_argument("--course", default=str(DEFAULT_COURSE), help="course file (YAML or JSON, shared/DESIGN.md); "

@@ -22,12 +22,9 @@ KEYS = "1234567890-"
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("teleop", help="drive the robot from the keyboard (SIL twin or robot)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    from tensegrity_base.commands.run import DEFAULT_COURSE, default_library
+    from tensegrity_base.commands.run import DEFAULT_COURSE, add_link_options, default_library
 
-    p.add_argument("--robot", choices=["sil", "udp"], default="sil", help="sil twin (default) or the robot over UDP")
-    p.add_argument("--key-file", default=None, help="robot key file (64 hex digits); needed with --robot udp")
-    p.add_argument("--bind", default=None, help="base station UDP address HOST:PORT (default: 0.0.0.0:9750 for "
-                   "--robot udp, the port the struts send to; a free loopback port for --robot sil)")
+    add_link_options(p, "sil")
     p.add_argument("--library", default=str(default_library()), help="primitive library (key order = library order)")
     p.add_argument("--platform", default=None, help="platform inside primitive_tables.json")
     p.add_argument("--course", default=str(DEFAULT_COURSE), help="SIL: course whose start pose the twin begins at")
