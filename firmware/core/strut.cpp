@@ -483,17 +483,7 @@ void Strut::on_frame(const tg_frame_t &f)
     switch (h.type) {
     case TG_MSG_ARM: cmd_arm(h); break;
     case TG_MSG_DISARM:
-        if (state_ != TG_STATE_ESTOP && state_ != TG_STATE_DISARMED) {
-            for (uint8_t m = 0; m < 2; ++m) {
-                hal_.motors->brake(m);
-                cmd_[m] = 0.0f;
-                servo_[m] = false;
-            }
-            seq_.stop();
-            standby_pending_ = true;
-            brake_ms_ = now_ms;
-            state_ = TG_STATE_DISARMED;
-        }
+        if (state_ != TG_STATE_ESTOP && state_ != TG_STATE_DISARMED) disarm(now_ms);
         break;
     case TG_MSG_ESTOP:
         stop_all(TG_STATE_ESTOP, TG_FAULT_ESTOP_BIT, kNoTendon, f.msg.estop.reason);
@@ -520,21 +510,24 @@ void Strut::on_frame(const tg_frame_t &f)
     }
 }
 
+void Strut::disarm(uint32_t now_ms)
+{
+    for (uint8_t m = 0; m < 2; ++m) {
+        hal_.motors->brake(m);
+        cmd_[m] = 0.0f;
+        servo_[m] = false;
+    }
+    seq_.stop();
+    standby_pending_ = true;
+    brake_ms_ = now_ms;
+    state_ = TG_STATE_DISARMED;
+}
+
 void Strut::on_base_restart()
 {
     // SPEC section 9: a new base station boot: disarm (motors stop), forget duplicate state and
     // the heartbeat (HELLO resumes), wait for ARM. An ESTOP stays latched.
-    if (armed()) {
-        for (uint8_t m = 0; m < 2; ++m) {
-            hal_.motors->brake(m);
-            cmd_[m] = 0.0f;
-            servo_[m] = false;
-        }
-        seq_.stop();
-        standby_pending_ = true;
-        brake_ms_ = hal_.clock->now_ms();
-        state_ = TG_STATE_DISARMED;
-    }
+    if (armed()) disarm(hal_.clock->now_ms());
     dup_valid_[0] = dup_valid_[1] = false;
     hb_.forget();
     sync_.reset();

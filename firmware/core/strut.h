@@ -92,6 +92,8 @@ private:
     void cmd_config(const tg_header_t &h, const tg_msg_config_t &m);
     uint8_t refuse_unless_armed() const;
     void stop_all(uint8_t new_state, uint8_t cause_bit, uint8_t tendon, int16_t value);
+    // Brake both motors, stop the sequencer, standby after the brake time, state DISARMED.
+    void disarm(uint32_t now_ms);
     void fault_motor(uint8_t m, uint8_t cause_bit, int16_t value);
     void send_fault(uint8_t cause_bit, uint8_t tendon, int16_t value);
     void send_log(uint8_t level, uint16_t code, const char *text);
