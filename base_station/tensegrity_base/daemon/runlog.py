@@ -55,13 +55,17 @@ class RunLog:
         """Seconds since the run started (the `t` of the next record)."""
         return time.monotonic() - self._t0
 
-    def write(self, kind: str, **fields: Any) -> None:
+    def _line(self, kind: str, fields: dict[str, Any]) -> str:
         record = {"t": round(self.now(), 6), "kind": kind, **_clean(fields)}
-        line = json.dumps(record, separators=(",", ":"))
+        return json.dumps(record, separators=(",", ":")) + "\n"
+
+    def write(self, kind: str, **fields: Any) -> None:
+        """Append one record; records written after close() (other threads' late telemetry) are dropped."""
+        line = self._line(kind, fields)
         with self._lock:
             if self._closed:
                 return
-            self._file.write(line + "\n")
+            self._file.write(line)
             self._file.flush()
 
     def save_json(self, name: str, data: Any) -> Path:
@@ -71,13 +75,14 @@ class RunLog:
 
     def close(self, **end_fields: Any) -> None:
         """Write the "end" record and summary.json, then close the file (idempotent)."""
-        if self._closed:
-            return
-        self.write("end", **end_fields)
-        self.save_json("summary.json", {"version": LOG_VERSION, **end_fields})
-        with self._lock:
+        line = self._line("end", end_fields)
+        with self._lock:  # "end" and closing in one step: nothing another thread writes may follow it
+            if self._closed:
+                return
+            self._file.write(line)
             self._closed = True
             self._file.close()
+        self.save_json("summary.json", {"version": LOG_VERSION, **end_fields})
 
 
 def read_log(run_dir: Path) -> list[dict[str, Any]]:

@@ -86,3 +86,30 @@ def test_report_command_prints_summary_and_refuses_a_non_run(tmp_path):
     r = subprocess.run([sys.executable, "-m", "tensegrity_base.cli", "report", str(tmp_path / "x")],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "no run log" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_end_is_the_last_record_even_while_other_threads_still_write(tmp_path):
+    # The link's receive thread logs telemetry until the link is closed, which is after the log's
+    # end record; the SIL kill test once found a telemetry record after "end" before close() wrote
+    # "end" and closed the file under one lock.
+    import threading
+
+    for attempt in range(20):
+        log = RunLog(tmp_path / f"run{attempt}", {"mode": "closed"})
+        stop = threading.Event()
+
+        def chatter(log=log, stop=stop):
+            while not stop.is_set():
+                log.write("telemetry", strut=1)
+
+        writers = [threading.Thread(target=chatter) for _ in range(2)]
+        for w in writers:
+            w.start()
+        log.write("primitive", name="roll_100_100")
+        log.close(success=True, reason="goal")
+        stop.set()
+        for w in writers:
+            w.join()
+        records = read_log(tmp_path / f"run{attempt}")
+        assert records[-1]["kind"] == "end", records[-3:]
+        assert [r["kind"] for r in records].count("end") == 1
