@@ -17,16 +17,15 @@ pushed again, all three are re-armed (link.recovery), and the loop re-plans from
 next primitive is loaded as always. A strut that is not back within `reboot_wait_s`, or reboots
 more than `max_reboots` times in a run, ends it with that reason.
 
-Cameras: a pose source whose `read` takes `not_before` (the SIL render stream, the real cameras'
-threaded source) is asked for the first reading of a frame captured after the robot came to rest;
-others are polled. Each `execute` record splits its `latency_s` (previous primitive's end to this
+Cameras: every pose source's `read(not_before)` gives the first reading of a frame captured at or
+after that moment (the SIL render stream and the real cameras' threaded source wait for one; the
+SIL truth camera reads now), and the loop asks for one captured after the robot came to rest. Each `execute` record splits its `latency_s` (previous primitive's end to this
 EXECUTE) into `latency_parts`: settle (the SIL plant moving), pose (waiting for a frame captured
 after rest + estimating it; of that, frame_wait, estimate and sim, the simulator's drawing), plan,
 load (LOAD_PRIMITIVE round trip) and other (logging).
 """
 from __future__ import annotations
 
-import inspect
 import math
 import time
 from collections.abc import Callable
@@ -96,18 +95,17 @@ class Outcome:
 class Navigator:
     """One run of the loop on `link` (struts) with `camera`, writing to `log`.
 
-    on_primitive_done(name) is called after the struts completed primitive `name` and returns a
-    dict of extra facts to log (the SIL plant moves the robot there and reports collisions);
-    `hooks` (RobotHooks) gives the other hooks, and its on_done wins over on_primitive_done.
+    `hooks` (RobotHooks) says what happens around each primitive: its on_done(name), called after
+    the struts completed primitive `name`, returns a dict of extra facts to log (the SIL plant
+    moves the robot there and reports collisions).
     """
 
     def __init__(self, course: Any, library: Any, planner: Any, link: StrutLink, camera: PoseSource, log: RunLog,
-                 config: LoopConfig, on_primitive_done: Callable[[str], dict[str, Any]] | None = None,
-                 hooks: RobotHooks | None = None):
+                 config: LoopConfig, hooks: RobotHooks | None = None):
         self.course, self.library, self.planner = course, library, planner
         self.link, self.camera, self.log, self.cfg = link, camera, log, config
         self.hooks = hooks or RobotHooks()
-        self.on_done = self.hooks.on_done or on_primitive_done or (lambda name: {})
+        self.on_done = self.hooks.on_done or (lambda name: {})
         self.ids = {name: i for i, name in enumerate(library.names)}
         self.executed = 0
         self.collisions = 0
@@ -119,10 +117,6 @@ class Navigator:
         self._sim_s = 0.0  # SIL frame-drawing time since the last primitive ended (not a real cost)
         self._parts: dict[str, float] = {}  # pieces of the time from the last primitive's end
         self._reboots_handled = dict(link.reboots)
-        try:
-            self._read_since = "not_before" in inspect.signature(camera.read).parameters
-        except (TypeError, ValueError):
-            self._read_since = False
 
     @property
     def exec_id(self) -> int:
@@ -140,7 +134,7 @@ class Navigator:
         give_up = t0 + self.cfg.invalid_pose_limit_s
         since = not_before
         while True:
-            r = self.camera.read(not_before=since) if self._read_since else self.camera.read()
+            r = self.camera.read(not_before=since)
             now = time.monotonic()
             fresh = r.t >= not_before and now - r.t <= self.cfg.max_pose_age_s
             used = bool(r.valid and r.pose is not None and fresh)
@@ -153,10 +147,7 @@ class Navigator:
                 return r
             if now >= give_up:
                 return None
-            if self._read_since:
-                since = max(since, r.t + 1e-6)  # the next frame, not this one again
-            else:
-                time.sleep(0.01)
+            since = max(since, r.t + 1e-6)  # the next frame, not this one again
 
     def plan(self, pose: tuple[float, float, float], first: bool) -> Any:
         t0 = time.monotonic()

@@ -37,8 +37,9 @@ class PoseReading:
 class PoseSource(Protocol):
     """A camera + estimator."""
 
-    def read(self) -> PoseReading:
-        """Capture and estimate one pose now (blocking for at most about one frame)."""
+    def read(self, not_before: float | None = None) -> PoseReading:
+        """The first estimate from a frame captured at or after `not_before` (default: now); a
+        source that has none within its stall time returns an invalid reading saying so."""
         ...
 
 
