@@ -86,7 +86,7 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
     """Start primitive `primitive_id` (already loaded on every strut, `steps` target shapes) and see
     it through. tolerances_dmm: per strut, the tolerance of each step (from LOAD_PRIMITIVE).
     on_started() runs once every strut has accepted EXECUTE; on_step(k) after each STEP_ADVANCE."""
-    boots, boots_each = link.reboot_count(), dict(link.reboots)
+    boots_each = dict(link.reboots)
     start_ms = (link.base_time_ms() + int(start_lead_s * 1000.0)) & 0xFFFFFFFF
     t_execute = time.monotonic()
     try:
@@ -103,7 +103,7 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
     step_since_ms = start_ms
     while True:
         now = time.monotonic()
-        if link.reboot_count() != boots:
+        if link.reboots != boots_each:
             again = [s for s in struts if link.reboots.get(s, 0) != boots_each.get(s, 0)]
             return _end(res, "reboot", f"strut {', '.join(map(str, again))} rebooted (new boot id)")
         for s in struts:

@@ -338,10 +338,6 @@ class StrutLink:
             self._record("strut_log", strut=strut, level=frame.message["level"], code=frame.message["code"],
                          text=frame.message["text"].decode("utf-8", "replace"))
 
-    def reboot_count(self) -> int:
-        """Reboots seen so far, all struts together (grows by one with each)."""
-        return sum(self.reboots.values())
-
     def _on_reboot(self, strut: int, known: StrutInfo, frame: Frame) -> None:
         old_boot = known.boot_id
         known.boot_id = frame.header.boot_id
