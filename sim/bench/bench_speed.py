@@ -101,6 +101,9 @@ def main() -> int:
     ap.add_argument("--steps", type=int, default=200, help="timed steps per configuration (a fifth at B >= 256)")
     ap.add_argument("--dt", type=float, default=0.01, help="step size (s), for the real-time factor")
     ap.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: leave torch's default)")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="threads stepping a large batch's chunks side by side (physics.set_step_workers); "
+                         "with 2, also pass --threads 1")
     ap.add_argument("--devices", default="auto", help="comma-separated devices; auto = cpu (+ cuda if present)")
     ap.add_argument("--scenario", choices=("rest", "gait"), default="rest",
                     help="rest: settled robots holding still; gait: perturbed robots under random commands")
@@ -118,6 +121,7 @@ def main() -> int:
         raise SystemExit("--keep-freed-memory: mallopt is not available here (glibc only)")
     if args.threads:
         torch.set_num_threads(args.threads)
+    physics.set_step_workers(args.workers)
     devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else []) if args.devices == "auto" \
         else args.devices.split(",")
     clock = time.process_time if args.clock == "cpu" else time.perf_counter
@@ -128,6 +132,7 @@ def main() -> int:
     rest = next(iter(rest_states(m64, SimParams.from_robot(m64), args.dt).values()))
     rows = []
     print(f"scenario {args.scenario}, torch {torch.__version__}, {torch.get_num_threads()} thread(s), "
+          f"{args.workers} step worker(s), "
           f"malloc {'keeps freed memory' if args.keep_freed_memory else 'default'}, {args.clock} clock")
     print(f"{'impl':8s} {'device':6s} {'dtype':8s} {'batch':>6s} {'ms/step':>9s} {'steps/s':>9s} "
           f"{'robot-steps/s':>14s} {'x real time':>11s}")
@@ -147,7 +152,8 @@ def main() -> int:
                     r = {"impl": name, "device": dev, "dtype": str(dtype).replace("torch.", ""), "batch": b,
                          "scenario": args.scenario, "s_per_step": sec, "steps_per_s": 1 / sec,
                          "robot_steps_per_s": b / sec, "realtime_factor": args.dt / sec,
-                         "threads": torch.get_num_threads(), "keep_freed_memory": args.keep_freed_memory,
+                         "threads": torch.get_num_threads(), "workers": args.workers,
+                         "keep_freed_memory": args.keep_freed_memory,
                          "clock": args.clock}
                     rows.append(r)
                     print(f"{name:8s} {dev:6s} {r['dtype']:8s} {b:6d} {1e3 * sec:9.3f} {1 / sec:9.0f} "

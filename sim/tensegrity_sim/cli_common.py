@@ -6,6 +6,7 @@ import argparse
 import torch
 from tensegrity_base.errors import InputError
 
+from tensegrity_sim import physics
 from tensegrity_sim.model import RobotModel, SimParams
 from tensegrity_sim.robot import load_robot
 from tensegrity_sim.terrain import Terrain, parse_terrain
@@ -19,6 +20,9 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dtype", choices=("float64", "float32"), default="float64", help="tensor precision")
     p.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
     p.add_argument("--threads", type=int, default=1, help="CPU threads for torch (default 1)")
+    p.add_argument("--workers", type=int, default=1,
+                   help="threads stepping a large batch's cache-sized chunks side by side (default 1; 2 on a "
+                        "2-core machine with --threads 1 is faster from 1,024 robots at float64; same results)")
     p.add_argument("--terrain", default="flat",
                    help="flat | incline:DEG[:AZ_DEG] | step:EDGE_X_M:DROP_M | patches:MU_SCALE:X0:X1:Y0:Y1[,...]")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
@@ -30,6 +34,9 @@ def setup(args) -> tuple[RobotModel, SimParams, Terrain]:
     if not 0 < args.dt <= 0.05:
         raise InputError(f"--dt must be in (0, 0.05] s, got {args.dt}")
     torch.set_num_threads(max(1, args.threads))
+    if args.workers < 1:
+        raise InputError(f"--workers must be at least 1, got {args.workers}")
+    physics.set_step_workers(args.workers)
     dtype = torch.float64 if args.dtype == "float64" else torch.float32
     model = RobotModel.build(load_robot(args.robot), dtype=dtype, device=args.device)
     overrides = {}

@@ -43,11 +43,16 @@ How it is solved (the same model, in fewer and smaller factorisations; see sim/R
   per-thread buffers reused every step (`_workspace`; the triangular solve runs in place), and every
   entry that changes is overwritten rather than zero-filled: freshly allocated megabytes page-fault
   on every step. With autograd recording, every step gets fresh tensors, as before.
+* The cache-sized chunks of a large batch can be stepped side by side in threads (`set_step_workers`):
+  torch releases the GIL inside each op, each thread has its own buffers, and every chunk does the
+  same arithmetic as in sequence, so the states are bit for bit the same (gradients to rounding:
+  autograd sums the chunks' contributions in the order the threads made their nodes).
 """
 from __future__ import annotations
 
 import functools
 import threading
+from concurrent.futures import ThreadPoolExecutor
 
 import torch
 
@@ -236,12 +241,42 @@ def step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Te
     if pieces == 1 or state.pos.device.type != "cpu":
         return _step(model, params, state, motor_cmd, terrain, dt, passes, gravity, ground)
     size = -(-b // pieces)
-    out = []
-    for lo in range(0, b, size):
+
+    def chunk(lo: int) -> State:
         sl = slice(lo, min(lo + size, b))
         part = params.replace(**{f: v[sl] for f, v in vars(params).items() if v.dim() and v.shape[0] == b})
-        out.append(_step(model, part, state.index(sl), motor_cmd[sl], terrain, dt, passes, gravity, ground))
-    return State.cat(out)
+        return _step(model, part, state.index(sl), motor_cmd[sl], terrain, dt, passes, gravity, ground)
+
+    starts = range(0, b, size)
+    pool = _STEP_POOL
+    if pool is None:
+        return State.cat([chunk(lo) for lo in starts])
+    # grad and inference mode are per thread in torch: the workers take the caller's
+    grad, inference = torch.is_grad_enabled(), torch.is_inference_mode_enabled()
+
+    def in_callers_mode(lo: int) -> State:
+        with torch.inference_mode(inference), torch.set_grad_enabled(grad):
+            return chunk(lo)
+
+    return State.cat(list(pool.map(in_callers_mode, starts)))
+
+
+_STEP_POOL: ThreadPoolExecutor | None = None
+
+
+def set_step_workers(workers: int) -> None:
+    """Step a large CPU batch's chunks in `workers` threads (1: one after another, the default).
+
+    2 on a 2-core machine ran B = 1,024 float64 1.3x faster (sim/README.md, "Speed"), with torch's
+    own op threads set to 1 (`torch.set_num_threads(1)`), since both would compete for the same
+    cores. The results do not depend on it. Batches that fit one chunk (B <= 512 at float64, 1,024 at
+    float32) are not split further: smaller chunks cost more per robot than the second core gives."""
+    global _STEP_POOL
+    if workers < 1:
+        raise ValueError(f"step workers must be at least 1, got {workers}")
+    if _STEP_POOL is not None:
+        _STEP_POOL.shutdown(wait=True)
+    _STEP_POOL = ThreadPoolExecutor(workers, thread_name_prefix="tg-step") if workers > 1 else None
 
 
 def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.Tensor, terrain: Terrain,
