@@ -48,7 +48,7 @@ target_compile_options(strut-sil PRIVATE ${TG_FW_FLAGS})
 # Unity-API tests of the core (tests/firmware/test_core_*), against the offline runner; the same
 # files run under `pio test -e native`.
 set(TG_FW_TEST_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../tests/firmware)
-foreach(t pid sensing sequencer failsafe console)
+foreach(t pid sensing sequencer failsafe slack console)
   tg_add_unity_test(NAME test_core_${t} SOURCES ${TG_FW_TEST_DIR}/test_core_${t}/test_${t}.cpp LIBS tg_hal_posix)
   target_compile_options(test_core_${t} PRIVATE -fno-exceptions -fno-rtti)
 endforeach()
@@ -64,3 +64,18 @@ endif()
 add_executable(strut-loop-bench tools/loop_bench.cpp)
 target_link_libraries(strut-loop-bench PRIVATE tg_hal_posix)
 target_compile_options(strut-loop-bench PRIVATE ${TG_FW_FLAGS})
+
+# The strut's TendonPid on a trace from stdin, for the simulator's firmware-mirror check
+# (tests/python/sim/test_pid_mirror.py); `--defaults` prints the PID defaults as JSON.
+add_executable(tg-pid-trace tools/pid_trace.cpp)
+target_link_libraries(tg-pid-trace PRIVATE tg_strut_core)
+target_compile_options(tg-pid-trace PRIVATE ${TG_FW_FLAGS})
+
+# tg-slack-trace: the slack rule and stall check (core/failsafe.h TendonGuard) on a one-tendon trace
+# from stdin, for checking the simulator's Python mirror line by line (firmware/README.md). Host only.
+add_executable(tg-slack-trace tools/slack_trace.cpp)
+target_link_libraries(tg-slack-trace PRIVATE tg_strut_core)
+target_compile_options(tg-slack-trace PRIVATE ${TG_FW_FLAGS})
+add_test(NAME tg_slack_trace_golden
+         COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:tg-slack-trace> -DDIR=${TG_FW_TEST_DIR}/test_core_slack
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_slack_trace.cmake)

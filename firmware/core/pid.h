@@ -10,6 +10,10 @@
 
 namespace tg {
 
+// The derivative's low-pass time constant the strut uses (not a CONFIG parameter); the simulator's
+// firmware mirror reads it through `tg-pid-trace --defaults`.
+constexpr float kPidDerivTauS = 0.02f;
+
 struct PidSettings {
     float kp;           // PWM fraction per mm
     float ki;           // PWM fraction per (mm * s)

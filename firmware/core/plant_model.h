@@ -42,8 +42,12 @@ public:
     float length_mm(uint8_t motor) const { return len_[motor]; }
     float passive_mm() const { return passive_; }
     float speed_mm_s(uint8_t motor) const { return speed_[motor]; }
-    // Holds motor m's tendon still whatever the command (a jammed winch, for stall tests).
+    // Holds motor m's tendon still whatever the command (a jammed winch or a slack tendon whose
+    // length cannot grow: winding in against it stalls, paying out is slack-held; failsafe.h).
     void jam(uint8_t m, bool on) { jam_[m] = on; }
+    // Moves motor m's tendon by mm whatever the motor does (the structure stretching it), for the
+    // slack rule's release test.
+    void displace(uint8_t m, float mm) { len_[m] += mm; }
     // Forces electrode e's reading (0xFFFF: back to the model), for sensor-fault tests.
     void force_counts(uint8_t e, uint16_t c) { forced_[e] = c; }
 

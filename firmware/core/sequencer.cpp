@@ -95,7 +95,7 @@ bool Sequencer::advance(uint16_t exec_id, uint8_t id, uint8_t step, uint32_t loc
 }
 
 void Sequencer::update(uint32_t local_ms, uint32_t base_ms, const float len_mm[2], const bool valid[2],
-                       Events &ev)
+                       Events &ev, const bool *slack_held)
 {
     ev = Events{};
     if (phase_ == kDone) {
@@ -121,7 +121,8 @@ void Sequencer::update(uint32_t local_ms, uint32_t base_ms, const float len_mm[2
     bool within = true;
     for (uint8_t m = 0; m < 2; ++m) {
         err_[m] = (float)st.target_dmm[m] * 0.1f - len_mm[m];
-        if (!valid[m] || err_[m] > tol || err_[m] < -tol) within = false;
+        bool arrived = slack_held != nullptr && slack_held[m] && !ev.step_started;  // slack rule
+        if (!valid[m] || (!arrived && (err_[m] > tol || err_[m] < -tol))) within = false;
     }
     if (within && !reported_) {
         reported_ = true;

@@ -3,7 +3,7 @@
 // A primitive is up to kMaxSteps target shapes for this strut's two driven tendons (0.1 mm), each
 // with a tolerance and a timeout. EXECUTE starts one at a base-clock time; the strut then holds
 // each step's targets, reports STEP_REACHED once when its own two tendons are within tolerance,
-// and moves on only when the base station's STEP_ADVANCE (sent once all three struts reached the
+// (a slack-held tendon, failsafe.h TendonGuard, counts as within), and moves on only when the base station's STEP_ADVANCE (sent once all three struts reached the
 // step) arrives. A step that has not been advanced within its timeout (measured on the local
 // clock from the step's start) ends the run: the strut holds where it is and raises STEP_TIMEOUT.
 // No traffic from the base station is needed while a step runs.
@@ -55,7 +55,11 @@ public:
     bool advance(uint16_t exec_id, uint8_t id, uint8_t step, uint32_t local_ms, uint32_t base_ms);
 
     // One control tick. len_mm: this strut's two driven tendon lengths (valid[]: sensor usable).
-    void update(uint32_t local_ms, uint32_t base_ms, const float len_mm[2], const bool valid[2], Events &ev);
+    // slack_held (may be null): the tendon is slack-held by the slack rule and counts as within
+    // tolerance (its error is still reported). Not on the update that begins a step: a hold
+    // belongs to the previous step's target, and the strut releases it when the target changed.
+    void update(uint32_t local_ms, uint32_t base_ms, const float len_mm[2], const bool valid[2], Events &ev,
+                const bool *slack_held = nullptr);
 
     bool running() const { return phase_ == kWaitingStart || phase_ == kStepping; }
     Phase phase() const { return phase_; }

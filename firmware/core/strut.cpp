@@ -12,7 +12,6 @@ constexpr float kChargeUa = 42.0f;  // MPR121 charge current and time as the rob
 constexpr float kChargeUs = 1.0f;
 constexpr float kVdd = 3.3f;
 constexpr float kLengthTauS = 0.01f;  // length low-pass (16 Hz corner)
-constexpr float kDerivTauS = 0.02f;   // derivative low-pass
 constexpr uint32_t kHelloSilenceMs = 3000;
 
 int16_t to_i16(float v)
@@ -73,9 +72,9 @@ void Strut::configure_from(const Config &c)
     float dt = 1.0f / hz;
     period_us_ = (uint32_t)(1.0e6f / hz);
     for (uint8_t m = 0; m < 2; ++m) {
-        PidSettings s{c.kp[m], c.ki[m], c.kd[m], c.max_pwm[m], c.min_pwm[m], c.deadband_mm[m], kDerivTauS};
+        PidSettings s{c.kp[m], c.ki[m], c.kd[m], c.max_pwm[m], c.min_pwm[m], c.deadband_mm[m], kPidDerivTauS};
         pid_[m].configure(s, dt);
-        stall_[m].configure((uint32_t)c.stall_ms, c.max_pwm[m]);
+        guard_[m].configure((uint32_t)c.stall_ms, c.max_pwm[m]);
     }
     SensingSettings ss{};
     for (uint8_t i = 0; i < 3; ++i) {
@@ -195,15 +194,17 @@ void Strut::tick()
     if (state_ == TG_STATE_RUNNING && wiring_ != nullptr) {
         float len[2] = {motor_length_mm(0), motor_length_mm(1)};
         bool valid[2] = {sense_.valid(wiring_->motor_sensor[0]), sense_.valid(wiring_->motor_sensor[1])};
+        bool slack[2] = {guard_[0].held(), guard_[1].held()};  // slack-held: arrived (failsafe.h)
         Sequencer::Events ev;
         uint32_t base_ms = sync_.base_now(now_ms);
-        seq_.update(now_ms, base_ms, len, valid, ev);
+        seq_.update(now_ms, base_ms, len, valid, ev, slack);
         float t[2];
         if (seq_.targets_mm(t)) {
             for (uint8_t m = 0; m < 2; ++m) {
                 bool c = false;
                 target_[m] = limit_target(t[m], cfg_.len_min_mm[m], cfg_.len_max_mm[m], &c);
                 clamped_ = clamped_ || c;
+                tol_mm_[m] = seq_.tolerance_mm();
             }
         }
         char text[64];
@@ -250,7 +251,7 @@ void Strut::tick()
                 hal_.motors->brake(m);
             }
             cmd_[m] = 0.0f;
-            stall_[m].reset();
+            guard_[m].reset();
             continue;
         }
         float len = sense_.length_mm(e);
@@ -258,11 +259,29 @@ void Strut::tick()
         target_[m] = limit_target(target_[m], cfg_.len_min_mm[m], cfg_.len_max_mm[m], nullptr);
         float u = pid_[m].update(target_[m], len);
         u = limit_output(u, len, cfg_.len_min_mm[m], cfg_.len_max_mm[m]);
-        cmd_[m] = u;
-        if (stall_[m].update(u, len, now_ms)) {
+        // The slack rule and the stall check (failsafe.h TendonGuard; firmware/tools/slack_trace.cpp
+        // runs the same code on recorded traces).
+        TendonGuard::State gs = guard_[m].update(u, len, target_[m], tol_mm_[m], now_ms, &u);
+        if (gs == TendonGuard::kStall) {
+            cmd_[m] = 0.0f;
             fault_motor(m, (uint8_t)(TG_FAULT_MOTOR_STALL_0_BIT + m), to_i16(len * 10.0f));
             continue;
         }
+        if (gs == TendonGuard::kSlack) {
+            // slack-held: braked, the PID restarts fresh (no wind-up) when the hold ends; no fault
+            pid_[m].reset(len);
+            if (cmd_[m] != 0.0f || hal_.motors->command(m) != 0.0f) hal_.motors->brake(m);
+            cmd_[m] = 0.0f;
+            if (guard_[m].newly_held()) {
+                char text[64];
+                TextBuf tb(text, sizeof text);
+                tb.str("slack tendon=").u32(wiring_->motor_tendon[m]).str(" len_mm=").f32(len, 1);
+                tb.str(" target_mm=").f32(target_[m], 1);
+                send_log(1, kLogSlack, text);
+            }
+            continue;
+        }
+        cmd_[m] = u;
         hal_.motors->drive(m, u * cfg_.dir_flip[m]);
     }
 
@@ -308,7 +327,7 @@ void Strut::stop_all(uint8_t new_state, uint8_t cause_bit, uint8_t tendon, int16
         hal_.motors->brake(m);
         cmd_[m] = 0.0f;
         servo_[m] = false;
-        stall_[m].reset();
+        guard_[m].reset();
     }
     standby_pending_ = true;
     brake_ms_ = hal_.clock->now_ms();
@@ -323,7 +342,7 @@ void Strut::fault_motor(uint8_t m, uint8_t cause_bit, int16_t value)
     motor_stopped_[m] = true;
     hal_.motors->brake(m);
     cmd_[m] = 0.0f;
-    stall_[m].reset();
+    guard_[m].reset();
     latched_ |= (uint16_t)(1u << cause_bit);
     if (state_ == TG_STATE_RUNNING) seq_.stop();
     state_ = TG_STATE_FAULT;
@@ -565,7 +584,7 @@ void Strut::cmd_arm(const tg_header_t &h)
     for (uint8_t m = 0; m < 2; ++m) {
         motor_stopped_[m] = false;
         servo_[m] = false;
-        stall_[m].reset();
+        guard_[m].reset();
     }
     standby_pending_ = false;
     state_ = TG_STATE_ARMED_IDLE;
@@ -591,6 +610,7 @@ void Strut::cmd_set_targets(const tg_header_t &h, const tg_msg_set_targets_t &m)
         }
         if (!servo_[i]) pid_[i].reset(motor_length_mm(i));
         servo_[i] = true;
+        tol_mm_[i] = cfg_.deadband_mm[i];  // no step: held slack is released where the PID would wind in
     }
     clamped_ = any_clamped;
     state_ = TG_STATE_HOLDING;
@@ -648,6 +668,7 @@ void Strut::cmd_execute(const tg_header_t &h, const tg_msg_execute_t &m)
             pid_[i].reset(motor_length_mm(i));
             servo_[i] = true;
         }
+        tol_mm_[i] = cfg_.deadband_mm[i];  // until step 0 begins (then the step's tolerance)
     }
     (void)seq_.start(m.primitive_id, m.exec_id, m.start_time_ms);
     state_ = TG_STATE_RUNNING;

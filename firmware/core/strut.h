@@ -6,8 +6,11 @@
 // States (messages.json strut_states): boot DISARMED (driver in standby). ARM -> ARMED_IDLE
 // (motors braked) when provisioned, heartbeats flowing and no fault latched. SET_TARGETS ->
 // HOLDING (servoing to targets). EXECUTE -> RUNNING (sequencer) -> HOLDING at the end, or HOLDING
-// at the current lengths with STEP_TIMEOUT. A stall or sensor fault on a driven tendon -> FAULT
-// (that motor braked, the other holds). ESTOP -> ESTOP (standby), latched until ARM. Heartbeat
+// at the current lengths with STEP_TIMEOUT. A stall (winding in) or sensor fault on a driven
+// tendon -> FAULT (that motor braked, the other holds). A tendon paid out at full command whose
+// length stops growing is slack-held (failsafe.h TendonGuard): braked, no fault, arrived for
+// STEP_REACHED, one LOG line (kLogSlack), until its target changes or it is stretched past target
+// + tolerance. ESTOP -> ESTOP (standby), latched until ARM. Heartbeat
 // loss or link loss -> DISARMED (brake, then standby 30 ms later). Every stop sends FAULT with
 // the cause.
 #pragma once
@@ -34,6 +37,7 @@ namespace tg {
 constexpr uint8_t kFwMajor = 1, kFwMinor = 0, kFwPatch = 0;
 constexpr uint16_t kLogStepStart = 100;      // LOG code: "step_start exec=E prim=P step=S t_ms=T"
 constexpr uint16_t kLogPrimitiveDone = 101;  // LOG code: "primitive_done exec=E prim=P t_ms=T"
+constexpr uint16_t kLogSlack = 102;          // LOG code: "slack tendon=T len_mm=L target_mm=X"
 constexpr uint32_t kTelemetryIdleMs = 50;    // 20 Hz while not running a primitive (SPEC section 6)
 constexpr uint32_t kTelemetryRunMs = 50;     // 20 Hz while running
 constexpr uint32_t kHelloMs = 1000;
@@ -76,6 +80,8 @@ public:
     float motor_length_mm(uint8_t m) const;
     float target_mm(uint8_t m) const { return target_[m]; }
     float motor_command(uint8_t m) const { return cmd_[m]; }
+    // Motor m's tendon is slack-held (the slack rule, failsafe.h TendonGuard).
+    bool slack_held(uint8_t m) const { return m < 2 && guard_[m].held(); }
     uint32_t loop_max_us_total() const { return loop_max_all_us_; }
     uint32_t ticks() const { return ticks_; }
     uint32_t tick_period_us() const { return period_us_; }
@@ -113,7 +119,7 @@ private:
     Link link_;
     Sensing sense_;
     TendonPid pid_[2];
-    StallDetector stall_[2];
+    TendonGuard guard_[2];  // stall + slack rule per driven tendon
     HeartbeatWatch hb_;
     ClockSync sync_;
     Sequencer seq_;
@@ -124,6 +130,7 @@ private:
     bool motor_stopped_[2] = {false, false};
     bool servo_[2] = {false, false};
     float target_[2] = {0.0f, 0.0f};
+    float tol_mm_[2] = {1.5f, 1.5f};  // the slack rule's release tolerance: the step's, else the deadband
     float cmd_[2] = {0.0f, 0.0f};
     bool clamped_ = false;
     bool standby_pending_ = false;

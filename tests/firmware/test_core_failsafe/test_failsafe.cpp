@@ -1,7 +1,8 @@
 // Failsafes (firmware/core/failsafe.h, strut.h) on a strut on the built-in plant: motors brake and
 // the driver goes to standby within 250 ms of the last valid heartbeat (simulated time); tendon
-// lengths stay inside the hard limits under hostile SET_TARGETS; a jammed winch is detected as a
-// stall and stops that motor; a sensor fault stops the affected motor; every stop is reported.
+// lengths stay inside the hard limits under hostile SET_TARGETS; winding in against a jammed winch
+// is detected as a stall and stops that motor (paying out against one is the slack rule's,
+// test_core_slack); a sensor fault stops the affected motor; every stop is reported.
 #include <math.h>
 
 #include "sil_rig.h"
@@ -130,7 +131,7 @@ void test_stall_stops_that_motor_and_reports(void)
 {
     One o;
     o.rig.plant.model().jam(1, true);
-    o.targets(1800, 1200);  // motor 1 cannot move
+    o.targets(1800, 1200);  // motor 1 cannot wind in (200 -> 120 mm)
     o.base.run_ms(1500);
     TEST_ASSERT_EQUAL_UINT8(TG_STATE_FAULT, o.rig.strut.state());
     TEST_ASSERT_TRUE((o.rig.strut.faults() & TG_FAULT_MOTOR_STALL_1) != 0);
@@ -220,28 +221,32 @@ void test_boot_comes_up_disarmed_in_standby(void)
 
 // A late tick (the SIL host descheduled the strut for 700 ms while the motor ran) hands the detector
 // a length that is still the one from before the gap: that alone is not a stall. A real jam, at
-// 100 Hz, is still one within stall_ms plus two ticks.
+// 100 Hz, is still one within stall_ms plus two ticks. A stall is judged while winding in only
+// (negative command): paying out against a jam is the slack rule's (tests/firmware/test_core_slack).
 void test_stall_detector_needs_fresh_samples_after_a_late_tick(void)
 {
     StallDetector d;
     d.configure(600, 0.7f);
-    TEST_ASSERT_FALSE(d.update(0.7f, 150.0f, 1000));
-    TEST_ASSERT_FALSE(d.update(0.7f, 150.5f, 1010));
-    TEST_ASSERT_FALSE(d.update(0.7f, 150.5f, 1710));  // late tick, stale length
-    TEST_ASSERT_FALSE(d.update(0.7f, 151.0f, 1720));  // the median still lags
-    TEST_ASSERT_FALSE(d.update(0.7f, 180.0f, 1730));  // fresh: it had moved 30 mm
+    TEST_ASSERT_FALSE(d.update(-0.7f, 180.0f, 1000));
+    TEST_ASSERT_FALSE(d.update(-0.7f, 179.5f, 1010));
+    TEST_ASSERT_FALSE(d.update(-0.7f, 179.5f, 1710));  // late tick, stale length
+    TEST_ASSERT_FALSE(d.update(-0.7f, 179.0f, 1720));  // the median still lags
+    TEST_ASSERT_FALSE(d.update(-0.7f, 150.0f, 1730));  // fresh: it had moved 30 mm
     // a jam from here on
     uint32_t t = 1730;
     bool stalled = false;
     while (!stalled && t < 3000) {
         t += 10;
-        stalled = d.update(0.7f, 180.0f, t);
+        stalled = d.update(-0.7f, 150.0f, t);
     }
     TEST_ASSERT_TRUE(stalled);
     TEST_ASSERT_UINT32_WITHIN(10, 1730 + 600 + 20, t);
     // below full command nothing is judged, and the count starts again
-    TEST_ASSERT_FALSE(d.update(0.2f, 180.0f, t + 10));
-    TEST_ASSERT_FALSE(d.update(0.7f, 180.0f, t + 20));
+    TEST_ASSERT_FALSE(d.update(-0.2f, 150.0f, t + 10));
+    TEST_ASSERT_FALSE(d.update(-0.7f, 150.0f, t + 20));
+    // paying out at full command without motion is never a stall, however long
+    d.reset();
+    for (uint32_t k = 0; k < 300; ++k) TEST_ASSERT_FALSE(d.update(0.7f, 150.0f, 5000 + 10 * k));
 }
 
 int main(void)
