@@ -1,11 +1,12 @@
 """Per-primitive validation table for each way of running the primitives we tried (issue 5).
 
 Each configuration changes one documented difference between our simulator's setting and the
-authors' (sim/README.md, "validation"): gait execution (the firmware's STEP_REACHED cycle or the
-authors' controller, `tensegrity_sim.authors_gait`), where tendon lengths are measured (cap centres
+authors' (sim/README.md, "validation"): gait execution (the firmware's STEP_REACHED cycle with its
+slack rule, `ours`, or without it, `ours-payout`, or the authors' controller, `tensegrity_sim.authors_gait`), where tendon lengths are measured (cap centres
 or attachment sites on the cap surface, `site_offset_m`), the passive stiffness, and the start
 (settled rest states on three faces, or the authors' unsettled start on 0,2,5). It prints, per
-configuration, the comparison with the published library and how many primitives meet the criteria.
+configuration, the comparison with the published library, the runs with a timed-out step and with a
+faulted motor (MOTOR_STALL), and how many primitives meet the criteria.
 
     .venv/bin/python sim/bench/authors_settings.py --samples 2 --start authors
     .venv/bin/python sim/bench/authors_settings.py --configs ours,authors --samples 4 --start settled
@@ -22,7 +23,13 @@ import time
 import torch
 from tensegrity_sim.authors_gait import AUTHORS_SITE_OFFSET_M, AuthorsGaitConfig
 from tensegrity_sim.model import RobotModel, SimParams
-from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
+from tensegrity_sim.primitives import (
+    Perturbation,
+    all_primitive_names,
+    build_library,
+    faulted,
+    simulate_primitive,
+)
 from tensegrity_sim.rest import authors_start, rest_states
 from tensegrity_sim.robot import load_robot
 from tensegrity_sim.terrain import Flat
@@ -31,6 +38,7 @@ from tensegrity_sim.validation import HEADER, compare, load_published
 #: name -> (controller, site_offset_m or None for the robot file's, AuthorsGaitConfig or None, param overrides)
 CONFIGS: dict[str, tuple[str, float | None, AuthorsGaitConfig | None, dict]] = {
     "ours": ("firmware", None, None, {}),
+    "ours-payout": ("firmware-payout", None, None, {}),    # the firmware cycle without the slack rule
     "authors-controller": ("authors", None, AuthorsGaitConfig(min_length_mm={"roll": 100.0, "cw": 100.0,
                                                                              "ccw": 100.0},
                                                               range_override_mm={}), {}),
@@ -45,6 +53,8 @@ CONFIGS: dict[str, tuple[str, float | None, AuthorsGaitConfig | None, dict]] = {
 
 def run_config(name: str, start: str, samples: int, seed: int, only: list[str], dt: float) -> list:
     controller, site, cfg, overrides = CONFIGS[name]
+    slack_rule = controller != "firmware-payout"
+    controller = "firmware" if controller == "firmware-payout" else controller
     desc = load_robot("open_source_platform")
     if site is not None:
         desc = dataclasses.replace(desc, site_offset_m=site)
@@ -55,10 +65,11 @@ def run_config(name: str, start: str, samples: int, seed: int, only: list[str], 
     gen = torch.Generator().manual_seed(seed)
     pert = Perturbation(samples=samples)
     results = [simulate_primitive(model, params, rest, n, Flat(), dt, pert, gen, controller=controller,
-                                  authors_cfg=cfg) for n in only]
+                                  authors_cfg=cfg, slack_rule=slack_rule) for n in only]
     lib = build_library(desc.platform, results, params, dt, Flat(), pert)
     rows = compare(lib, load_published(desc.platform))
-    return [(r, int(res.timed_out.sum()), len(res.timed_out)) for r, res in zip(rows, results, strict=True)]
+    return [(r, int(res.timed_out.sum()), len(res.timed_out), int(faulted(res).sum()))
+            for r, res in zip(rows, results, strict=True)]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -81,10 +92,10 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.time()
         rows = run_config(name, args.start, args.samples, args.seed, only, args.dt)
         print(f"\n== {name} (start {args.start}, {args.samples} samples per face, seed {args.seed}, "
-              f"{time.time() - t0:.0f} s)\n{HEADER}  timeouts")
-        for r, to, n in rows:
-            print(f"{r.row()}  {to}/{n}")
-        print(f"{name}: {sum(r.passed for r, _, _ in rows)} of {len(rows)} within the issue's criteria", flush=True)
+              f"{time.time() - t0:.0f} s)\n{HEADER}  timeouts  faulted")
+        for r, to, n, nf in rows:
+            print(f"{r.row()}  {to}/{n}  {nf}/{n}")
+        print(f"{name}: {sum(r.passed for r, *_ in rows)} of {len(rows)} within the issue's criteria", flush=True)
     return 0
 
 

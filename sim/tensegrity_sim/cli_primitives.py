@@ -41,6 +41,10 @@ def register(sub) -> None:
                         "simulator's, which made the published library: a per-tendon PID that stops each motor "
                         "on arrival and never pays out a slack tendon, site-to-site lengths "
                         "(tensegrity_sim.authors_gait)")
+    p.add_argument("--no-slack-rule", action="store_true",
+                   help="--controller firmware without the strut's slack rule (a tendon paid out at full command "
+                        "whose length stops growing keeps being paid out): the firmware before the rule, for "
+                        "comparison; the library default has the rule (tensegrity_sim.controller.SlackRule)")
     p.add_argument("--site-offset-m", type=float, default=None,
                    help="tendon attachment inset from each cap centre (m), overriding the robot file's "
                         f"site_offset_m; default: the robot file's for --controller firmware, "
@@ -91,21 +95,26 @@ def run_primitives(args) -> int:
         for name in names:
             bar.set_postfix_str(name)
             results.append(simulate_primitive(model, params, rest, name, terrain, args.dt, pert, gen,
-                                              controller=args.controller, authors_cfg=cfg))
+                                              controller=args.controller, authors_cfg=cfg,
+                                              slack_rule=not args.no_slack_rule))
             bar.update(1)
     setting = {"controller": args.controller, "site_offset_m": model.site_offset, "start": args.start}
+    if args.controller == "firmware":
+        setting["slack_rule"] = not args.no_slack_rule
     lib = build_library(model.desc.platform, results, params, args.dt, terrain, pert, setting)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     save_library(lib, args.out)
     print(f"\n{'primitive':13s} {'dx m':>7s} {'dy m':>7s} {'dth deg':>8s} {'sd dx':>6s} {'sd dth':>6s} "
-          f"{'dur s':>6s} {'timeouts':>8s} {'excluded':>8s}")
-    excluded = lib.source["excluded_samples"]
+          f"{'dur s':>6s} {'timeouts':>8s} {'excluded':>8s} {'faulted':>7s}")
+    excluded, faulted = lib.source["excluded_samples"], lib.source["faulted_samples"]
     for prim, res in zip(lib.primitives, results, strict=True):
         sd = [math.sqrt(max(prim.cov[i][i], 0.0)) for i in range(3)]
         print(f"{prim.name:13s} {prim.mean[0]:+7.3f} {prim.mean[1]:+7.3f} {math.degrees(prim.mean[2]):+8.1f} "
-              f"{sd[0]:6.3f} {math.degrees(sd[2]):6.1f} {prim.duration_s:6.2f} {int(res.timed_out.sum()):8d} {excluded[prim.name]:8d}")
+              f"{sd[0]:6.3f} {math.degrees(sd[2]):6.1f} {prim.duration_s:6.2f} {int(res.timed_out.sum()):8d} "
+              f"{excluded[prim.name]:8d} {faulted[prim.name]:7d}")
     print(f"wrote {args.out} ({len(lib.primitives)} primitives, {results[0].delta.shape[0]} samples each; "
-          f"{sum(excluded.values())} non-physical samples excluded, bounds {lib.source['plausibility']})")
+          f"{sum(excluded.values())} non-physical samples excluded, bounds {lib.source['plausibility']}; "
+          f"{sum(faulted.values())} samples with a faulted motor (MOTOR_STALL) excluded)")
     if args.compare:
         _print_comparison(lib, load_published(model.desc.platform, Path(args.compare)))
     return 0

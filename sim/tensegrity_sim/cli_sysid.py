@@ -31,9 +31,9 @@ def register(sub) -> None:
                         "parameters and all runs jointly; adam: Adam from the robot file's values only")
     p.add_argument("--grid-points", type=int, default=7,
                    help="robust: grid values per parameter and level (fewer when more than 3 parameters)")
-    p.add_argument("--zooms", type=int, default=3,
+    p.add_argument("--zooms", type=int, default=4,
                    help="robust: finer grids (a third of the spacing each) around the best --starts points")
-    p.add_argument("--starts", type=int, default=2,
+    p.add_argument("--starts", type=int, default=4,
                    help="robust: grid centres kept per zoom and Adam runs from the best distinct grid points "
                         "(plus one from the robot file's values)")
     p.add_argument("--iters", type=int, default=None, help="Adam iterations (default 15 robust, 30 adam)")

@@ -201,7 +201,10 @@ def _workspace(name: str, shape: tuple[int, ...], dtype: torch.dtype, device: to
     cache = getattr(_WORKSPACES, "bufs", None)
     if cache is None:
         cache = _WORKSPACES.bufs = {}
-    key = (name, shape, dtype, device)
+    # inference-mode tensors cannot be written outside inference mode (and the reverse is fine but
+    # keeps them apart too): a buffer per mode, so a Simulator.step under inference_mode and a
+    # rollout under no_grad in one thread do not share one
+    key = (name, shape, dtype, device, torch.is_inference_mode_enabled())
     buf = cache.get(key)
     if buf is None:
         if len(cache) > 16:  # batch sizes and contact counts come and go: keep the recent few

@@ -8,7 +8,9 @@ re-mapped gait is the same motion.
 
 Non-physical samples (a robot thrown by a numerical blow-up, see sim/README.md "Physics") are
 detected against `PlausibilityBounds` and left out of the mean and covariance; how many were left
-out, per primitive, is recorded in the library's `source.excluded_samples`.
+out, per primitive, is recorded in the library's `source.excluded_samples`. Samples in which a motor
+faulted (the firmware controller's stall fault: the strut would have aborted the primitive) are left
+out too and counted in `source.faulted_samples`.
 """
 from __future__ import annotations
 
@@ -66,6 +68,7 @@ class PrimitiveSamples:
     start_faces: list[str]
     end_faces: list[str]
     end_speed_mps: np.ndarray | None = None   # (N,) fastest rod centre at the end, m/s
+    faulted: np.ndarray | None = None         # (N,) bool: a motor faulted (MOTOR_STALL); None: cannot fault
 
 
 def implausible(s: PrimitiveSamples, bounds: PlausibilityBounds = PlausibilityBounds()) -> np.ndarray:
@@ -76,6 +79,16 @@ def implausible(s: PrimitiveSamples, bounds: PlausibilityBounds = PlausibilityBo
     if s.end_speed_mps is not None:
         bad |= ~(np.asarray(s.end_speed_mps) <= bounds.max_end_speed_mps)
     return bad
+
+
+def faulted(s: PrimitiveSamples) -> np.ndarray:
+    """(N,) bool: samples in which a motor faulted (the strut would have aborted the primitive)."""
+    return np.zeros(len(s.delta), dtype=bool) if s.faulted is None else np.asarray(s.faulted, dtype=bool)
+
+
+def kept(s: PrimitiveSamples, bounds: PlausibilityBounds = PlausibilityBounds()) -> np.ndarray:
+    """(N,) bool: the samples a library entry is made of (physical and not faulted)."""
+    return ~implausible(s, bounds) & ~faulted(s)
 
 
 def perturbed_params(params: SimParams, n: int, pert: Perturbation, gen: torch.Generator) -> SimParams:
@@ -115,11 +128,12 @@ def perturbed_starts(model: RobotModel, rest: State, n: int, pert: Perturbation,
 def simulate_primitive(model: RobotModel, params: SimParams, rest: dict[str, State], name: str,
                        terrain: Terrain, dt: float, pert: Perturbation, gen: torch.Generator,
                        settle_s: float = 1.0, progress=None, controller: str = "firmware",
-                       authors_cfg: AuthorsGaitConfig | None = None) -> PrimitiveSamples:
+                       authors_cfg: AuthorsGaitConfig | None = None, slack_rule: bool = True) -> PrimitiveSamples:
     """Run `name` from every rest face with `pert.samples` perturbed starts and parameters each.
 
-    controller: "firmware" (the strut firmware's STEP_REACHED cycle, `rollout.run_gait`) or
-    "authors" (the authors' simulator's gait execution, `authors_gait`, with `authors_cfg`).
+    controller: "firmware" (the strut firmware's STEP_REACHED cycle with its slack rule,
+    `rollout.run_gait`; `slack_rule` False: without it, as before the rule) or "authors" (the
+    authors' simulator's gait execution, `authors_gait`, with `authors_cfg`).
     """
     faces = list(rest)
     n = pert.samples
@@ -138,7 +152,8 @@ def simulate_primitive(model: RobotModel, params: SimParams, rest: dict[str, Sta
         elif controller == "firmware":
             targets = torch.tensor([gait_targets_mm(name, f) for f in faces for _ in range(n)], **kw)
             tol = torch.tensor([step_tolerances_mm(name, f) for f in faces for _ in range(n)], **kw)
-            res = run_gait(model, p, starts, targets, tol, terrain, dt, settle_s=settle_s, progress=progress)
+            res = run_gait(model, p, starts, targets, tol, terrain, dt, settle_s=settle_s, progress=progress,
+                           slack_rule=slack_rule)
         else:
             raise ValueError(f"controller must be 'firmware' or 'authors', got {controller!r}")
         d = se2_delta(se2_pose(end_caps(model, starts)), se2_pose(end_caps(model, res.state)))
@@ -146,16 +161,21 @@ def simulate_primitive(model: RobotModel, params: SimParams, rest: dict[str, Sta
     return PrimitiveSamples(name, d.cpu().numpy(), res.done_time_s.cpu().numpy(),
                             res.max_cap_height_m.cpu().numpy(), res.timed_out.cpu().numpy(),
                             [f for f in faces for _ in range(n)], face_of(model, res.state),
-                            speed.cpu().numpy())
+                            speed.cpu().numpy(), None if res.faulted is None else res.faulted.cpu().numpy())
 
 
 def to_primitive(s: PrimitiveSamples, bounds: PlausibilityBounds = PlausibilityBounds()) -> Primitive:
-    """Library entry over the plausible samples (`implausible`): mean (dx, dy, dtheta) with dtheta
-    averaged on the circle, covariance, duration; `samples` counts the samples kept."""
-    keep = ~implausible(s, bounds)
+    """Library entry over the kept samples (`kept`: physical and not faulted): mean (dx, dy, dtheta)
+    with dtheta averaged on the circle, covariance, duration; `samples` counts the samples kept."""
+    keep = kept(s, bounds)
     if not keep.any():
-        raise ValueError(f"primitive {s.name}: all {len(keep)} samples are non-physical "
-                         f"(beyond {bounds}); no library entry can be made")
+        n_bad, n_faulted = int(implausible(s, bounds).sum()), int(faulted(s).sum())
+        if n_faulted == 0:
+            raise ValueError(f"primitive {s.name}: all {len(keep)} samples are non-physical "
+                             f"(beyond {bounds}); no library entry can be made")
+        raise ValueError(f"primitive {s.name}: none of its {len(keep)} samples can be used: {n_bad} non-physical "
+                         f"(beyond {bounds}), {n_faulted} with a faulted motor (MOTOR_STALL); "
+                         f"no library entry can be made")
     d = s.delta[keep].copy()
     th = math.atan2(np.sin(d[:, 2]).mean(), np.cos(d[:, 2]).mean())
     d[:, 2] = th + np.arctan2(np.sin(d[:, 2] - th), np.cos(d[:, 2] - th))
@@ -174,7 +194,8 @@ def build_library(platform: str, samples: list[PrimitiveSamples], params: SimPar
                   bounds: PlausibilityBounds = PlausibilityBounds()) -> PrimitiveLibrary:
     """The planner's library from simulated samples; `setting` (e.g. controller, site offset) is
     recorded in source.params next to the physics parameters, the plausibility bounds and the number of
-    samples excluded per primitive in source.plausibility and source.excluded_samples."""
+    samples excluded per primitive in source.plausibility and source.excluded_samples (non-physical) and
+    source.faulted_samples (a motor faulted; a sample can be both)."""
     source = {
         "kind": "simulated", "from": f"tensegrity-sim primitives on {terrain.describe()}",
         "generator": f"tensegrity_sim {__version__}", "generated": dt_.date.today().isoformat(),
@@ -183,6 +204,7 @@ def build_library(platform: str, samples: list[PrimitiveSamples], params: SimPar
                    **(setting or {})},
         "plausibility": dict(bounds.__dict__),
         "excluded_samples": {s.name: int(implausible(s, bounds).sum()) for s in samples},
+        "faulted_samples": {s.name: int(faulted(s).sum()) for s in samples},
     }
     return PrimitiveLibrary(platform, tuple(to_primitive(s, bounds) for s in samples), source)
 

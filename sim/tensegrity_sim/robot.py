@@ -153,7 +153,8 @@ def parse_robot(doc: dict, path: Path) -> RobotDescription:
         if not isinstance(contact.get(key), (int, float)):
             raise InputError(f"{path}: field 'contact.{key}' must be a number, got {contact.get(key)!r}")
     pid = dict(_get(doc, "pid", "", path))
-    for key in ("kp_per_mm", "ki_per_mm_s", "kd_per_mm_per_s", "loop_hz", "deadband_mm", "min_pwm", "max_pwm"):
+    for key in ("kp_per_mm", "ki_per_mm_s", "kd_per_mm_per_s", "loop_hz", "deadband_mm", "min_pwm", "max_pwm",
+                "d_tau_s", "len_min_mm", "len_max_mm"):
         if not isinstance(pid.get(key), (int, float)):
             raise InputError(f"{path}: field 'pid.{key}' must be a number, got {pid.get(key)!r}")
     start = _get(doc, "start_endcaps_m", "", path)

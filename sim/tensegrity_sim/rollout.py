@@ -3,6 +3,13 @@
 A target shape is held until every actuated tendon is within its tolerance (the firmware's
 STEP_REACHED / STEP_ADVANCE cycle), or until `step_timeout_s`; after the last shape the robot
 holds it for `settle_s` so the end pose is a rest pose.
+
+The motors are driven as the strut drives them (`controller.FirmwareTendonControl`): the PID with
+the slack rule. A slack-held tendon (paid out at full command without getting longer) brakes and
+counts as within tolerance until a new shape changes its target or it gets longer than target +
+tolerance; a tendon that winds in at full command without moving for stall_ms faults as the strut
+would (MOTOR_STALL): its motor stops for the rest of the rollout, which goes on, and the sample is
+reported `faulted` (the strut would have aborted the primitive).
 """
 from __future__ import annotations
 
@@ -10,7 +17,7 @@ from dataclasses import dataclass
 
 import torch
 
-from tensegrity_sim.controller import PidConfig, TendonPid, motor_commands
+from tensegrity_sim.controller import DEFAULT_STALL_MS, FirmwareTendonControl, PidConfig, motor_commands
 from tensegrity_sim.model import RobotModel, SimParams, State
 from tensegrity_sim.physics import end_caps, step, tendon_lengths
 from tensegrity_sim.terrain import Terrain
@@ -20,7 +27,9 @@ from tensegrity_sim.terrain import Terrain
 class GaitResult:
     """Outcome per batch element: final state, time the last shape was reached (s, nan if never),
     whether any step timed out, the highest cap-centre height seen (m), and optional cap samples
-    (T, B, 6, 3) every `record_every` steps with their times (T,)."""
+    (T, B, 6, 3) every `record_every` steps with their times (T,). With the firmware's controller
+    also: `faulted` (B,) whether a motor faulted on a stall, `faulted_tendons` (B,6) which, and
+    `slack_holds` (B,6) how many times each tendon was slack-held (None from other controllers)."""
 
     state: State
     done_time_s: torch.Tensor
@@ -28,19 +37,25 @@ class GaitResult:
     max_cap_height_m: torch.Tensor
     caps: torch.Tensor | None
     times_s: torch.Tensor | None
+    faulted: torch.Tensor | None = None
+    faulted_tendons: torch.Tensor | None = None
+    slack_holds: torch.Tensor | None = None
 
 
 def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: torch.Tensor,
              tol_mm: torch.Tensor, terrain: Terrain, dt: float, settle_s: float = 1.0,
              step_timeout_s: float = 8.0, max_time_s: float = 40.0, record_every: int = 0,
-             progress=None) -> GaitResult:
+             progress=None, slack_rule: bool = True) -> GaitResult:
     """Run target shapes (B,S,6) mm with tolerances (B,6) or (6,) mm from `state` until all are done.
 
     Returns a GaitResult; `progress` (optional callable(n_steps)) is called once per sim step.
+    slack_rule False drives the PID alone (the firmware before the slack rule; for ablations).
     """
     b, n_shapes = targets_mm.shape[0], targets_mm.shape[1]
     dev, dtype = model.device, model.dtype
-    pid = TendonPid(PidConfig.from_dict(model.desc.pid), b, dt, dtype, dev)
+    pid_cfg = model.desc.pid
+    ctrl = FirmwareTendonControl(PidConfig.from_dict(pid_cfg), b, dt, dtype, dev,
+                                 stall_ms=float(pid_cfg.get("stall_ms", DEFAULT_STALL_MS)), slack_rule=slack_rule)
     idx = torch.zeros(b, dtype=torch.long, device=dev)
     since = torch.zeros(b, dtype=dtype, device=dev)
     done_time = torch.full((b,), float("nan"), dtype=dtype, device=dev)
@@ -54,10 +69,13 @@ def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: tor
     while True:
         lengths = tendon_lengths(model, caps)[:, :6] * 1000.0
         target = targets_mm[ar, idx.clamp(max=n_shapes - 1)]
-        err = (target - lengths).abs()
+        # A slack-held tendon counts as arrived, on the target it was held at (a new step's target
+        # releases it at the next PID tick; the firmware's sequencer skips it on a step's first update).
+        held = ctrl.held & (target == ctrl.rule.held_target)
+        within = ((target - lengths).abs() <= tol) | held
         running = idx < n_shapes
-        reached = running & ((err <= tol).all(-1) | (since >= step_timeout_s))
-        timed_out = timed_out | (reached & (err > tol).any(-1))
+        reached = running & (within.all(-1) | (since >= step_timeout_s))
+        timed_out = timed_out | (reached & ~within.all(-1))
         idx = idx + reached.long()
         since = torch.where(reached, torch.zeros_like(since), since + dt)
         finished_now = reached & (idx == n_shapes)
@@ -68,7 +86,7 @@ def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: tor
             break
         if t >= max_time_s:
             break
-        u = pid.update(target, lengths)
+        u = ctrl.update(target, lengths, tol)
         state = step(model, params, state, motor_commands(u, model.dir_flip), terrain, dt)
         caps = end_caps(model, state)
         max_h = torch.maximum(max_h, caps[..., 2].amax(-1))
@@ -82,4 +100,5 @@ def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: tor
     timed_out = timed_out | (idx < n_shapes)
     return GaitResult(state, done_time, timed_out, max_h,
                       torch.stack(rec) if rec else None,
-                      torch.tensor(times, dtype=dtype) if times else None)
+                      torch.tensor(times, dtype=dtype) if times else None,
+                      ctrl.faulted.any(-1), ctrl.faulted.clone(), ctrl.rule.holds.clone())

@@ -191,8 +191,8 @@ def identify_multistart(model: RobotModel, params: SimParams, runs: list[Run], n
 
 
 def identify_robust(model: RobotModel, params: SimParams, runs: list[Run], names: list[str] | None = None,
-                    terrain: Terrain | None = None, dt: float = 0.01, points: int = 7, zooms: int = 3,
-                    starts: int = 2, iters: int = 15, lr: float = 0.005, holdout: list[Run] | None = None,
+                    terrain: Terrain | None = None, dt: float = 0.01, points: int = 7, zooms: int = 4,
+                    starts: int = 4, iters: int = 15, lr: float = 0.005, holdout: list[Run] | None = None,
                     start_velocity: str = "diff", checkpoints: str = "frames", progress=None) -> SysIdResult:
     """Grid (coarse to fine) to initialise, then multi-start Adam on all `names` and all `runs`.
 

@@ -90,3 +90,15 @@ def test_step_buffers_are_per_thread(model, params, rest):
         t.join()
     for i in range(2):
         assert torch.equal(alone[i].pos, together[i].pos) and torch.equal(alone[i].vel, together[i].vel)
+
+
+def test_steps_under_inference_mode_then_no_grad_share_no_buffer(model, params, rest):
+    """Simulator.step runs under inference_mode, rollouts under no_grad: in one thread, with the same
+    shapes, the second must not be handed the first's (inference) buffers, which it cannot write."""
+    s = next(iter(rest.values())).repeat(3)
+    cmd = torch.zeros(3, 6, dtype=s.pos.dtype)
+    with torch.inference_mode():
+        a = step(model, params, s, cmd, Flat(), 0.01)
+    with torch.no_grad():
+        b = step(model, params, s, cmd, Flat(), 0.01)
+    assert torch.equal(a.pos, b.pos) and not b.pos.is_inference()
