@@ -5,7 +5,9 @@ benchmark (sil_link_bench.py). It speaks the real protocol through the Python co
 (`tensegrity_protocol.Endpoint`) over real UDP sockets on 127.0.0.1; it is not the base-station
 daemon (base_station/), only enough of one to drive struts: HELLO answers, 50 Hz heartbeats,
 commands with retries, ACKs for STEP_REACHED / FAULT, and the step-advance rule of SPEC
-section 7. Times are seconds of `time.monotonic()`; the base clock sent in heartbeats is ms.
+section 7. Times are seconds of `clock` (`time.monotonic` unless a simulator passes its own, e.g.
+sim/tensegrity_sim/firmware_plant.py with struts on a stepped clock); the base clock sent in
+heartbeats is ms.
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import os
 import socket
 import subprocess
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -94,21 +97,24 @@ class Event:
 
 @dataclass
 class SilBase:
-    """The base station end. key: 32 bytes. Bind to 127.0.0.1:port (0: any; see .port)."""
+    """The base station end. key: 32 bytes. Bind to 127.0.0.1:port (0: any; see .port).
+    clock: seconds; every time here (heartbeat cadence, retries, event stamps, base_ms) follows it."""
 
     key: bytes
     port: int = 0
     struts: tuple[int, ...] = (1, 2, 3)
     events: list[Event] = field(default_factory=list)
     heartbeats: bool = True
+    clock: Callable[[], float] = time.monotonic
 
     def __post_init__(self) -> None:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", self.port))
         self.sock.setblocking(False)
         self.port = self.sock.getsockname()[1]
-        self.t0 = time.monotonic()
-        self.ep = Endpoint(node=0, key=self.key, boot_id=int(time.time()), broadcast_members=self.struts)
+        self.t0 = self.clock()
+        self.ep = Endpoint(node=0, key=self.key, boot_id=int(time.time()), broadcast_members=self.struts,
+                           clock=self.clock)
         self.addr: dict[int, tuple[str, int]] = {}
         self.outcomes: list[Any] = []
         self.last_hb = 0.0
@@ -117,7 +123,7 @@ class SilBase:
 
     # ------------------------------------------------------------------ time and sending
     def base_ms(self) -> int:
-        return int((time.monotonic() - self.t0) * 1000.0) + 100000
+        return int((self.clock() - self.t0) * 1000.0) + 100000
 
     def _out(self, datagrams: list[tuple[int, bytes]]) -> None:
         for dst, wire in datagrams:
@@ -138,20 +144,26 @@ class SilBase:
     # ------------------------------------------------------------------ receiving
     def pump(self, seconds: float) -> None:
         """Runs the link for `seconds`: heartbeats, receive, answer, retries."""
-        end = time.monotonic() + seconds
+        end = self.clock() + seconds
         while True:
-            now = time.monotonic()
-            if self.heartbeats and now - self.last_hb >= HEARTBEAT_PERIOD_S and self.addr:
-                self.last_hb = now
-                self._out(self.ep.send(ALL_STRUTS, "HEARTBEAT", {"base_time_ms": self.base_ms() & 0xFFFFFFFF}))
-                self.last_hb_sent = now
-            self._receive_all()
-            out, done = self.ep.poll()
-            self._out(out)
-            self.outcomes.extend(done)
+            now = self.service()
             if now >= end:
                 return
             time.sleep(0.001)
+
+    def service(self) -> float:
+        """One pass of the link without waiting: heartbeat if due, receive, answer, retries.
+        Returns the clock time of the pass."""
+        now = self.clock()
+        if self.heartbeats and now - self.last_hb >= HEARTBEAT_PERIOD_S and self.addr:
+            self.last_hb = now
+            self._out(self.ep.send(ALL_STRUTS, "HEARTBEAT", {"base_time_ms": self.base_ms() & 0xFFFFFFFF}))
+            self.last_hb_sent = now
+        self._receive_all()
+        out, done = self.ep.poll()
+        self._out(out)
+        self.outcomes.extend(done)
+        return now
 
     def _receive_all(self) -> None:
         while True:
@@ -172,8 +184,8 @@ class SilBase:
             h = frame.header
             if h.src in self.struts:
                 self.addr[h.src] = a
-                self.rx_bytes[h.src].append((time.monotonic(), len(data)))
-            self.events.append(Event(time.monotonic(), h.src, h.type, frame.message, len(data)))
+                self.rx_bytes[h.src].append((self.clock(), len(data)))
+            self.events.append(Event(self.clock(), h.src, h.type, frame.message, len(data)))
             if h.flags & 1:  # ACK_REQ (STEP_REACHED, FAULT) and HELLO's ACK (SPEC section 6)
                 self._out(self.ep.reply(frame))
             elif h.type == "HELLO":

@@ -1,0 +1,470 @@
+"""The real strut firmware on the torch physics: one primitive, one robot, one simulated clock.
+
+Three `strut-sil --clock stepped --plant udp:PORT` processes (the firmware core built for the
+host, build/host/firmware/strut-sil) drive the `Simulator`'s six actuated tendons, and a base
+station (firmware/tools/sil_base.py's `SilBase` over the real protocol) runs on the same simulated
+clock: 50 Hz heartbeats, the calibration CONFIG, ARM, LOAD_PRIMITIVE from the base station's own
+`dispatch.load.load_messages`, EXECUTE, and STEP_ADVANCE once all three struts sent STEP_REACHED
+(as `dispatch/execute.py` does).
+
+Time. The struts' control loop runs at 200 Hz and the physics at dt = 0.01 s (the step the contact
+parameters were identified at). Every physics step is two 5 ms sub-steps: each sends every strut an
+S line (its three electrodes' counts from the physics' tendon lengths, `counts = 13033 / (m L + b)`
+with the reference calibration) and waits for its M line, so each strut runs exactly one control
+tick per sub-step; the second sub-step sees the same physics state (5 ms old lengths). The physics
+then steps with the mean of the two sub-steps' commands: a motor command sets the rest-length rate
+(physics.py), so the mean gives the exact rest-length change over the 10 ms; only where in the
+10 ms it happened is lost. While the struts are provisioned (HELLO, CONFIG, ARM, LOAD_PRIMITIVE;
+the motors are in standby or idle) the physics is held at the start state; it runs from EXECUTE on.
+
+Commands. A command frame is sent and its ACK awaited (wall clock, simulated time frozen) before
+the next S line, so each strut acts on it at a fixed simulated time. Frames the struts send are
+read after every sub-step. Datagrams stay on 127.0.0.1; every port is chosen by the OS.
+
+Motors. A strut's M line gives motor 0 / motor 1 commands "after DIR_FLIP; positive unwinds"
+(firmware/README.md, plant interface). Motor m of strut s winds tendon motors.strut_of_motor[s][m]
+(robot_3bar.json); the physics lengthens tendon t for dir_flip[t] * command > 0 (the build's motor
+wiring, physics.py), so tendon t gets dir_flip[t] * M-line command. A strut in standby drives 0.
+
+Lengths are mm where named `_mm`, times in seconds of simulated time from the primitive's start
+(the EXECUTE start time) unless named otherwise.
+"""
+from __future__ import annotations
+
+import importlib.util
+import json
+import secrets
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+import torch
+from tensegrity_base.dispatch.load import load_messages
+
+from tensegrity_sim.model import State
+from tensegrity_sim.physics import end_caps, step, tendon_lengths
+from tensegrity_sim.rest import face_of
+from tensegrity_sim.simulator import Simulator
+from tensegrity_sim.states import se2_delta, se2_pose
+
+REPO = Path(__file__).resolve().parents[2]
+SUBSTEP_S = 0.005            # the strut's control period at its default LOOP_HZ 200
+STRUT_T0_US = 1_000_000      # strut-sil's stepped clock starts here and never goes back
+ALL_STRUTS = 15              # broadcast node
+#: MPR121 counts x pF: I_charge * T_charge * 1024 / Vdd with 42 uA, 1 us, 3.3 V
+#: (robot_3bar.json strain_sensors.capacitance_from_mpr121; firmware/core/sensing.h).
+COUNTS_PF = 42.0 * 1.0 * 1024.0 / 3.3
+#: FAULT causes after which a strut keeps running (dispatch/execute.py WARNING_CAUSES).
+WARNING_CAUSES = {"LOOP_OVERRUN", "LIMIT_CLAMPED"}
+
+
+def reference_dir() -> Path:
+    """shared/reference beside the repository root."""
+    return (REPO / ".." / "shared" / "reference").resolve()
+
+
+def load_sil_base() -> ModuleType:
+    """firmware/tools/sil_base.py as a module (it is a script folder, not a package)."""
+    name = "tg_sil_base"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, REPO / "firmware" / "tools" / "sil_base.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@dataclass(frozen=True)
+class Wiring:
+    """Which tendons each strut winds and senses, and the sensors' calibration (C[pF] = m L[mm] + b).
+
+    motor_tendon[s][m]: tendon wound by motor m of strut s; sensor_tendon[s][e]: tendon read by
+    electrode e; cal_m, cal_b: (9,) per tendon.
+    """
+
+    motor_tendon: tuple[tuple[int, int], ...]
+    sensor_tendon: tuple[tuple[int, int, int], ...]
+    cal_m: np.ndarray
+    cal_b: np.ndarray
+
+    @staticmethod
+    def reference() -> Wiring:
+        """robot_3bar.json motors + strain_calibration_open_source_platform.json."""
+        ref = reference_dir()
+        motors = json.loads((ref / "robot_3bar.json").read_text())["motors"]
+        cal = json.loads((ref / "strain_calibration_open_source_platform.json").read_text())
+        return Wiring(tuple(tuple(motors["strut_of_motor"][str(s)]) for s in range(3)),
+                      tuple(tuple(motors["sensors_read_by_strut"][str(s)]) for s in range(3)),
+                      np.asarray(cal["m"], dtype=float), np.asarray(cal["b"], dtype=float))
+
+    def counts(self, lengths_mm: np.ndarray) -> np.ndarray:
+        """(3,3) int MPR121 counts per strut and electrode from the nine tendon lengths (mm)."""
+        idx = np.asarray(self.sensor_tendon)
+        c = COUNTS_PF / (self.cal_m[idx] * lengths_mm[idx] + self.cal_b[idx])
+        return np.clip(np.rint(c), 0, 1023).astype(int)
+
+    def tendon_commands(self, m_cmds: np.ndarray, standby: np.ndarray, dir_flip: np.ndarray) -> np.ndarray:
+        """(6,) simulator motor commands from the struts' M lines: m_cmds (3,2), standby (3,) bool."""
+        out = np.zeros(6)
+        for s in range(3):
+            for m in range(2):
+                t = self.motor_tendon[s][m]
+                out[t] = 0.0 if standby[s] else dir_flip[t] * m_cmds[s, m]
+        return out
+
+
+@dataclass
+class FirmwareRun:
+    """Outcome of one primitive run by the real firmware on the physics.
+
+    status: "done" (every step reached and the last shape held `settle_s`), "fault" (a strut sent a
+    FAULT that stops its motors), or "timeout" (a step not reached within its timeout + 1 s).
+    delta: (3,) dx, dy (m), dtheta (rad) in the planner frame of the start pose (primitives.py).
+    duration_s: start to the last step reached (nan if never). step_times_s[s][k]: when strut s's
+    STEP_REACHED for step k arrived; step_status[s][k] 0 reached, 1 timed out; step_end_lengths_mm:
+    (S,6) actuated tendon lengths when all three had reached step k. faults: FAULT frames (dicts
+    with strut, cause, flags, tendon, value, t_s). slack_events: the struts' "slack tendon=T" LOG
+    lines (strut, text, t_s; LOG is never retried, so for the record only). times_s (T,), caps_m
+    (T,6,3): the cap trajectory from the start, one sample per physics step.
+    """
+
+    name: str
+    face: str
+    status: str
+    detail: str
+    delta: np.ndarray
+    duration_s: float
+    step_times_s: dict[int, list[float]]
+    step_status: dict[int, list[int]]
+    step_end_lengths_mm: np.ndarray
+    faults: list[dict[str, Any]]
+    times_s: np.ndarray
+    caps_m: np.ndarray
+    start_face: str
+    end_face: str
+    wall_s: float
+    slack_events: list[dict[str, Any]] = field(default_factory=list)
+    logs: dict[int, str] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "done"
+
+
+class _StrutProcs:
+    """Three strut-sil processes on a stepped clock, each with its plant port and our socket to it."""
+
+    def __init__(self, exe: Path, key_file: Path, base_port: int, workdir: Path, reply_timeout_s: float) -> None:
+        self.exe, self.key_file, self.base_port = exe, key_file, base_port
+        self.workdir = workdir
+        self.reply_timeout_s = reply_timeout_s
+        self.procs: list[subprocess.Popen] = []
+        self.socks: list[socket.socket] = []
+        self.ports = [0, 0, 0]
+        for s in range(3):
+            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            sock.bind(("127.0.0.1", 0))
+            self.socks.append(sock)
+            self.procs.append(self._launch(s))
+
+    def _launch(self, s: int) -> subprocess.Popen:
+        # strut-sil binds the plant port itself: probe a free one (as the plant-port test does)
+        probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        probe.bind(("127.0.0.1", 0))
+        self.ports[s] = probe.getsockname()[1]
+        probe.close()
+        with open(self.workdir / f"strut{s}.log", "w") as log:
+            args = [str(self.exe), "--strut-id", str(s), "--port", "0", "--base", f"127.0.0.1:{self.base_port}",
+                    "--key-file", str(self.key_file), "--state-dir", str(self.workdir / f"state{s}"),
+                    "--clock", "stepped", "--plant", f"udp:{self.ports[s]}"]
+            return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=log, stdin=subprocess.DEVNULL)
+
+    def log(self, s: int) -> str:
+        try:
+            return (self.workdir / f"strut{s}.log").read_text()
+        except OSError:
+            return ""
+
+    def _dead(self, s: int) -> None:
+        if self.procs[s].poll() is not None:
+            raise RuntimeError(f"strut-sil {s} exited with status {self.procs[s].returncode}: "
+                               f"{self.log(s).strip()[-400:]}")
+
+    def connect(self, t_us: int, timeout_s: float = 20.0) -> None:
+        """Repeats an S line until every strut answers (it may still be starting)."""
+        end = time.monotonic() + timeout_s
+        pending = {0, 1, 2}
+        relaunched = 0
+        while pending:
+            for s in sorted(pending):
+                if self.procs[s].poll() is not None and "cannot bind the plant port" in self.log(s) and relaunched < 3:
+                    relaunched += 1  # another program took the probed port in between: probe again
+                    self.procs[s] = self._launch(s)
+                self._dead(s)
+                self.socks[s].sendto(f"S {t_us} 500 500 500\n".encode(), ("127.0.0.1", self.ports[s]))
+            for s in sorted(pending):
+                self.socks[s].settimeout(0.05)
+                try:
+                    self.socks[s].recv(200)
+                    pending.discard(s)
+                except TimeoutError:
+                    pass
+            if time.monotonic() > end:
+                raise RuntimeError(f"strut-sil {sorted(pending)} did not answer on its plant port within "
+                                   f"{timeout_s} s: {self.log(min(pending)).strip()[-400:]}")
+
+    def exchange(self, t_us: int, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """S line at t_us to every strut, then their M lines: commands (3,2) and standby (3,) bool."""
+        for s in range(3):
+            c = counts[s]
+            self.socks[s].sendto(f"S {t_us} {c[0]} {c[1]} {c[2]}\n".encode(), ("127.0.0.1", self.ports[s]))
+        cmds = np.zeros((3, 2))
+        standby = np.zeros(3, dtype=bool)
+        for s in range(3):
+            self.socks[s].settimeout(self.reply_timeout_s)
+            while True:
+                try:
+                    f = self.socks[s].recv(200).decode().split()
+                except TimeoutError:
+                    self._dead(s)
+                    raise RuntimeError(f"strut-sil {s} sent no M line for t = {t_us} us within "
+                                       f"{self.reply_timeout_s} s") from None
+                if len(f) == 5 and f[0] == "M" and int(f[1]) == t_us:  # older lines (start-up) are skipped
+                    cmds[s] = (float(f[2]), float(f[3]))
+                    standby[s] = f[4] == "1"
+                    break
+        return cmds, standby
+
+    def stop(self) -> None:
+        for p in self.procs:
+            if p.poll() is None:
+                p.terminate()
+        for p in self.procs:
+            try:
+                p.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        for sock in self.socks:
+            sock.close()
+
+
+def _step_plant(sim: Simulator, cmd: np.ndarray) -> np.ndarray:
+    """`Simulator.step(cmd)` under torch.no_grad instead of torch.inference_mode; returns the caps (6,3).
+
+    The same arithmetic: physics.step `sim.substeps` times over dt. Why not sim.step itself: the
+    physics reuses its no-grad workspace buffers across calls (physics._workspace), and a buffer first
+    made under inference_mode is an inference tensor that a later no_grad rollout in the same thread
+    (run_gait: the mirror, rest states) may not write to ("Inplace update to inference tensor
+    outside InferenceMode"). Buffers made under no_grad work in both modes."""
+    u = torch.as_tensor(cmd.reshape(1, 6), dtype=sim.model.dtype, device=sim.model.device)
+    h = sim.dt / sim.substeps
+    with torch.no_grad():
+        for _ in range(sim.substeps):
+            sim.state = step(sim.model, sim.params, sim.state, u, sim.terrain, h)
+        sim.time_s += sim.dt
+        return end_caps(sim.model, sim.state)[0].cpu().numpy()
+
+
+class _Clock:
+    """Simulated seconds, advanced by the bridge; the base station reads it."""
+
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def _actuated_targets(msgs: dict[int, dict[str, Any]], wiring: Wiring) -> tuple[np.ndarray, np.ndarray]:
+    """(S,6) targets and (6,) tolerances in mm, exactly as the LOAD_PRIMITIVE messages carry them."""
+    n = len(msgs[0]["steps"])
+    targets = np.zeros((n, 6))
+    tol = np.zeros(6)
+    for s, msg in msgs.items():
+        for k, st in enumerate(msg["steps"]):
+            for m in range(2):
+                targets[k, wiring.motor_tendon[s][m]] = st["target_dmm"][m] / 10.0
+        for m in range(2):
+            tol[wiring.motor_tendon[s][m]] = msg["steps"][0]["tolerance_dmm"] / 10.0
+    return targets, tol
+
+
+def load_primitive_targets(name: str, face: str, step_timeout_s: float = 8.0) -> tuple[np.ndarray, np.ndarray]:
+    """(S,6) targets and (6,) tolerances (mm) that LOAD_PRIMITIVE sends for `name` on `face`."""
+    return _actuated_targets(load_messages(1, name, face, step_timeout_s), Wiring.reference())
+
+
+def run_on_firmware(name: str, face: str, sim: Simulator | None = None, start: State | None = None, *,
+                    settle_s: float = 1.0, step_timeout_s: float = 8.0, start_lead_s: float = 0.1,
+                    max_time_s: float = 60.0, exe: Path | None = None, config_entries: list[dict] | None = None,
+                    reply_timeout_s: float = 20.0, progress: Callable[[int], Any] | None = None) -> FirmwareRun:
+    """Run primitive `name` from ground face `face` with the real firmware on `sim`'s physics.
+
+    sim: a Simulator (default: the open-source platform, dt 0.01 s, float64); start: the start state
+    (B = 1; default: `sim.reset(face)`, the settled rest state). config_entries: CONFIG entries sent
+    to every strut after its calibration (e.g. other PID gains; {"param", "index", "value"}).
+    exe: strut-sil (default: sil_base.strut_sil_binary(): $TG_STRUT_SIL or build/host). progress:
+    called with 1 per physics step. Raises RuntimeError when a strut-sil process dies, does not
+    answer, or refuses a command.
+    """
+    wall0 = time.monotonic()
+    sb = load_sil_base()
+    sim = sim or Simulator("open_source_platform", dt=0.01, dtype=torch.float64)
+    if start is None:
+        sim.reset(face=face)
+    else:
+        sim.state = start
+        sim.time_s = 0.0
+    n_sub = round(sim.dt / SUBSTEP_S)
+    if abs(n_sub * SUBSTEP_S - sim.dt) > 1e-12 or n_sub < 1:
+        raise ValueError(f"run_on_firmware: the simulator's dt must be a multiple of {SUBSTEP_S} s, got {sim.dt}")
+    model = sim.model
+    wiring = Wiring.reference()
+    dir_flip = model.dir_flip.cpu().numpy()
+    msgs = load_messages(1, name, face, step_timeout_s)
+    nsteps = len(msgs[0]["steps"])
+    exe = Path(exe) if exe else sb.strut_sil_binary()
+    if not exe.exists():
+        raise FileNotFoundError(f"strut-sil not found at {exe} (cmake --build build/host --target strut-sil)")
+
+    def lengths_mm() -> np.ndarray:
+        return tendon_lengths(model, end_caps(model, sim.state))[0].detach().cpu().numpy() * 1000.0
+
+    caps0 = end_caps(model, sim.state).detach().clone()
+    start_face = face_of(model, sim.state)[0]
+    clock = _Clock()
+    key = secrets.token_bytes(32)
+    tmp = tempfile.TemporaryDirectory(prefix="tg-fw-plant-")
+    work = Path(tmp.name)
+    (work / "robot.key").write_text(key.hex() + "\n")
+    base = sb.SilBase(key, clock=clock)
+    struts = _StrutProcs(exe, work / "robot.key", base.port, work, reply_timeout_s)
+    state = {"physics": False, "seen": 0}
+    times, caps_rec = [0.0], [caps0[0].cpu().numpy()]
+    t_start = float("nan")
+
+    def t_us() -> int:
+        return STRUT_T0_US + round(clock.t * 1e6)
+
+    def physics_step() -> None:
+        """One physics step of n_sub strut sub-steps (physics held while state['physics'] is False)."""
+        counts = wiring.counts(lengths_mm())
+        acc = np.zeros(6)
+        for _ in range(n_sub):
+            clock.t = round(clock.t + SUBSTEP_S, 9)
+            cmds, standby = struts.exchange(t_us(), counts)
+            acc += wiring.tendon_commands(cmds, standby, dir_flip)
+            base.service()
+        if state["physics"]:
+            times.append(clock.t - t_start)
+            caps_rec.append(_step_plant(sim, acc / n_sub))
+            if progress is not None:
+                progress(1)
+
+    def command(dst: int, typ: str, msg: dict[str, Any], wall_timeout_s: float = 20.0):
+        """Sends a command and waits (wall clock, simulated time frozen) for every answer."""
+        seq = base.send(dst, typ, msg)
+        end = time.monotonic() + wall_timeout_s
+        while time.monotonic() < end:
+            base.service()
+            for o in base.outcomes:
+                if o.seq == seq and o.type == typ:
+                    if o.result != "ACK":
+                        raise RuntimeError(f"{typ} to node {dst} refused: {o}")
+                    return o
+            time.sleep(0.0005)
+        raise RuntimeError(f"no answer to {typ} (seq {seq}) from node {dst} within {wall_timeout_s} s")
+
+    def wait_sim(pred: Callable[[], bool], seconds: float, what: str) -> None:
+        end = clock.t + seconds
+        while not pred():
+            if clock.t > end:
+                raise RuntimeError(f"{what}: not within {seconds} s of simulated time")
+            physics_step()
+
+    try:
+        struts.connect(t_us())
+        wait_sim(lambda: {e.src for e in base.of("HELLO")} == {1, 2, 3}, 5.0, "HELLO from all three struts")
+        for s in range(3):
+            command(s + 1, "CONFIG", {"op": 0, "entries": sb.calibration_entries(s)})
+            if config_entries:
+                for i in range(0, len(config_entries), 16):  # CONFIG carries at most 16 entries
+                    command(s + 1, "CONFIG", {"op": 0, "entries": config_entries[i:i + 16]})
+        t_ready = clock.t + 0.2  # a few heartbeats for the struts' clock sync before ARM
+        wait_sim(lambda: clock.t >= t_ready, 1.0, "heartbeats")
+        command(ALL_STRUTS, "ARM", {})
+        for s in range(3):
+            command(s + 1, "LOAD_PRIMITIVE", msgs[s])
+        # the physics runs from EXECUTE on
+        state["physics"] = True
+        t_start = round(clock.t + start_lead_s, 9)
+        times[0] = clock.t - t_start
+        command(ALL_STRUTS, "EXECUTE", {"primitive_id": 1, "exec_id": 1,
+                                        "start_time_ms": (base.base_ms() + round(start_lead_s * 1000)) & 0xFFFFFFFF})
+        reached: dict[int, set[int]] = {k: set() for k in range(nsteps)}
+        step_times: dict[int, list[float]] = {s: [float("nan")] * nsteps for s in range(3)}
+        step_status: dict[int, list[int]] = {s: [0] * nsteps for s in range(3)}
+        end_lengths = np.full((nsteps, 6), np.nan)
+        faults: list[dict[str, Any]] = []
+        slack: list[dict[str, Any]] = []
+        status, detail, done_t = "running", "", float("nan")
+        step, step_since, n_seen = 0, max(clock.t, t_start), 0
+        table = base.ep.table
+        while status == "running":
+            physics_step()
+            now = clock.t
+            for e in base.events[n_seen:]:
+                if e.type == "LOG" and bytes(e.msg["text"]).startswith(b"slack"):
+                    slack.append({"strut": e.src - 1, "text": bytes(e.msg["text"]).decode(errors="replace"),
+                                  "t_s": e.t - t_start})
+                elif e.type == "FAULT":
+                    cause = next((f.name for f in table.FaultBit if f.value == 1 << e.msg["cause"]), str(e.msg["cause"]))
+                    flags = "|".join(f.name for f in table.FaultBit if f.value & e.msg["fault_flags"])
+                    faults.append({"strut": e.src - 1, "cause": cause, "flags": flags, "tendon": e.msg["tendon"],
+                                   "value": e.msg["value"], "t_s": e.t - t_start})
+                    if cause not in WARNING_CAUSES:
+                        status, detail = "fault", f"strut {e.src - 1}: {cause} (tendon {e.msg['tendon']}, " \
+                                                  f"value {e.msg['value']})"
+                elif e.type == "STEP_REACHED" and e.msg["exec_id"] == 1 and 0 <= e.msg["step"] < nsteps:
+                    k, s = e.msg["step"], e.src - 1
+                    if s not in reached[k]:
+                        reached[k].add(s)
+                        step_times[s][k] = e.t - t_start
+                        step_status[s][k] = int(e.msg["status"])
+            n_seen = len(base.events)
+            if status != "running":
+                break
+            while step < nsteps and reached[step] == {0, 1, 2}:
+                end_lengths[step] = lengths_mm()[:6]
+                step += 1
+                command(ALL_STRUTS, "STEP_ADVANCE", {"exec_id": 1, "primitive_id": 1, "step": step})
+                step_since = now
+                if step == nsteps:
+                    done_t = now - t_start
+            if step == nsteps and now - t_start >= done_t + settle_s - 1e-9:
+                status = "done"
+            elif step < nsteps and now > step_since + step_timeout_s + 1.0:
+                waiting = sorted({0, 1, 2} - reached[step])
+                status, detail = "timeout", f"step {step} not reached by strut {waiting}"
+            elif now - t_start > max_time_s:
+                status, detail = "timeout", f"not done within {max_time_s} s"
+        logs = {s: struts.log(s) for s in range(3)}
+    finally:
+        struts.stop()
+        base.close()
+        tmp.cleanup()
+    caps1 = end_caps(model, sim.state)
+    delta = se2_delta(se2_pose(caps0), se2_pose(caps1))[0].detach().cpu().numpy()
+    return FirmwareRun(name, face, status, detail, delta, done_t, step_times, step_status, end_lengths, faults,
+                       np.asarray(times), np.stack(caps_rec), start_face, face_of(model, sim.state)[0],
+                       time.monotonic() - wall0, slack, logs)
