@@ -16,7 +16,7 @@ from tensegrity_sim.cli_common import add_common, setup
 from tensegrity_sim.model import RobotModel
 from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
 from tensegrity_sim.rest import authors_start, rest_states
-from tensegrity_sim.validation import HEADER, PUBLISHED_TABLES, compare, load_published
+from tensegrity_sim.validation import HEADER, PUBLISHED_TABLES, compare, load_published, summary
 
 
 def register(sub) -> None:
@@ -125,7 +125,7 @@ def _print_comparison(lib, published) -> list:
     print("\nagainst the published library (planner frame):\n" + HEADER)
     for r in rows:
         print(r.row())
-    print(f"{sum(r.passed for r in rows)} of {len(rows)} within the issue's criteria")
+    print(summary(rows))
     return rows
 
 
@@ -135,7 +135,9 @@ def run_validate(args) -> int:
     if args.json:
         rows = compare(lib, published)
         print(json.dumps([{"name": r.name, "sim": r.sim, "published": r.published, "forward_error": r.forward_error,
-                           "heading_error_deg": r.heading_error_deg, "passed": r.passed} for r in rows], indent=1))
+                           "heading_error_deg": r.heading_error_deg, "passed": r.passed,
+                           "forward_se": r.forward_se, "heading_se_deg": r.heading_se_deg,
+                           "within_noise": r.within_noise} for r in rows], indent=1))
     else:
         _print_comparison(lib, published)
     return 0
