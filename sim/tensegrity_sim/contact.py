@@ -15,6 +15,15 @@ identity rows (lambda = 0), exactly as inactive contacts did in the full system.
 A sliding pass whose kinetic friction would drive a sliding contact along the friction direction (i.e.
 reverse its slip) faster than SLIP_REVERSAL_TOL_MPS is ill-posed (the Painleve case): that robot falls
 back to the first pass's sticking impulses, projected onto the cone (sim/README.md, Physics).
+
+Then every robot's final impulses are checked (`implausible`: total impulse against what stopping each
+contact alone needs, complementarity of the pushing contacts, work done beyond the targets' push-out).
+Where the passes met a singular system (spheres of one rod on the step's edge: zero Delassus
+eigenvalues, inconsistent Baumgarte targets, 1/pivot-sized impulses) or an unsettled active set whose
+final projection unbalanced them, the check fails and that robot's impulses are re-solved by projected
+Gauss-Seidel on its own live contacts (`pgs_impulses`: every iterate inside the cone, bounded on a
+singular D). Robots that pass keep their impulses bit for bit; the fallback fires on 1-2.5 % of the
+contact solves of thrown robots on `step:0.05:0.2` and on under 0.03 % on flat or inclined ground.
 """
 from __future__ import annotations
 
@@ -37,6 +46,35 @@ REG = 1e-4
 #: faster than this is the ill-posed sliding system (the Painleve case: a steep rod whose friction row
 #: cancels its normal row), not physics. Ordinary sliding overshoots by at most about mu g dt (0.1 m/s).
 SLIP_REVERSAL_TOL_MPS = 5.0
+
+#: Check every robot's final impulses (`implausible`) and re-solve the implausible ones by projected
+#: Gauss-Seidel (`pgs_impulses`). False gives the solver as it was before the check (for comparisons).
+FALLBACK = True
+
+#: Per-robot bound on the final impulses (`implausible`): their total magnitude may be at most this many
+#: times the impulse that would stop each live contact on its own. Contacts share loads, so a physical
+#: solve can exceed 1: at most 5.5 in 38,400 solves of 64 thrown robots under random motor commands on
+#: flat and inclined ground over 300 steps each (sim/README.md, Physics). The singular solves on the
+#: step's edge gave 100 to 10^6 (impulses of 20-1,100 N s on a 0.72 kg robot).
+IMPULSE_BOUND = 20.0
+
+#: Velocity (m/s) added to each live contact's need in that bound, so that a contact resting with
+#: nothing to stop (a need of ~g dt) may still carry the robot's weight and its tendons' pull.
+STOP_FLOOR_MPS = 0.1
+
+#: How far (m/s) a pushing contact's normal velocity may end from its target (`implausible`). By
+#: complementarity it ends exactly there; the active-set passes miss by at most 0.58 m/s in those flat and
+#: inclined runs, and by 4-48,000 m/s where their sliding systems were ill-posed on the step's edge.
+PUSH_SEPARATION_TOL_MPS = 1.0
+
+#: Work (J) the impulses may do beyond what the normal targets put in (`implausible`). A solution of the
+#: contact model does none (its friction and impacts dissipate). The active-set passes did more in 2 of
+#: 76,800 solves of flat and inclined throws (0.59 and 1.13 J: a 0.24 kg rod from rest to 2-3 m/s, so those
+#: get the fallback too), and 0.9-10^9 J where they kicked or threw robots on the step's edge.
+ENERGY_GAIN_TOL_J = 0.5
+
+#: Sweeps of the projected Gauss-Seidel fallback (`pgs_impulses`).
+PGS_SWEEPS = 30
 
 
 def compact(active: torch.Tensor) -> tuple[torch.Tensor, int]:
@@ -127,7 +165,29 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
     ltn = torch.linalg.vector_norm(lt, dim=-1)
     limit = mu * ln
     scale = torch.where(ltn > limit, limit / (ltn + 1e-30), torch.ones_like(ltn))
-    return torch.cat((ln.unsqueeze(-1), lt * scale.unsqueeze(-1)), dim=-1).reshape(b, 3 * ncon)
+    out = torch.cat((ln.unsqueeze(-1), lt * scale.unsqueeze(-1)), dim=-1).reshape(b, 3 * ncon)
+    if not FALLBACK:
+        return out
+    live = gap < 0
+    bad = implausible(out, rhs_c, vc, d_minus_eye_t, reg, live)
+    if bool(bad.any()):
+        # The active-set passes gave impulses no physical contact set needs (module doc): those robots
+        # get the projected Gauss-Seidel solution instead; every other robot keeps its impulses bitwise.
+        idx = bad.nonzero().squeeze(-1)
+        # Only their own live contacts enter the sweeps (an inactive slot's impulse stays 0 anyway).
+        sel, k2 = compact(live.index_select(0, idx))
+        if k2 == 0:  # non-finite robots without a live contact: nothing to solve
+            return out
+        rows = (3 * sel.unsqueeze(-1) + torch.arange(3, device=dev)).reshape(-1, 3 * k2)  # (F,3K')
+        dsub = d_minus_eye_t.index_select(0, idx).gather(1, rows.unsqueeze(-1).expand(-1, -1, 3 * ncon))
+        dsub = dsub.gather(2, rows.unsqueeze(1).expand(-1, 3 * k2, -1))
+        dsub = dsub + (1.0 - reg.index_select(0, idx)).view(-1, 1, 1) * _eye(3 * k2, dtype, dev)
+        sub = pgs_impulses(dsub, rhs_c.index_select(0, idx).gather(1, rows),
+                           live.index_select(0, idx).gather(1, sel),
+                           mu.expand(b, ncon).index_select(0, idx).gather(1, sel), gam.expand(b, 1).index_select(0, idx))
+        pgs = torch.zeros(idx.shape[0], 3 * ncon, dtype=dtype, device=dev).scatter(1, rows, sub)
+        out = out.index_put((idx,), pgs)
+    return out
 
 
 def _reverses_slip(d_minus_eye_t: torch.Tensor, reg: torch.Tensor, lam: torch.Tensor, vt: torch.Tensor,
@@ -140,3 +200,81 @@ def _reverses_slip(d_minus_eye_t: torch.Tensor, reg: torch.Tensor, lam: torch.Te
     vt_after = vt + dv.view(b, ncon, 3)[..., 1:]
     reversal = (vt_after * direction).sum(-1)                                          # m/s along friction
     return (sliding & (reversal > SLIP_REVERSAL_TOL_MPS)).any(-1)
+
+
+def implausible(lam: torch.Tensor, rhs: torch.Tensor, vc: torch.Tensor, d_minus_eye_t: torch.Tensor,
+                reg: torch.Tensor, live: torch.Tensor) -> torch.Tensor:
+    """(B,) bool: robots whose final impulses lam (B,3K) no physical contact set would give, or not finite.
+
+    rhs (B,3K) is the velocity change (m/s) the sticking targets ask of each contact (n, t1, t2): its
+    approach and slip, the restitution and Baumgarte terms, and gravity through the contact-free
+    velocity vc (B,K,3); live (B,K) marks the touching contacts; `d_minus_eye_t` is D - (1 - reg) I as
+    `solve_impulses` keeps it. Three checks, each with a wide margin over ordinary solves (module doc):
+    * the impulses add up to more than IMPULSE_BOUND times the impulse that would stop each live
+      contact on its own, sum_k (|rhs_k| + STOP_FLOOR_MPS) / D_kk (1 / D_kk: the effective mass at
+      the contact along its normal, kg);
+    * a pushing contact (lambda_n > 0) ends more than PUSH_SEPARATION_TOL_MPS from its normal target
+      (by complementarity it moves at exactly its target);
+    * the impulses do more work, lambda . (vc + vc+) / 2 (J: the change of the step's kinetic energy
+      form 1/2 v^T A v that they cause), than ENERGY_GAIN_TOL_J beyond what the normal targets put in,
+      sum_k lambda_n,k max(target_n,k, 0): sticking, kinetic friction and inelastic impacts dissipate.
+    A mask only: no gradient flows through it."""
+    b, ncon = live.shape
+    with torch.no_grad():  # about 25 small ops: a step at B = 1 is op-overhead bound
+        lam3, rhs3 = lam.view(b, ncon, 3), rhs.view(b, ncon, 3)
+        keep = (1.0 - reg).view(b, 1)
+        dv = torch.baddbmm((keep * lam).unsqueeze(-1), d_minus_eye_t, lam.unsqueeze(-1))      # D lam (B,3K,1)
+        d_nn = d_minus_eye_t.diagonal(dim1=1, dim2=2)[:, 0::3] + keep                        # 1/kg
+        # sum_k |lambda_k| - IMPULSE_BOUND sum_k (|rhs_k| + floor) / D_kk over the live contacts (N s).
+        stop = ((torch.linalg.vector_norm(rhs3, dim=-1) + STOP_FLOOR_MPS) * live / d_nn).sum(-1)
+        over = torch.linalg.vector_norm(lam3, dim=-1).sum(-1) - IMPULSE_BOUND * stop
+        # The final impulses push only on active (live) contacts, so lambda_n > 0 marks the pushing ones.
+        ln = lam3[..., 0]
+        dv_n = dv.view(b, ncon, 3)[..., 0]
+        miss = ((dv_n - rhs3[..., 0]).abs() * (ln > 0)).amax(-1)                              # m/s
+        # Work lambda . (vc + vc+) / 2 minus what the normal targets (rhs_n + vc_n) put in (J).
+        work = torch.bmm(lam.unsqueeze(1), torch.add(vc.reshape(b, 3 * ncon, 1), dv, alpha=0.5)).view(b)
+        gain = work - (ln * torch.relu(rhs3[..., 0] + vc[..., 0])).sum(-1)
+        worst = torch.stack((over, miss - PUSH_SEPARATION_TOL_MPS, gain - ENERGY_GAIN_TOL_J), -1).amax(-1)
+        ok = worst <= 0
+        return ~ok  # NaN compares false: a non-finite solve is implausible
+
+
+def pgs_impulses(dmat: torch.Tensor, rhs: torch.Tensor, live: torch.Tensor, mu: torch.Tensor,
+                 gam: torch.Tensor, sweeps: int | None = None) -> torch.Tensor:
+    """Contact impulses (F,3K) by projected Gauss-Seidel on the Delassus system: the robust fallback.
+
+    dmat (F,3K,3K) the (unregularised) Delassus matrix, rhs (F,3K) the velocity changes the targets ask
+    (as in `implausible`), live (F,K) bool, mu (F,K), gam (F,1) the kinetic/static friction ratio.
+    Contact by contact, `sweeps` times (default PGS_SWEEPS): the normal impulse that meets the normal
+    target given the others' impulses, clamped at 0 (a contact only pushes); then the tangential
+    impulse that stops the slip, and if that leaves the cone mu lambda_n, kinetic friction
+    gam mu lambda_n along it. Every iterate lies in the cone, so no final projection can unbalance it
+    (what broke the active-set solve), and a singular D (two contacts on one rod, inconsistent
+    Baumgarte targets on the step's edge) only slows convergence instead of giving huge impulses.
+    Hand-written: no batched, differentiable cone-LCP solver is available for torch."""
+    f, ncon = live.shape
+    sweeps = PGS_SWEEPS if sweeps is None else sweeps
+    act = live.to(dmat.dtype)
+    cols = [dmat[:, :, 3 * k:3 * k + 3] for k in range(ncon)]                 # (F,3K,3) each
+    d_n = [dmat[:, 3 * k, 3 * k] for k in range(ncon)]                        # (F,)
+    d_tt = [dmat[:, 3 * k + 1:3 * k + 3, 3 * k + 1:3 * k + 3] for k in range(ncon)]
+    d_tn = [dmat[:, 3 * k + 1:3 * k + 3, 3 * k] for k in range(ncon)]       # (F,2)
+    t_inv = [torch.linalg.inv(m) for m in d_tt]                               # well-conditioned 2 x 2
+    lam = [dmat.new_zeros(f, 3) for _ in range(ncon)]
+    w = dmat.new_zeros(f, 3 * ncon)                                           # D lam: velocity changes
+    for _ in range(sweeps):
+        for k in range(ncon):
+            old = lam[k]
+            wk = w[:, 3 * k:3 * k + 3]
+            ln = torch.relu(old[:, 0] + (rhs[:, 3 * k] - wk[:, 0]) / d_n[k]) * act[:, k]
+            # Tangential rows with the new normal impulse in place of the old one.
+            r_t = rhs[:, 3 * k + 1:3 * k + 3] - wk[:, 1:] - d_tn[k] * (ln - old[:, 0]).unsqueeze(-1)
+            lt = old[:, 1:] + (t_inv[k] @ r_t.unsqueeze(-1)).squeeze(-1)
+            ltn = torch.linalg.vector_norm(lt, dim=-1)
+            limit = mu[:, k] * ln
+            lt = torch.where((ltn > limit).unsqueeze(-1), lt * (gam[:, 0] * limit / (ltn + 1e-30)).unsqueeze(-1), lt)
+            new = torch.cat((ln.unsqueeze(-1), lt * act[:, k:k + 1]), dim=-1)
+            w = w + (cols[k] @ (new - old).unsqueeze(-1)).squeeze(-1)
+            lam[k] = new
+    return torch.stack(lam, dim=1).reshape(f, 3 * ncon)

@@ -1,5 +1,7 @@
 """The ill-posed sliding contact solve that threw a roll_140_140 sample 2.4 m (sim/README.md, Physics).
 
+(Thrown robots on stepped ground, the other blow-up, and the fallback that catches both: test_contact_step_terrain.py.)
+
 The state is a real one (tests/python/sim/data/blowup_roll_140_140_state.json): rod 0 steep on two
 sliding caps, where the kinetic-friction rows nearly cancel the normal rows (the Painleve case). One
 deterministic float64 step from it; no rollouts.
@@ -46,11 +48,25 @@ def test_ill_posed_sliding_solve_no_longer_throws_the_robot(model):
 
 def test_without_the_guard_the_same_step_blows_up(model, monkeypatch):
     # Shows what the guard catches (and that the test above can fail): with the slip-reversal check
-    # disabled, the ill-posed sliding system's impulses (about 13 N s on a 0.24 kg rod) are applied.
+    # and the implausible-impulse fallback disabled, the ill-posed sliding system's impulses (about
+    # 13 N s on a 0.24 kg rod) are applied.
     monkeypatch.setattr(contact, "SLIP_REVERSAL_TOL_MPS", math.inf)
+    monkeypatch.setattr(contact, "FALLBACK", False)
     state, params, cmd, dt = _case(model)
     after = step(model, params, state, cmd, Flat(), dt)
     assert float(torch.linalg.vector_norm(after.vel, dim=-1).max()) > 10.0
+
+
+def test_the_impulse_check_alone_also_catches_it(model, monkeypatch):
+    # Without the slip-reversal guard, the per-robot check of the final impulses (contact.implausible)
+    # sees 13 N s where stopping the contacts needs a fraction of that, and the projected Gauss-Seidel
+    # fallback gives physical impulses.
+    monkeypatch.setattr(contact, "SLIP_REVERSAL_TOL_MPS", math.inf)
+    state, params, cmd, dt = _case(model)
+    before = _kinetic_energy(model, state)
+    after = step(model, params, state, cmd, Flat(), dt)
+    assert float(torch.linalg.vector_norm(after.vel, dim=-1).max()) < 1.0
+    assert _kinetic_energy(model, after) < before + 0.05
 
 
 @pytest.mark.parametrize("tol", [5.0, 50.0])
