@@ -74,6 +74,32 @@ struct One {
         return n;
     }
     float length(uint8_t m) { return rig.plant.model().length_mm(m); }
+    // Loads a two-step primitive (targets in 0.1 mm per step and motor; 3 mm tolerance, 5 s timeout).
+    void load_two_steps(uint8_t primitive_id, const uint16_t (&tgt)[2][2])
+    {
+        tg_frame_t f;
+        tg_frame_clear(&f, TG_MSG_LOAD_PRIMITIVE);
+        f.msg.load_primitive.primitive_id = primitive_id;
+        f.msg.load_primitive.steps_count = 2;
+        for (int k = 0; k < 2; ++k) {
+            f.msg.load_primitive.steps[k].target_dmm[0] = tgt[k][0];
+            f.msg.load_primitive.steps[k].target_dmm[1] = tgt[k][1];
+            f.msg.load_primitive.steps[k].tolerance_dmm = 30;
+            f.msg.load_primitive.steps[k].timeout_ms = 5000;
+        }
+        base.send(&f, TG_NODE_STRUT1);
+        base.run_ms(20);
+    }
+    // EXECUTE of a loaded primitive, starting 50 ms from now on the base clock.
+    void execute(uint8_t primitive_id, uint32_t exec_id)
+    {
+        tg_frame_t f;
+        tg_frame_clear(&f, TG_MSG_EXECUTE);
+        f.msg.execute.primitive_id = primitive_id;
+        f.msg.execute.exec_id = exec_id;
+        f.msg.execute.start_time_ms = base.base_ms + 50;
+        base.send(&f, TG_NODE_ALL_STRUTS);
+    }
 };
 }  // namespace
 
@@ -321,25 +347,11 @@ void test_slack_tendon_counts_as_reached_for_the_step(void)
 {
     One o;
     tg_frame_t f;
-    tg_frame_clear(&f, TG_MSG_LOAD_PRIMITIVE);
-    f.msg.load_primitive.primitive_id = 4;
-    f.msg.load_primitive.steps_count = 2;
     const uint16_t tgt[2][2] = {{2400, 1900}, {1800, 1900}};
-    for (int k = 0; k < 2; ++k) {
-        f.msg.load_primitive.steps[k].target_dmm[0] = tgt[k][0];
-        f.msg.load_primitive.steps[k].target_dmm[1] = tgt[k][1];
-        f.msg.load_primitive.steps[k].tolerance_dmm = 30;
-        f.msg.load_primitive.steps[k].timeout_ms = 5000;
-    }
-    o.base.send(&f, TG_NODE_STRUT1);
-    o.base.run_ms(20);
+    o.load_two_steps(4, tgt);
     o.rig.plant.model().jam(0, true);
     o.base.clear();
-    tg_frame_clear(&f, TG_MSG_EXECUTE);
-    f.msg.execute.primitive_id = 4;
-    f.msg.execute.exec_id = 61;
-    f.msg.execute.start_time_ms = o.base.base_ms + 50;
-    o.base.send(&f, TG_NODE_ALL_STRUTS);
+    o.execute(4, 61);
     o.base.run_ms(1000);  // 50 ms + 300 ms + samples: reached well within 1 s (timeout 5 s)
     TEST_ASSERT_EQUAL_INT(1, o.base.count_type(TG_MSG_STEP_REACHED));
     const tg_msg_step_reached_t &r0 = o.base.frame(o.base.last(TG_MSG_STEP_REACHED)).msg.step_reached;
@@ -374,28 +386,13 @@ void test_slack_tendon_counts_as_reached_for_the_step(void)
 void test_a_step_with_the_same_target_keeps_the_hold_and_is_reached(void)
 {
     One o;
-    tg_frame_t f;
-    tg_frame_clear(&f, TG_MSG_LOAD_PRIMITIVE);
-    f.msg.load_primitive.primitive_id = 5;
-    f.msg.load_primitive.steps_count = 2;
     const uint16_t tgt[2][2] = {{2400, 1900}, {2400, 2100}};
-    for (int k = 0; k < 2; ++k) {
-        f.msg.load_primitive.steps[k].target_dmm[0] = tgt[k][0];
-        f.msg.load_primitive.steps[k].target_dmm[1] = tgt[k][1];
-        f.msg.load_primitive.steps[k].tolerance_dmm = 30;
-        f.msg.load_primitive.steps[k].timeout_ms = 5000;
-    }
-    o.base.send(&f, TG_NODE_STRUT1);
-    o.base.run_ms(20);
+    o.load_two_steps(5, tgt);
     o.rig.plant.model().jam(0, true);
     o.base.auto_advance = true;
     o.base.expect_steps(2);
     o.base.clear();
-    tg_frame_clear(&f, TG_MSG_EXECUTE);
-    f.msg.execute.primitive_id = 5;
-    f.msg.execute.exec_id = 62;
-    f.msg.execute.start_time_ms = o.base.base_ms + 50;
-    o.base.send(&f, TG_NODE_ALL_STRUTS);
+    o.execute(5, 62);
     o.base.run_ms(2500);
     TEST_ASSERT_EQUAL_INT(2, o.base.count_type(TG_MSG_STEP_REACHED));
     TEST_ASSERT_EQUAL_UINT8(TG_STATE_HOLDING, o.rig.strut.state());  // the primitive ran to its end
