@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from tensegrity_sim.firmware_plant import FirmwareRun, load_primitive_targets, load_sil_base, run_on_firmware
+from tensegrity_sim.firmware_plant import FirmwareRun, load_primitive_targets, run_on_firmware
+from tensegrity_sim.firmware_rig import load_sil_base
 from tensegrity_sim.physics import end_caps, tendon_lengths
 from tensegrity_sim.primitives import Perturbation, perturbed_starts
 from tensegrity_sim.rest import face_of

@@ -31,95 +31,30 @@ Lengths are mm where named `_mm`, times in seconds of simulated time from the pr
 """
 from __future__ import annotations
 
-import importlib.util
-import json
 import secrets
-import socket
-import subprocess
-import sys
 import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import numpy as np
 import torch
 from tensegrity_base.dispatch.load import load_messages
 
+from tensegrity_sim.firmware_rig import StrutProcs, Wiring, load_sil_base
 from tensegrity_sim.model import State
 from tensegrity_sim.physics import end_caps, step, tendon_lengths
 from tensegrity_sim.rest import face_of
 from tensegrity_sim.simulator import Simulator
 from tensegrity_sim.states import se2_delta, se2_pose
 
-REPO = Path(__file__).resolve().parents[2]
 SUBSTEP_S = 0.005            # the strut's control period at its default LOOP_HZ 200
 STRUT_T0_US = 1_000_000      # strut-sil's stepped clock starts here and never goes back
 ALL_STRUTS = 15              # broadcast node
-#: MPR121 counts x pF: I_charge * T_charge * 1024 / Vdd with 42 uA, 1 us, 3.3 V
-#: (robot_3bar.json strain_sensors.capacitance_from_mpr121; firmware/core/sensing.h).
-COUNTS_PF = 42.0 * 1.0 * 1024.0 / 3.3
 #: FAULT causes after which a strut keeps running (dispatch/execute.py WARNING_CAUSES).
 WARNING_CAUSES = {"LOOP_OVERRUN", "LIMIT_CLAMPED"}
-
-
-def reference_dir() -> Path:
-    """shared/reference beside the repository root."""
-    return (REPO / ".." / "shared" / "reference").resolve()
-
-
-def load_sil_base() -> ModuleType:
-    """firmware/tools/sil_base.py as a module (it is a script folder, not a package)."""
-    name = "tg_sil_base"
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, REPO / "firmware" / "tools" / "sil_base.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
-@dataclass(frozen=True)
-class Wiring:
-    """Which tendons each strut winds and senses, and the sensors' calibration (C[pF] = m L[mm] + b).
-
-    motor_tendon[s][m]: tendon wound by motor m of strut s; sensor_tendon[s][e]: tendon read by
-    electrode e; cal_m, cal_b: (9,) per tendon.
-    """
-
-    motor_tendon: tuple[tuple[int, int], ...]
-    sensor_tendon: tuple[tuple[int, int, int], ...]
-    cal_m: np.ndarray
-    cal_b: np.ndarray
-
-    @staticmethod
-    def reference() -> Wiring:
-        """robot_3bar.json motors + strain_calibration_open_source_platform.json."""
-        ref = reference_dir()
-        motors = json.loads((ref / "robot_3bar.json").read_text())["motors"]
-        cal = json.loads((ref / "strain_calibration_open_source_platform.json").read_text())
-        return Wiring(tuple(tuple(motors["strut_of_motor"][str(s)]) for s in range(3)),
-                      tuple(tuple(motors["sensors_read_by_strut"][str(s)]) for s in range(3)),
-                      np.asarray(cal["m"], dtype=float), np.asarray(cal["b"], dtype=float))
-
-    def counts(self, lengths_mm: np.ndarray) -> np.ndarray:
-        """(3,3) int MPR121 counts per strut and electrode from the nine tendon lengths (mm)."""
-        idx = np.asarray(self.sensor_tendon)
-        c = COUNTS_PF / (self.cal_m[idx] * lengths_mm[idx] + self.cal_b[idx])
-        return np.clip(np.rint(c), 0, 1023).astype(int)
-
-    def tendon_commands(self, m_cmds: np.ndarray, standby: np.ndarray, dir_flip: np.ndarray) -> np.ndarray:
-        """(6,) simulator motor commands from the struts' M lines: m_cmds (3,2), standby (3,) bool."""
-        out = np.zeros(6)
-        for s in range(3):
-            for m in range(2):
-                t = self.motor_tendon[s][m]
-                out[t] = 0.0 if standby[s] else dir_flip[t] * m_cmds[s, m]
-        return out
 
 
 @dataclass
@@ -158,104 +93,6 @@ class FirmwareRun:
     @property
     def ok(self) -> bool:
         return self.status == "done"
-
-
-class _StrutProcs:
-    """Three strut-sil processes on a stepped clock, each with its plant port and our socket to it."""
-
-    def __init__(self, exe: Path, key_file: Path, base_port: int, workdir: Path, reply_timeout_s: float) -> None:
-        self.exe, self.key_file, self.base_port = exe, key_file, base_port
-        self.workdir = workdir
-        self.reply_timeout_s = reply_timeout_s
-        self.procs: list[subprocess.Popen] = []
-        self.socks: list[socket.socket] = []
-        self.ports = [0, 0, 0]
-        for s in range(3):
-            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            sock.bind(("127.0.0.1", 0))
-            self.socks.append(sock)
-            self.procs.append(self._launch(s))
-
-    def _launch(self, s: int) -> subprocess.Popen:
-        # strut-sil binds the plant port itself: probe a free one (as the plant-port test does)
-        probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        probe.bind(("127.0.0.1", 0))
-        self.ports[s] = probe.getsockname()[1]
-        probe.close()
-        with open(self.workdir / f"strut{s}.log", "w") as log:
-            args = [str(self.exe), "--strut-id", str(s), "--port", "0", "--base", f"127.0.0.1:{self.base_port}",
-                    "--key-file", str(self.key_file), "--state-dir", str(self.workdir / f"state{s}"),
-                    "--clock", "stepped", "--plant", f"udp:{self.ports[s]}"]
-            return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=log, stdin=subprocess.DEVNULL)
-
-    def log(self, s: int) -> str:
-        try:
-            return (self.workdir / f"strut{s}.log").read_text()
-        except OSError:
-            return ""
-
-    def _dead(self, s: int) -> None:
-        if self.procs[s].poll() is not None:
-            raise RuntimeError(f"strut-sil {s} exited with status {self.procs[s].returncode}: "
-                               f"{self.log(s).strip()[-400:]}")
-
-    def connect(self, t_us: int, timeout_s: float = 20.0) -> None:
-        """Repeats an S line until every strut answers (it may still be starting)."""
-        end = time.monotonic() + timeout_s
-        pending = {0, 1, 2}
-        relaunched = 0
-        while pending:
-            for s in sorted(pending):
-                if self.procs[s].poll() is not None and "cannot bind the plant port" in self.log(s) and relaunched < 3:
-                    relaunched += 1  # another program took the probed port in between: probe again
-                    self.procs[s] = self._launch(s)
-                self._dead(s)
-                self.socks[s].sendto(f"S {t_us} 500 500 500\n".encode(), ("127.0.0.1", self.ports[s]))
-            for s in sorted(pending):
-                self.socks[s].settimeout(0.05)
-                try:
-                    self.socks[s].recv(200)
-                    pending.discard(s)
-                except TimeoutError:
-                    pass
-            if time.monotonic() > end:
-                raise RuntimeError(f"strut-sil {sorted(pending)} did not answer on its plant port within "
-                                   f"{timeout_s} s: {self.log(min(pending)).strip()[-400:]}")
-
-    def exchange(self, t_us: int, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """S line at t_us to every strut, then their M lines: commands (3,2) and standby (3,) bool."""
-        for s in range(3):
-            c = counts[s]
-            self.socks[s].sendto(f"S {t_us} {c[0]} {c[1]} {c[2]}\n".encode(), ("127.0.0.1", self.ports[s]))
-        cmds = np.zeros((3, 2))
-        standby = np.zeros(3, dtype=bool)
-        for s in range(3):
-            self.socks[s].settimeout(self.reply_timeout_s)
-            while True:
-                try:
-                    f = self.socks[s].recv(200).decode().split()
-                except TimeoutError:
-                    self._dead(s)
-                    raise RuntimeError(f"strut-sil {s} sent no M line for t = {t_us} us within "
-                                       f"{self.reply_timeout_s} s") from None
-                if len(f) == 5 and f[0] == "M" and int(f[1]) == t_us:  # older lines (start-up) are skipped
-                    cmds[s] = (float(f[2]), float(f[3]))
-                    standby[s] = f[4] == "1"
-                    break
-        return cmds, standby
-
-    def stop(self) -> None:
-        for p in self.procs:
-            if p.poll() is None:
-                p.terminate()
-        for p in self.procs:
-            try:
-                p.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
-        for sock in self.socks:
-            sock.close()
 
 
 def _step_plant(sim: Simulator, cmd: np.ndarray) -> np.ndarray:
@@ -348,7 +185,7 @@ def run_on_firmware(name: str, face: str, sim: Simulator | None = None, start: S
     work = Path(tmp.name)
     (work / "robot.key").write_text(key.hex() + "\n")
     base = sb.SilBase(key, clock=clock)
-    struts = _StrutProcs(exe, work / "robot.key", base.port, work, reply_timeout_s)
+    struts = StrutProcs(exe, work / "robot.key", base.port, work, reply_timeout_s)
     state = {"physics": False, "seen": 0}
     times, caps_rec = [0.0], [caps0[0].cpu().numpy()]
     t_start = float("nan")

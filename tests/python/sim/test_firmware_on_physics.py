@@ -28,7 +28,7 @@ needs_strut_sil = pytest.mark.skipif(not EXE.exists(), reason=f"strut-sil is not
 
 
 def test_counts_follow_the_reference_calibration_and_commands_reach_the_right_tendons():
-    from tensegrity_sim.firmware_plant import COUNTS_PF, Wiring
+    from tensegrity_sim.firmware_rig import COUNTS_PF, Wiring
 
     robot = json.loads((REF / "robot_3bar.json").read_text())
     cal = json.loads((REF / "strain_calibration_open_source_platform.json").read_text())
