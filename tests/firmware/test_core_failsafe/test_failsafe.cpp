@@ -5,6 +5,7 @@
 // test_core_slack); a sensor fault stops the affected motor; every stop is reported.
 #include <math.h>
 
+#include "one_strut_fixture.h"
 #include "sil_rig.h"
 #include "unity.h"
 
@@ -14,29 +15,8 @@ namespace {
 const uint8_t kKey[32] = {0x42, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15,
                           16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31};
 
-struct One {
-    SilRig rig{1, kKey, 200.0f, 200.0f};
-    SilRig *rigs[1] = {&rig};
-    BaseSim base{kKey, rigs, 1};
-    One()
-    {
-        rig.calibrate();
-        base.run_ms(300);
-        tg_frame_t f;
-        tg_frame_clear(&f, TG_MSG_ARM);
-        base.send(&f, TG_NODE_STRUT1);
-        base.run_ms(20);
-    }
-    void targets(uint16_t a, uint16_t b)
-    {
-        tg_frame_t f;
-        tg_frame_clear(&f, TG_MSG_SET_TARGETS);
-        for (int i = 0; i < 6; ++i) f.msg.set_targets.targets_dmm[i] = 0xFFFF;
-        const StrutWiring *w = wiring_for(1);
-        f.msg.set_targets.targets_dmm[w->motor_tendon[0]] = a;
-        f.msg.set_targets.targets_dmm[w->motor_tendon[1]] = b;
-        base.send(&f, TG_NODE_STRUT1);
-    }
+struct One : OneStrut {
+    One() : OneStrut(kKey) {}
 };
 }  // namespace
 

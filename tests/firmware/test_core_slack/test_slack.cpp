@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "one_strut_fixture.h"
 #include "sil_rig.h"
 #include "text.h"
 #include "unity.h"
@@ -32,29 +33,8 @@ uint32_t first_state(TendonGuard &g, TendonGuard::State want, float u, float len
     return 0;
 }
 
-struct One {
-    SilRig rig{1, kKey, 200.0f, 200.0f};
-    SilRig *rigs[1] = {&rig};
-    BaseSim base{kKey, rigs, 1};
-    const StrutWiring *w = wiring_for(1);
-    One()
-    {
-        rig.calibrate();
-        base.run_ms(300);
-        tg_frame_t f;
-        tg_frame_clear(&f, TG_MSG_ARM);
-        base.send(&f, TG_NODE_STRUT1);
-        base.run_ms(20);
-    }
-    void targets(uint16_t a, uint16_t b)
-    {
-        tg_frame_t f;
-        tg_frame_clear(&f, TG_MSG_SET_TARGETS);
-        for (int i = 0; i < 6; ++i) f.msg.set_targets.targets_dmm[i] = 0xFFFF;
-        f.msg.set_targets.targets_dmm[w->motor_tendon[0]] = a;
-        f.msg.set_targets.targets_dmm[w->motor_tendon[1]] = b;
-        base.send(&f, TG_NODE_STRUT1);
-    }
+struct One : OneStrut {
+    One() : OneStrut(kKey) {}
     // Runs until motor m's slack-held flag equals `held` (1 ms steps); ms it took, -1 if not in span.
     int run_until_held(uint8_t m, bool held, int span_ms)
     {
