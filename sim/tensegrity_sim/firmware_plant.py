@@ -45,7 +45,7 @@ from tensegrity_base.dispatch.load import load_messages
 
 from tensegrity_sim.firmware_rig import StrutProcs, Wiring, load_sil_base
 from tensegrity_sim.model import State
-from tensegrity_sim.physics import end_caps, step, tendon_lengths
+from tensegrity_sim.physics import end_caps, tendon_lengths
 from tensegrity_sim.rest import face_of
 from tensegrity_sim.simulator import Simulator
 from tensegrity_sim.states import se2_delta, se2_pose
@@ -93,23 +93,6 @@ class FirmwareRun:
     @property
     def ok(self) -> bool:
         return self.status == "done"
-
-
-def _step_plant(sim: Simulator, cmd: np.ndarray) -> np.ndarray:
-    """`Simulator.step(cmd)` under torch.no_grad instead of torch.inference_mode; returns the caps (6,3).
-
-    The same arithmetic: physics.step `sim.substeps` times over dt. Why not sim.step itself: the
-    physics reuses its no-grad workspace buffers across calls (physics._workspace), and a buffer first
-    made under inference_mode is an inference tensor that a later no_grad rollout in the same thread
-    (run_gait: the mirror, rest states) may not write to ("Inplace update to inference tensor
-    outside InferenceMode"). Buffers made under no_grad work in both modes."""
-    u = torch.as_tensor(cmd.reshape(1, 6), dtype=sim.model.dtype, device=sim.model.device)
-    h = sim.dt / sim.substeps
-    with torch.no_grad():
-        for _ in range(sim.substeps):
-            sim.state = step(sim.model, sim.params, sim.state, u, sim.terrain, h)
-        sim.time_s += sim.dt
-        return end_caps(sim.model, sim.state)[0].cpu().numpy()
 
 
 class _Clock:
@@ -204,7 +187,7 @@ def run_on_firmware(name: str, face: str, sim: Simulator | None = None, start: S
             base.service()
         if state["physics"]:
             times.append(clock.t - t_start)
-            caps_rec.append(_step_plant(sim, acc / n_sub))
+            caps_rec.append(sim.step(acc / n_sub).endcaps_m)
             if progress is not None:
                 progress(1)
 
