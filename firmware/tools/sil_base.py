@@ -119,6 +119,7 @@ class SilBase:
         self.outcomes: list[Any] = []
         self.last_hb = 0.0
         self.last_hb_sent = 0.0
+        self.max_hb_gap_s = 0.0  # the longest time between two heartbeats sent (s): this process's own stalls
         self.rx_bytes: dict[int, list[tuple[float, int]]] = {n: [] for n in self.struts}
 
     # ------------------------------------------------------------------ time and sending
@@ -156,6 +157,8 @@ class SilBase:
         Returns the clock time of the pass."""
         now = self.clock()
         if self.heartbeats and now - self.last_hb >= HEARTBEAT_PERIOD_S and self.addr:
+            if self.last_hb_sent:
+                self.max_hb_gap_s = max(self.max_hb_gap_s, now - self.last_hb_sent)
             self.last_hb = now
             self._out(self.ep.send(ALL_STRUTS, "HEARTBEAT", {"base_time_ms": self.base_ms() & 0xFFFFFFFF}))
             self.last_hb_sent = now

@@ -8,6 +8,7 @@ in the middle of a move and the struts must stop their motors within 250 ms of t
 """
 from __future__ import annotations
 
+import gc
 import re
 import secrets
 import socket
@@ -35,10 +36,21 @@ def robot(request, tmp_path, sil_base, strut_sil):
     key_file.write_text(key.hex() + "\n")
     base = sil_base.SilBase(key)
     procs = sil_base.launch_struts(strut_sil, key_file, base.port, tmp_path, extra=LINKS[request.param])
+    # This base station heartbeats from the test's own thread every 20 ms, against the struts' 200 ms
+    # timeout. A full collection of the garbage collector in a pytest process that has imported the
+    # whole suite can hold the GIL for about that long, and did once in CI (both struts faulted
+    # HEARTBEAT_LOST at 202 and 204 ms mid-roll). So no collection runs while the struts do: the
+    # objects made so far are frozen out of the collector's reach and automatic collection is off
+    # until the struts have stopped. (The daemon heartbeats from a separate process for this reason.)
+    gc.collect()
+    gc.freeze()
+    gc.disable()
     try:
         yield base, procs, key, tmp_path, request.param
     finally:
         sil_base.stop_struts(procs)
+        gc.enable()
+        gc.unfreeze()
 
 
 def run_primitive(base, exec_id: int, prim: int, nsteps: int, timeout_s: float = 30.0) -> None:
@@ -54,7 +66,8 @@ def run_primitive(base, exec_id: int, prim: int, nsteps: int, timeout_s: float =
         # LOOP_OVERRUN (bit 9) is a warning that stops nothing: a loaded 2-core CI machine may
         # deschedule a strut-sil process for more than two ticks.
         faults = [e for e in base.of("FAULT") if e.t >= t_exec and e.msg["cause"] != 9]
-        assert not faults, f"a strut faulted: {faults[0]}"
+        assert not faults, (f"a strut faulted: {faults[0]}; the longest gap between this base station's "
+                            f"heartbeats so far: {1e3 * base.max_hb_gap_s:.0f} ms")
         if reached == {1, 2, 3}:
             step += 1
             base.command(15, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": prim, "step": step})
