@@ -10,7 +10,6 @@ station of firmware/tools/sil_base.py. Every port is chosen by the OS; datagrams
 from __future__ import annotations
 
 import importlib.util
-import json
 import socket
 import subprocess
 import sys
@@ -20,16 +19,11 @@ from pathlib import Path
 from types import ModuleType
 
 import numpy as np
+from tensegrity_base.daemon.strain_cal import COUNTS_TO_PF as COUNTS_PF  # counts x pF (42 uA, 1 us, 3.3 V)
+from tensegrity_base.dispatch.load import driven_tendons
+from tensegrity_base.link.provision import default_calibration_path, load_calibration, sensors_of
 
 REPO = Path(__file__).resolve().parents[2]
-#: MPR121 counts x pF: I_charge * T_charge * 1024 / Vdd with 42 uA, 1 us, 3.3 V
-#: (robot_3bar.json strain_sensors.capacitance_from_mpr121; firmware/core/sensing.h).
-COUNTS_PF = 42.0 * 1.0 * 1024.0 / 3.3
-
-
-def reference_dir() -> Path:
-    """shared/reference beside the repository root."""
-    return (REPO / ".." / "shared" / "reference").resolve()
 
 
 def load_sil_base() -> ModuleType:
@@ -59,12 +53,11 @@ class Wiring:
 
     @staticmethod
     def reference() -> Wiring:
-        """robot_3bar.json motors + strain_calibration_open_source_platform.json."""
-        ref = reference_dir()
-        motors = json.loads((ref / "robot_3bar.json").read_text())["motors"]
-        cal = json.loads((ref / "strain_calibration_open_source_platform.json").read_text())
-        return Wiring(tuple(tuple(motors["strut_of_motor"][str(s)]) for s in range(3)),
-                      tuple(tuple(motors["sensors_read_by_strut"][str(s)]) for s in range(3)),
+        """robot_3bar.json motors + strain_calibration_open_source_platform.json, read as the base
+        station reads them (dispatch.load.driven_tendons, link.provision)."""
+        motors = driven_tendons()
+        cal = load_calibration(default_calibration_path())
+        return Wiring(tuple(motors[s] for s in range(3)), tuple(tuple(sensors_of(s)) for s in range(3)),
                       np.asarray(cal["m"], dtype=float), np.asarray(cal["b"], dtype=float))
 
     def counts(self, lengths_mm: np.ndarray) -> np.ndarray:
