@@ -50,12 +50,14 @@ class PidConfig:
     d_tau_s: float
     len_min_mm: float
     len_max_mm: float
+    stall_ms: float
 
     @staticmethod
     def from_dict(d: dict) -> PidConfig:
         return PidConfig(float(d["kp_per_mm"]), float(d["ki_per_mm_s"]), float(d["kd_per_mm_per_s"]),
                          float(d["loop_hz"]), float(d["deadband_mm"]), float(d["min_pwm"]),
-                         float(d["max_pwm"]), float(d["d_tau_s"]), float(d["len_min_mm"]), float(d["len_max_mm"]))
+                         float(d["max_pwm"]), float(d["d_tau_s"]), float(d["len_min_mm"]), float(d["len_max_mm"]),
+                         float(d["stall_ms"]))
 
 
 class TendonPid:
@@ -235,12 +237,11 @@ class FirmwareTendonControl:
     """
 
     def __init__(self, config: PidConfig, batch: int, dt: float, dtype: torch.dtype = torch.float64,
-                 device: str | torch.device = "cpu", stall_ms: float = DEFAULT_STALL_MS,
-                 slack_rule: bool = True) -> None:
+                 device: str | torch.device = "cpu", slack_rule: bool = True) -> None:
         """slack_rule False: the PID alone, as the firmware ran before the slack rule (for ablations)."""
         self.slack_rule = slack_rule
         self.pid = TendonPid(config, batch, dt, dtype, device)
-        self.rule = SlackRule(torch.zeros(batch, 6, dtype=dtype, device=device), config.max_pwm, stall_ms)
+        self.rule = SlackRule(torch.zeros(batch, 6, dtype=dtype, device=device), config.max_pwm, config.stall_ms)
         self.n_ticks = 0
 
     @property

@@ -154,7 +154,7 @@ def parse_robot(doc: dict, path: Path) -> RobotDescription:
             raise InputError(f"{path}: field 'contact.{key}' must be a number, got {contact.get(key)!r}")
     pid = dict(_get(doc, "pid", "", path))
     for key in ("kp_per_mm", "ki_per_mm_s", "kd_per_mm_per_s", "loop_hz", "deadband_mm", "min_pwm", "max_pwm",
-                "d_tau_s", "len_min_mm", "len_max_mm"):
+                "d_tau_s", "len_min_mm", "len_max_mm", "stall_ms"):
         if not isinstance(pid.get(key), (int, float)):
             raise InputError(f"{path}: field 'pid.{key}' must be a number, got {pid.get(key)!r}")
     start = _get(doc, "start_endcaps_m", "", path)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import torch
 
-from tensegrity_sim.controller import DEFAULT_STALL_MS, FirmwareTendonControl, PidConfig, motor_commands
+from tensegrity_sim.controller import FirmwareTendonControl, PidConfig, motor_commands
 from tensegrity_sim.model import RobotModel, SimParams, State
 from tensegrity_sim.physics import end_caps, step, tendon_lengths
 from tensegrity_sim.terrain import Terrain
@@ -53,9 +53,7 @@ def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: tor
     """
     b, n_shapes = targets_mm.shape[0], targets_mm.shape[1]
     dev, dtype = model.device, model.dtype
-    pid_cfg = model.desc.pid
-    ctrl = FirmwareTendonControl(PidConfig.from_dict(pid_cfg), b, dt, dtype, dev,
-                                 stall_ms=float(pid_cfg.get("stall_ms", DEFAULT_STALL_MS)), slack_rule=slack_rule)
+    ctrl = FirmwareTendonControl(PidConfig.from_dict(model.desc.pid), b, dt, dtype, dev, slack_rule=slack_rule)
     idx = torch.zeros(b, dtype=torch.long, device=dev)
     since = torch.zeros(b, dtype=dtype, device=dev)
     done_time = torch.full((b,), float("nan"), dtype=dtype, device=dev)
