@@ -1,7 +1,7 @@
 """System identification on synthetic runs with hidden contact parameters: the table in sim/README.md.
 
-For each hidden (mu, epsilon, beta): 4 drops (2-5 cm) and 4 throws (0.3-0.4 m/s) are simulated with
-the hidden values, 3 + 3 train and 1 + 1 are held out, and `sysid_fit.identify_robust` (the
+For each hidden (mu, epsilon, beta): `sysid.identification_runs` simulates 4 drops (2-5 cm) and 4
+throws (0.3-0.4 m/s) with the hidden values, 3 + 3 train and 1 + 1 are held out, and `sysid_fit.identify_robust` (the
 `tensegrity-sim sysid` default) fits all three from the robot file's values. Prints one markdown row
 per set: identified values, the training and held-out loss cuts, and the wall time. A benchmark
 script, not a test (tests/python/sim/test_sysid_robust.py asserts three of these sets).
@@ -17,12 +17,11 @@ import torch
 from tensegrity_sim.model import RobotModel, SimParams
 from tensegrity_sim.rest import rest_states
 from tensegrity_sim.robot import load_robot
-from tensegrity_sim.sysid import throw_runs
+from tensegrity_sim.sysid import identification_runs
 from tensegrity_sim.sysid_fit import CONTACT, identify_robust
 from tensegrity_sim.terrain import Flat
 
 DT = 0.01
-THROWS = [(0.4, 0.0), (0.0, -0.4), (-0.3, 0.3), (-0.2, -0.35)]
 DEFAULT_SETS = "0.8,-0.5,0.25;1.0,-0.1,0.4;0.5,-0.35,0.15;0.35,-0.7,0.6;0.95,-0.3,0.3;0.6,-0.6,0.1;1.25,0.2,0.8"
 
 
@@ -40,10 +39,7 @@ def main() -> int:
     for item in args.sets.split(";"):
         mu, eps, beta = (float(v) for v in item.split(","))
         hidden = SimParams.from_robot(model, friction=mu, restitution=eps, baumgarte=beta)
-        drops = throw_runs(model, hidden, rests, [0.02, 0.03, 0.04, 0.05], [(0.0, 0.0)] * 4, Flat(), DT)
-        throws = throw_runs(model, hidden, rests, [0.01] * 4, THROWS, Flat(), DT)
-        runs = drops + throws
-        train, holdout = runs[0:3] + runs[4:7], [runs[3], runs[7]]
+        train, holdout = identification_runs(model, hidden, rests, Flat(), DT)
         t0 = time.time()
         res = identify_robust(model, params, train, list(CONTACT), Flat(), DT, holdout=holdout)
         f = res.final

@@ -255,6 +255,21 @@ def throw_runs(model: RobotModel, hidden: SimParams, rests: list, heights_m: lis
     return runs
 
 
+#: Horizontal release velocities (m/s) of `identification_runs`' four throws.
+IDENTIFICATION_THROWS_MPS = [(0.4, 0.0), (0.0, -0.4), (-0.3, 0.3), (-0.2, -0.35)]
+
+
+def identification_runs(model: RobotModel, hidden: SimParams, rests: list, terrain: Terrain,
+                        dt: float) -> tuple[list[Run], list[Run]]:
+    """The synthetic identification set of tests/python/sim/test_sysid_robust.py and
+    sim/bench/sysid_hidden_sets.py: drops from 2, 3, 4, 5 cm (epsilon, beta) and throws from 1 cm at
+    IDENTIFICATION_THROWS_MPS (mu), recorded with `hidden`. Returns (training runs: three drops and
+    three throws, held out: the 5 cm drop and the fourth throw)."""
+    drops = throw_runs(model, hidden, rests, [0.02, 0.03, 0.04, 0.05], [(0.0, 0.0)] * 4, terrain, dt)
+    throws = throw_runs(model, hidden, rests, [0.01] * 4, IDENTIFICATION_THROWS_MPS, terrain, dt)
+    return drops[:3] + throws[:3], [drops[3], throws[3]]
+
+
 def scan(model: RobotModel, params: SimParams, runs: list[Run], name: str, terrain: Terrain, dt: float,
          n: int = 97, start_velocity: str = "diff", checkpoints: str = "frames") -> tuple[float, np.ndarray, np.ndarray]:
     """Loss of `runs` at n values of parameter `name` spread over its bounds, the others held.

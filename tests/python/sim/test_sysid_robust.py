@@ -13,32 +13,24 @@ import torch
 from tensegrity_sim.cli import main
 from tensegrity_sim.dataset import load_runs, save_runs
 from tensegrity_sim.model import SimParams
-from tensegrity_sim.sysid import rollout_loss, throw_runs
+from tensegrity_sim.sysid import identification_runs, rollout_loss, throw_runs
 from tensegrity_sim.sysid_fit import CONTACT, candidate_losses, identify_robust
 from tensegrity_sim.terrain import Flat
 
 DT = 0.01
-THROWS = [(0.4, 0.0), (0.0, -0.4), (-0.3, 0.3), (-0.2, -0.35)]
 # (1.0, -0.1, 0.4): a small |epsilon| (10 % is +-0.01), where fitting epsilon and beta from drops
 # with mu held at the file's value missed by 11-60 %; (0.35, -0.7, 0.6) is far from the defaults.
 HIDDEN = [(0.8, -0.5, 0.25), (1.0, -0.1, 0.4), (0.35, -0.7, 0.6)]
-
-
-def _runs(model, rest, hidden):
-    rests = list(rest.values())
-    drops = throw_runs(model, hidden, rests, [0.02, 0.03, 0.04, 0.05], [(0.0, 0.0)] * 4, Flat(), DT)
-    throws = throw_runs(model, hidden, rests, [0.01] * 4, THROWS, Flat(), DT)
-    return drops, throws
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("mu,eps,beta", HIDDEN)
 def test_sysid_recovers_hidden_contact_parameters(model, params, rest, tmp_path, mu, eps, beta):
     hidden = SimParams.from_robot(model, friction=mu, restitution=eps, baumgarte=beta)
-    drops, throws = _runs(model, rest, hidden)
-    save_runs(drops + throws, tmp_path / "runs.json")
+    train, holdout = identification_runs(model, hidden, list(rest.values()), Flat(), DT)
+    save_runs(train + holdout, tmp_path / "runs.json")
     runs = load_runs(tmp_path / "runs.json")  # through the file format
-    train, holdout = runs[0:3] + runs[4:7], [runs[3], runs[7]]
+    train, holdout = runs[:len(train)], runs[len(train):]
     res = identify_robust(model, params, train, list(CONTACT), Flat(), DT, holdout=holdout)
     for name, truth in zip(CONTACT, (mu, eps, beta), strict=True):
         assert res.final[name] == pytest.approx(truth, rel=0.10), name
