@@ -48,24 +48,6 @@ def mirror_gain_entries(pid: dict) -> list[dict]:
     return out
 
 
-def mirror_steps(lengths_mm: np.ndarray, targets: np.ndarray, tol: np.ndarray, dt: float,
-                 step_timeout_s: float) -> tuple[list[float], list[int]]:
-    """Step reach times (s) and sample indices recovered from one mirror sample's recorded lengths
-    (T,6) with run_gait's rule (one step per sim step; within tolerance, or the step timed out).
-    Approximate where a slack-held tendon counted as arrived (the hold is not recorded)."""
-    times, where, k, since = [], [], 0, 0.0
-    for j in range(len(lengths_mm)):
-        if k >= len(targets):
-            break
-        if np.all(np.abs(targets[k] - lengths_mm[j]) <= tol) or since >= step_timeout_s:
-            times.append(j * dt)
-            where.append(j)
-            k, since = k + 1, 0.0
-        else:
-            since += dt
-    return times, where
-
-
 def _gait(sim: Simulator, starts, targets: np.ndarray, tol: np.ndarray, settle_s: float,
           step_timeout_s: float) -> dict:
     """One run_gait batch from `starts`: per-sample arrays, the recorded lengths (T+1,B,9) mm and
@@ -84,6 +66,7 @@ def _gait(sim: Simulator, starts, targets: np.ndarray, tol: np.ndarray, settle_s
                 "faulted": np.zeros(b, dtype=bool) if res.faulted is None else res.faulted.cpu().numpy(),
                 "slack_holds": None if res.slack_holds is None else res.slack_holds.cpu().numpy(),
                 "end_face": face_of(model, res.state),
+                "step_times_s": res.step_times_s.cpu().numpy(),
                 "lengths": torch.stack([tendon_lengths(model, c) for c in caps]).cpu().numpy() * 1000.0,
                 "path": torch.stack([se2_delta(p0, se2_pose(c)) for c in caps]).cpu().numpy()}
 
@@ -101,7 +84,8 @@ def run_mirror(sim: Simulator, start, name: str, face: str, n_spread: int, jitte
                                   Perturbation(samples=1 + n_spread, cap_jitter_m=jitter_m), gen).index(slice(1, None))
         runs.append(_gait(sim, starts, targets, tol, settle_s, step_timeout_s))
     exact = runs[0]
-    steps, where = mirror_steps(exact["lengths"][:, 0, :6], targets, tol, sim.dt, step_timeout_s)
+    steps = [float(t) for t in exact["step_times_s"][0] if np.isfinite(t)]
+    where = [int(round(t / sim.dt)) for t in steps]   # recorded every step, from the start (index 0)
     n = max(len(r["path"]) for r in runs)
     pad = [np.concatenate((r["path"], np.repeat(r["path"][-1:], n - len(r["path"]), 0)), 0) for r in runs]
     return {"delta": np.concatenate([r["delta"] for r in runs]),

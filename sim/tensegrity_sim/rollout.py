@@ -27,8 +27,8 @@ from tensegrity_sim.terrain import Terrain
 class GaitResult:
     """Outcome per batch element: final state, time the last shape was reached (s, nan if never),
     whether any step timed out, the highest cap-centre height seen (m), and optional cap samples
-    (T, B, 6, 3) every `record_every` steps with their times (T,). With the firmware's controller
-    also: `faulted` (B,) whether a motor faulted on a stall, `faulted_tendons` (B,6) which, and
+    (T, B, 6, 3) every `record_every` steps with their times (T,), `step_times_s` (B,S) when each
+    shape was reached (s from the start; nan if never). With the firmware's controller also: `faulted` (B,) whether a motor faulted on a stall, `faulted_tendons` (B,6) which, and
     `slack_holds` (B,6) how many times each tendon was slack-held (None from other controllers)."""
 
     state: State
@@ -37,6 +37,7 @@ class GaitResult:
     max_cap_height_m: torch.Tensor
     caps: torch.Tensor | None
     times_s: torch.Tensor | None
+    step_times_s: torch.Tensor | None = None
     faulted: torch.Tensor | None = None
     faulted_tendons: torch.Tensor | None = None
     slack_holds: torch.Tensor | None = None
@@ -58,6 +59,8 @@ def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: tor
     since = torch.zeros(b, dtype=dtype, device=dev)
     done_time = torch.full((b,), float("nan"), dtype=dtype, device=dev)
     timed_out = torch.zeros(b, dtype=torch.bool, device=dev)
+    step_times = torch.full((b, n_shapes), float("nan"), dtype=dtype, device=dev)
+    shape_no = torch.arange(n_shapes, device=dev)
     tol = tol_mm.expand(b, 6)
     ar = torch.arange(b, device=dev)
     caps = end_caps(model, state)
@@ -74,6 +77,7 @@ def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: tor
         running = idx < n_shapes
         reached = running & (within.all(-1) | (since >= step_timeout_s))
         timed_out = timed_out | (reached & ~within.all(-1))
+        step_times = torch.where(reached.unsqueeze(-1) & (shape_no == idx.unsqueeze(-1)), t, step_times)
         idx = idx + reached.long()
         since = torch.where(reached, torch.zeros_like(since), since + dt)
         finished_now = reached & (idx == n_shapes)
@@ -98,5 +102,5 @@ def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: tor
     timed_out = timed_out | (idx < n_shapes)
     return GaitResult(state, done_time, timed_out, max_h,
                       torch.stack(rec) if rec else None,
-                      torch.tensor(times, dtype=dtype) if times else None,
+                      torch.tensor(times, dtype=dtype) if times else None, step_times,
                       ctrl.faulted.any(-1), ctrl.faulted.clone(), ctrl.rule.holds.clone())

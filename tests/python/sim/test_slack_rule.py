@@ -352,3 +352,19 @@ def test_primitives_cli_reports_faulted_samples_per_primitive(tmp_path, capsys):
     assert main(["primitives", "--out", str(out), "--start", "authors", "--only", "roll_100_100",
                  "--samples", "1", "--compare", "", "--no-slack-rule"]) == 0
     assert json.loads(out.read_text())["source"]["params"]["slack_rule"] is False
+
+
+def test_run_gait_records_when_each_shape_was_reached(model, params, rest):
+    # Two shapes from rest: each reach time is recorded, in order, and the last is the done time; a
+    # shape never reached (the rollout stopped at max_time_s) stays nan.
+    from tensegrity_sim.rollout import run_gait
+    from tensegrity_sim.terrain import Flat
+
+    targets = torch.tensor([[[200.0, 200.0, 200.0, 120.0, 200.0, 200.0],
+                             [200.0, 200.0, 200.0, 200.0, 200.0, 200.0]]], dtype=torch.float64)
+    tol = torch.full((6,), 5.0, dtype=torch.float64)
+    res = run_gait(model, params, rest["0,2,5"], targets, tol, Flat(), 0.01, settle_s=0.2)
+    t0, t1 = (float(v) for v in res.step_times_s[0])
+    assert 0.5 < t0 < t1 and t1 == pytest.approx(float(res.done_time_s[0]))
+    cut = run_gait(model, params, rest["0,2,5"], targets, tol, Flat(), 0.01, settle_s=0.2, max_time_s=t0 + 0.2)
+    assert float(cut.step_times_s[0, 0]) == pytest.approx(t0) and torch.isnan(cut.step_times_s[0, 1])
