@@ -22,6 +22,11 @@ else
 fi
 
 echo "== pytest"
+# Finish writing back what setup and the build left in the page cache (a first setup writes about
+# 6 GB for torch) before the SIL tests run their real-time struts: writeback throttling can stall a
+# process for a few hundred ms, longer than the struts' 200 ms heartbeat timeout, and a fresh-clone
+# CI run saw HEARTBEAT_LOST twice in SIL tests (never in warm-machine loops of the same tests).
+sync
 .venv/bin/python -m pytest --junitxml=build/pytest.xml "$@"
 
 .venv/bin/python scripts/summarize_tests.py build/ctest.xml build/pytest.xml
