@@ -1,6 +1,7 @@
 // failsafe.h: the pieces that stop motors whatever the rest of the firmware wants.
-//   HeartbeatWatch  motors brake when no valid heartbeat came for timeout_ms, and the driver goes
-//                   to standby kStandbyAfterMs later (both within 250 ms with timeout <= 200 ms)
+//   HeartbeatWatch  motors brake when no valid heartbeat came for timeout_ms (judged when the receive
+//                   queue has just been read), and the driver goes to standby kStandbyAfterMs later
+//                   (both within 250 ms with timeout <= 200 ms)
 //   StillAtFull     one direction of a motor's command held at (nearly) full while the tendon
 //                   length moves less than kMinMoveMm for hold_ms, on kConfirmSamples samples in
 //                   a row (a late tick otherwise judges a length that is still stale)
@@ -28,15 +29,33 @@ public:
     }
     void forget() { seen_ = false; }
     bool seen() const { return seen_; }
+    // The receive queue has been read up to now_ms: every datagram that had arrived by then is
+    // handled. The loop calls this after its receive pass.
+    void drained(uint32_t now_ms)
+    {
+        drained_ms_ = now_ms;
+        drained_seen_ = true;
+    }
     // Time since the last heartbeat (a large value when none was seen).
     uint32_t age_ms(uint32_t now_ms) const { return seen_ ? (uint32_t)(now_ms - last_ms_) : 0xFFFFFFFFu; }
-    bool expired(uint32_t now_ms) const { return age_ms(now_ms) > timeout_ms_; }
+    // No heartbeat for timeout_ms, judged at the last drain of the receive queue (at now_ms before the
+    // first): a strut that was itself stalled (a host that descheduled the SIL process, a long
+    // blocking call on the board) first reads the heartbeats that queued up meanwhile, instead of
+    // faulting on a gap that was its own. Detection waits at most for the next receive pass.
+    bool expired(uint32_t now_ms) const
+    {
+        if (!seen_) return true;
+        uint32_t at = drained_seen_ ? drained_ms_ : now_ms;
+        return (int32_t)(at - last_ms_) > (int32_t)timeout_ms_;
+    }
     bool standby_due(uint32_t now_ms) const { return age_ms(now_ms) > timeout_ms_ + kStandbyAfterMs; }
 
 private:
     uint32_t timeout_ms_ = 200;
     uint32_t last_ms_ = 0;
+    uint32_t drained_ms_ = 0;
     bool seen_ = false;
+    bool drained_seen_ = false;
 };
 
 // Watches one direction of a motor's command. Anchors (length, time) when watching starts and

@@ -149,6 +149,9 @@ void Strut::poll()
         if (n == 0) break;
         handle_datagram(buf, n);
     }
+    // The heartbeat is judged as of this receive pass (failsafe.h). Marked even after a full pass of
+    // 8, so that a flood of datagrams can only make the watchdog fire early, never hold it off.
+    hb_.drained(hal_.clock->now_ms());
     service_console();
 
     if (!tick_started_) {

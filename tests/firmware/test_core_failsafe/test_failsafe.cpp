@@ -229,10 +229,30 @@ void test_stall_detector_needs_fresh_samples_after_a_late_tick(void)
     for (uint32_t k = 0; k < 300; ++k) TEST_ASSERT_FALSE(d.update(0.7f, 150.0f, 5000 + 10 * k));
 }
 
+// The heartbeat is judged at the last read of the receive queue: a strut that was stalled itself
+// (a descheduled SIL process, a long blocking call) reads the heartbeats that queued meanwhile before
+// it can fault; a base station that is really gone is caught at the next receive pass.
+void test_heartbeat_is_judged_when_the_receive_queue_was_last_read(void)
+{
+    HeartbeatWatch w;
+    w.configure(200);
+    TEST_ASSERT_TRUE(w.expired(0));  // none seen yet
+    w.feed(1000);
+    w.drained(1005);
+    TEST_ASSERT_FALSE(w.expired(1450));  // stalled 445 ms after reading the queue: not judged yet
+    w.feed(1450);                        // the pass after the stall reads a queued heartbeat first
+    w.drained(1451);
+    TEST_ASSERT_FALSE(w.expired(1452));
+    w.drained(1651);                     // a pass 201 ms after it, and still none: lost
+    TEST_ASSERT_TRUE(w.expired(1652));
+    TEST_ASSERT_EQUAL_UINT32(202, w.age_ms(1652));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
     RUN_TEST(test_heartbeat_loss_stops_motors_within_250ms);
+    RUN_TEST(test_heartbeat_is_judged_when_the_receive_queue_was_last_read);
     RUN_TEST(test_arm_refused_without_heartbeat);
     RUN_TEST(test_hard_limits_hold_under_hostile_targets);
     RUN_TEST(test_stall_stops_that_motor_and_reports);
