@@ -28,8 +28,9 @@ done
 if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing Debian packages: ${missing[*]}"
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  $SUDO apt-get -o Acquire::Retries=5 update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get -o Acquire::Retries=5 install -y -qq --no-install-recommends \
+    "${missing[@]}" >/dev/null
 fi
 
 PY=${PYTHON:-python3}
@@ -37,16 +38,35 @@ if [ ! -x .venv/bin/python ]; then
   echo "setup: creating .venv"
   "$PY" -m venv .venv
 fi
+# pip_install ARGS: `pip install` that survives a flaky registry connection. A CI run lost torch's
+# 228 MB nvidia-cusolver wheel six times at the same byte and failed setup; pip's own retries
+# cover one request, so the whole install is tried again (finished wheels come from pip's cache).
+PIP_NET=(--retries 10 --timeout 60)
+pip_install() {
+  local try
+  for try in 1 2 3 4 5; do
+    .venv/bin/python -m pip install -q "${PIP_NET[@]}" "$@" && return 0
+    [ "$try" -lt 5 ] || break
+    echo "setup: 'pip install $*' failed (try $try of 5); trying again in $((try * 15)) s" >&2
+    sleep $((try * 15))
+  done
+  echo "setup: 'pip install $*' failed 5 times; check the connection to PyPI and run setup again" >&2
+  return 1
+}
 # Re-install only when a packaging file or this script changed.
 stamp_src=$(cat scripts/setup.sh protocol/python/pyproject.toml base_station/pyproject.toml sim/pyproject.toml | sha256sum | cut -c1-16)
 stamp_file=.venv/.setup-stamp-$WITH_TORCH
 if [ ! -f "$stamp_file" ] || [ "$(cat "$stamp_file")" != "$stamp_src" ]; then
   echo "setup: installing Python packages into .venv (torch: $WITH_TORCH)"
-  .venv/bin/python -m pip install -q --upgrade pip
-  .venv/bin/python -m pip install -q -e protocol/python -e "base_station[dev]" platformio
+  pip_install --upgrade pip
+  # A pip new enough to resume a broken download in place (25.1+) is told to try hard.
+  if .venv/bin/python -m pip install --help 2>/dev/null | grep -q -- --resume-retries; then
+    PIP_NET+=(--resume-retries 20)
+  fi
+  pip_install -e protocol/python -e "base_station[dev]" platformio
   if [ "$WITH_TORCH" = 1 ]; then
     echo "setup: installing the offline sim tool with torch (first time: a few minutes, about 6 GB)"
-    .venv/bin/python -m pip install -q -e sim
+    pip_install -e sim
   fi
   rm -f .venv/.setup-stamp-*
   echo "$stamp_src" > "$stamp_file"
