@@ -38,6 +38,14 @@ def _eye(n: int, dtype: torch.dtype, device: torch.device) -> torch.Tensor:
     return torch.eye(n, dtype=dtype, device=device)
 
 
+@functools.lru_cache(maxsize=32)
+def _tangent_on_normal(ncon: int, device: torch.device) -> torch.Tensor:
+    """Flat positions (2K,) in a transposed (3K x 3K) pass system of the entries (row 3k+1 and 3k+2, column 3k):
+    contact k's tangent rows in its own normal column, i.e. [3k, 3k + 1..2] of the transpose. Made once."""
+    k = torch.arange(ncon, device=device).view(ncon, 1)
+    return (3 * k * (3 * ncon) + 3 * k + torch.tensor([1, 2], device=device)).view(-1)
+
+
 #: Regularisation of the pass systems, relative to the mean Delassus diagonal over all contact spheres.
 REG = 1e-4
 
@@ -79,6 +87,9 @@ PGS_SWEEPS = 30
 
 def compact(active: torch.Tensor) -> tuple[torch.Tensor, int]:
     """Indices (B,K) of every robot's live contacts first (in contact order), K = the most live in any robot."""
+    if active.shape[0] == 1:  # one robot (the SIL twin's case): its live contacts in order, in one op
+        sel = active[0].nonzero().view(1, -1)
+        return sel, sel.shape[1]
     k = int(active.sum(-1).max())
     return torch.argsort(~active, dim=-1, stable=True)[:, :k], k
 
@@ -109,51 +120,55 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
     # anywhere), so D^T is read as D, in memory order: 2-2.5x faster than reading D transposed.
     diag += (reg - 1.0).view(b, 1)
     d_minus_eye_t = dmat
-    slide = torch.zeros_like(active)
-    direction = torch.zeros_like(vt)
-    ill_posed = torch.zeros(b, dtype=torch.bool, device=dev)
+    # Contacts switched to kinetic friction, their friction directions, and robots whose sliding system
+    # was ill-posed: None until the first one in any robot (Python flags instead of an all-False mask and
+    # a sync on it every pass; the same arithmetic where they are set).
+    slide = direction = ill_posed = None
     for it in range(max(passes, 1)):
-        stick = active & ~slide
+        stick = active if slide is None else active & ~slide
         row_eq = torch.stack((active, stick, stick), dim=-1).reshape(b, 3 * ncon).to(dtype)
         # Equality rows take the (regularised) Delassus row; the others are fixed impulses:
         # identity rows, plus lambda_t - mu_k lambda_n d = 0 on sliding contacts.
         system_t = torch.addcmul(eye_c, row_eq.view(b, 1, 3 * ncon), d_minus_eye_t)
-        if bool(slide.any()):
-            sliding = slide & active
-            idx = torch.arange(ncon, device=dev)
-            sv = system_t.view(b, ncon, 3, ncon, 3)  # transposed: [column block, column, row block, row]
-            for row in (1, 2):
-                sv[:, idx, 0, idx, row] = torch.where(sliding, -mu * gam * direction[..., row - 1],
-                                                      sv[:, idx, 0, idx, row])
+        if slide is not None:
+            # Sliding contact k: its tangent rows' entries in its own normal column become -mu_k d; in
+            # the transposed system those are the flat positions `_tangent_on_normal` (K,2).
+            at = _tangent_on_normal(ncon, dev)
+            flat = system_t.view(b, -1)
+            now = flat.index_select(1, at).view(b, ncon, 2)
+            kinetic = torch.where((slide & active).unsqueeze(-1), (-mu * gam).unsqueeze(-1) * direction, now)
+            flat.index_copy_(1, at, kinetic.view(b, 2 * ncon))
         system = system_t.mT
         target = (rhs_c * row_eq).unsqueeze(-1)
         lu, piv, _ = torch.linalg.lu_factor_ex(system)
         lam = torch.linalg.lu_solve(lu, piv, target)
         if it == 0:
             lam_stick, active_stick = lam, active
-        elif bool(slide.any()):
-            ill_posed = ill_posed | _reverses_slip(d_minus_eye_t, reg, lam, vt, slide & active, direction)
+        elif slide is not None:
+            reverses = _reverses_slip(d_minus_eye_t, reg, lam, vt, slide & active, direction)
+            ill_posed = reverses if ill_posed is None else ill_posed | reverses
         if it == passes - 1:
             break
         lam3 = lam.reshape(b, ncon, 3)
         ln, lt = lam3[..., 0], lam3[..., 1:]
         still = active & (ln > 0)
         ltn = torch.linalg.vector_norm(lt, dim=-1)
-        new_slide = still & ~slide & (ltn > mu * ln)
-        if not bool((still != active).any() or new_slide.any()):
+        new_slide = still & (ltn > mu * ln) if slide is None else still & ~slide & (ltn > mu * ln)
+        if not bool(((still != active) | new_slide).any()):
             break  # the active set is settled: another pass would solve the same system
         active = still
-        # Kinetic friction opposes the slip velocity (the stick solution's direction can point
-        # anywhere when two contacts of one rod share a nearly singular block).
-        vtn = torch.linalg.vector_norm(vt, dim=-1, keepdim=True)
-        opposing = torch.where(vtn > 1e-9, -vt / (vtn + 1e-30), lt / (ltn.unsqueeze(-1) + 1e-30))
-        direction = torch.where(new_slide.unsqueeze(-1), opposing, direction)
-        slide = slide | new_slide
+        if bool(new_slide.any()):
+            # Kinetic friction opposes the slip velocity (the stick solution's direction can point
+            # anywhere when two contacts of one rod share a nearly singular block).
+            vtn = torch.linalg.vector_norm(vt, dim=-1, keepdim=True)
+            opposing = torch.where(vtn > 1e-9, -vt / (vtn + 1e-30), lt / (ltn.unsqueeze(-1) + 1e-30))
+            direction = torch.where(new_slide.unsqueeze(-1), opposing, 0.0 if direction is None else direction)
+            slide = new_slide if slide is None else slide | new_slide
     # One refinement against the unregularised rows: the regularisation keeps nearly singular
     # contact sets stable, the refinement removes the creep it would cause.
     residual = torch.baddbmm(target, system, lam, alpha=-1.0) + (reg.view(b, 1) * row_eq).unsqueeze(-1) * lam
     lam = (lam + torch.linalg.lu_solve(lu, piv, residual)).squeeze(-1)
-    if bool(ill_posed.any()):
+    if ill_posed is not None and bool(ill_posed.any()):
         # Where a sliding system was ill-posed, fall back to the sticking solution of the first pass,
         # projected onto the cone below (bounded: what the contacts needed to stop every slip).
         lam = torch.where(ill_posed.view(b, 1), lam_stick.squeeze(-1), lam)
@@ -219,25 +234,34 @@ def implausible(lam: torch.Tensor, rhs: torch.Tensor, vc: torch.Tensor, d_minus_
       form 1/2 v^T A v that they cause), than ENERGY_GAIN_TOL_J beyond what the normal targets put in,
       sum_k lambda_n,k max(target_n,k, 0): sticking, kinetic friction and inelastic impacts dissipate.
     A mask only: no gradient flows through it."""
+    if torch.is_grad_enabled():  # entering no_grad costs as much as two of the ops below
+        with torch.no_grad():
+            return implausible(lam, rhs, vc, d_minus_eye_t, reg, live)
     b, ncon = live.shape
-    with torch.no_grad():  # about 25 small ops: a step at B = 1 is op-overhead bound
-        lam3, rhs3 = lam.view(b, ncon, 3), rhs.view(b, ncon, 3)
-        keep = (1.0 - reg).view(b, 1)
-        dv = torch.baddbmm((keep * lam).unsqueeze(-1), d_minus_eye_t, lam.unsqueeze(-1))      # D lam (B,3K,1)
-        d_nn = d_minus_eye_t.diagonal(dim1=1, dim2=2)[:, 0::3] + keep                        # 1/kg
-        # sum_k |lambda_k| - IMPULSE_BOUND sum_k (|rhs_k| + floor) / D_kk over the live contacts (N s).
-        stop = ((torch.linalg.vector_norm(rhs3, dim=-1) + STOP_FLOOR_MPS) * live / d_nn).sum(-1)
-        over = torch.linalg.vector_norm(lam3, dim=-1).sum(-1) - IMPULSE_BOUND * stop
-        # The final impulses push only on active (live) contacts, so lambda_n > 0 marks the pushing ones.
-        ln = lam3[..., 0]
-        dv_n = dv.view(b, ncon, 3)[..., 0]
-        miss = ((dv_n - rhs3[..., 0]).abs() * (ln > 0)).amax(-1)                              # m/s
-        # Work lambda . (vc + vc+) / 2 minus what the normal targets (rhs_n + vc_n) put in (J).
-        work = torch.bmm(lam.unsqueeze(1), torch.add(vc.reshape(b, 3 * ncon, 1), dv, alpha=0.5)).view(b)
-        gain = work - (ln * torch.relu(rhs3[..., 0] + vc[..., 0])).sum(-1)
-        worst = torch.stack((over, miss - PUSH_SEPARATION_TOL_MPS, gain - ENERGY_GAIN_TOL_J), -1).amax(-1)
-        ok = worst <= 0
-        return ~ok  # NaN compares false: a non-finite solve is implausible
+    lam3, rhs3 = lam.view(b, ncon, 3), rhs.view(b, ncon, 3)
+    keep = (1.0 - reg).view(b, 1)
+    dv = torch.baddbmm((keep * lam).unsqueeze(-1), d_minus_eye_t, lam.unsqueeze(-1))      # D lam (B,3K,1)
+    d_nn = d_minus_eye_t.diagonal(dim1=1, dim2=2)[:, 0::3] + keep                        # 1/kg
+    # sum_k |lambda_k| - IMPULSE_BOUND sum_k (|rhs_k| + floor) / D_kk over the live contacts (N s).
+    stop = ((torch.linalg.vector_norm(rhs3, dim=-1) + STOP_FLOOR_MPS) * live / d_nn).sum(-1)
+    over = torch.linalg.vector_norm(lam3, dim=-1).sum(-1) - IMPULSE_BOUND * stop
+    # The final impulses push only on active (live) contacts, so lambda_n > 0 marks the pushing ones.
+    ln = lam3[..., 0]
+    dv_n = dv.view(b, ncon, 3)[..., 0]
+    miss = ((dv_n - rhs3[..., 0]).abs() * (ln > 0)).amax(-1)                              # m/s
+    # Work lambda . (vc + vc+) / 2 minus what the normal targets (rhs_n + vc_n) put in (J).
+    work = torch.bmm(lam.unsqueeze(1), torch.add(vc.reshape(b, 3 * ncon, 1), dv, alpha=0.5)).view(b)
+    gain = work - (ln * torch.relu(rhs3[..., 0] + vc[..., 0])).sum(-1)
+    # x <= tol exactly when x - tol <= 0 (a difference is 0 only between equal numbers), and NaN
+    # compares false: a non-finite solve is implausible.
+    bounds = _bounds(PUSH_SEPARATION_TOL_MPS, ENERGY_GAIN_TOL_J, lam.dtype, lam.device)
+    return ~(torch.stack((over, miss, gain), -1) <= bounds).all(-1)
+
+
+@functools.lru_cache(maxsize=8)
+def _bounds(push_tol: float, energy_tol: float, dtype: torch.dtype, device: torch.device) -> torch.Tensor:
+    """`implausible`'s bounds (0, push_tol, energy_tol) on (over, miss, gain), made once."""
+    return torch.tensor([0.0, push_tol, energy_tol], dtype=dtype, device=device)
 
 
 def pgs_impulses(dmat: torch.Tensor, rhs: torch.Tensor, live: torch.Tensor, mu: torch.Tensor,

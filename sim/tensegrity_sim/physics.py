@@ -65,12 +65,10 @@ from tensegrity_sim.terrain import Flat, Terrain
 @functools.lru_cache(maxsize=64)
 def _const(kind: str, n: int, dtype: torch.dtype, device: torch.device, value: float = 0.0) -> torch.Tensor:
     """Read-only constants made once instead of every step (at B = 1 a step is op-overhead bound):
-    'eye' (n,n), 'arange' (n,) long, 'full' (n,) of `value`, 'flat_frame' (3,3) the contact frame rows (n, t1, t2) that
+    'eye' (n,n), 'full' (n,) of `value`, 'flat_frame' (3,3) the contact frame rows (n, t1, t2) that
     `_tangent_frame` gives for the normal +z, 'flat_cross' its `_cross_const`. Never modify the returned tensors in place."""
     if kind == "eye":
         return torch.eye(n, dtype=dtype, device=device)
-    if kind == "arange":
-        return torch.arange(n, device=device)
     if kind == "full":
         return torch.full((n,), value, dtype=dtype, device=device)
     if kind == "flat_frame":
@@ -299,7 +297,7 @@ def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.T
     dist = torch.linalg.vector_norm(d, dim=-1)
     u = d / dist.unsqueeze(-1)
     stretch = dist - 2 * model.site_offset - rest
-    k, c = params.tendon_stiffness(), params.tendon_damping()
+    k, root_w_dt, dt_root_w = _tendon_terms(params, dt, dtype)
     taut = (stretch > 0).to(dtype)
     half, root, half18 = _scales(model, dtype, dev)
 
@@ -307,10 +305,9 @@ def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.T
     # Woodbury with H = sqrt(dt W) G and P = M^-1: A^-1 = P - P H^T C^-1 H P, C = I + H P H^T, a 9 x 9
     # Cholesky instead of an 18 x 18 one. Rows are kept scaled by M^-1/2 (H~ = H M^-1/2), so that every
     # product needed (C, and with the contact rows the Delassus blocks) comes from one Gram bmm.
-    root_w = torch.sqrt((k * dt + c).clamp(min=torch.finfo(dtype).tiny))
-    w_sqrt = taut * (root_w * dt ** 0.5)                                     # sqrt(dt W), (B,9)
+    w_sqrt = taut * root_w_dt                                                # sqrt(dt W), (B,9)
     # The spring impulse dt G^T T = M^1/2 H~^T rho, rho = dt T / sqrt(dt W) (0 on slack tendons).
-    rho = (k * stretch * taut) * (dt ** 0.5 / root_w)                        # (B,9)
+    rho = (k * stretch * taut) * dt_root_w                                   # (B,9)
     contacts = _contacts(model, state, terrain, axes, cap_offs, caps) if ground else None
     ncon = 0 if contacts is None else contacts[2].shape[1]
     nr = 9 + 3 * ncon
@@ -327,9 +324,15 @@ def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.T
     ang = model.inertia_perp * state.omega + (model.inertia_axial - model.inertia_perp) * axes * (
         (axes * state.omega).sum(-1, keepdim=True))                          # I omega (B,3,3)
     free = rows[:, nr].view(b, 3, 6)
-    free[..., :3] = state.vel * root[:3]
-    free[..., 2] -= (dt * gravity) * root[2]
-    free[..., 3:] = state.omega * root[3:] - torch.linalg.cross(state.omega, ang) * (dt * half[3])
+    lin, rot = free[..., :3], free[..., 3:]
+    gyro = torch.linalg.cross(state.omega, ang) * (dt * half[3])
+    if torch.is_grad_enabled():  # out= records no gradient
+        lin.copy_(state.vel * root[:3])
+        rot.copy_(state.omega * root[3:] - gyro)
+    else:  # written in place: fewer ops than results copied into the views
+        torch.mul(state.vel, root[:3], out=lin)
+        torch.sub(state.omega * root[3:], gyro, out=rot)
+    free[..., 2].sub_((dt * gravity) * root[2])
     top = rows[:, :nr]
     if torch.is_grad_enabled():
         gram = rows @ top.mT                                                 # (B,nr+1,nr)
@@ -345,6 +348,33 @@ def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.T
         mix = _with_contacts(model, params, contacts, chol, gram, top, hp, half, dt, passes, rho)
     v_new = torch.baddbmm(rows[:, nr:].mT, top.mT, mix).squeeze(-1) * half18
     return _advance(state, v_new, rest, dt)
+
+
+_TENDON_TERMS = threading.local()
+
+
+def _tendon_terms(params: SimParams, dt: float, dtype: torch.dtype) -> tuple[torch.Tensor, ...]:
+    """Per-tendon stiffness k (..., 9) and, with root_w = sqrt(k dt + c), root_w dt^1/2 and dt^1/2 / root_w.
+
+    They depend on the parameters and dt only, so without autograd the last ones are kept (per thread)
+    and reused while the same SimParams, unchanged (by the tensors' version counters), come with the
+    same dt: a dozen ops of a one-robot step."""
+    def compute() -> tuple[torch.Tensor, ...]:
+        k, c = params.tendon_stiffness(), params.tendon_damping()
+        root_w = torch.sqrt((k * dt + c).clamp(min=torch.finfo(dtype).tiny))
+        return k, root_w * dt ** 0.5, dt ** 0.5 / root_w
+
+    if torch.is_grad_enabled():
+        return compute()
+    tensors = (params.stiffness_actuated, params.stiffness_passive, params.damping_actuated, params.damping_passive)
+    try:
+        key = (id(params), dt, dtype, torch.is_inference_mode_enabled(), tuple(t._version for t in tensors))
+    except RuntimeError:  # inference tensors keep no version counter: nothing to key on
+        return compute()
+    kept = getattr(_TENDON_TERMS, "kept", None)
+    if kept is None or kept[0] is not params or kept[1] != key:
+        kept = _TENDON_TERMS.kept = (params, key, compute())
+    return kept[2]
 
 
 def _advance(state: State, v_new: torch.Tensor, rest: torch.Tensor, dt: float) -> State:
@@ -381,7 +411,7 @@ def _contacts(model: RobotModel, state: State, terrain: Terrain, axes: torch.Ten
     sel, ncon = compact(gap < 0)
     if ncon == 0:
         return None
-    rod = rod_of[sel]
+    rod = rod_of.index_select(0, sel.reshape(-1)).view(b, ncon)
     offs = offs.gather(1, sel.unsqueeze(-1).expand(b, ncon, 3))
     gap = gap.gather(1, sel)
     frame = None
@@ -407,11 +437,16 @@ def _contact_rows(contacts, half: torch.Tensor, rows: torch.Tensor) -> None:
     # Zero the rows, then copy each 6-block into its rod's slot of the buffer seen as (B R 3, 6)
     # blocks: (batch R + 9 + 3 contact + row) 3 + rod. Faster than a scatter on the 5-d view.
     rows[:, 9:9 + 3 * ncon].zero_()
-    nrow = rows.shape[1]
-    line = (_const("arange", b, gap.dtype, gap.device) * nrow).view(b, 1) + \
-        (_const("arange", 3 * ncon, gap.dtype, gap.device) + 9).view(1, 3 * ncon)
-    slot = line * 3 + rod.repeat_interleave(3, dim=1)
+    slot = _contact_row_blocks(b, ncon, rows.shape[1], gap.device) + rod.repeat_interleave(3, dim=1)
     rows.view(-1, 6).index_copy_(0, slot.view(-1), blk.reshape(-1, 6))
+
+
+@functools.lru_cache(maxsize=64)
+def _contact_row_blocks(b: int, ncon: int, nrow: int, device: torch.device) -> torch.Tensor:
+    """(B,3K) long: the first 6-block, (batch nrow + 9 + row) 3, of each contact row in a (B, nrow, 18)
+    row buffer seen as 6-blocks; the rod adds 0, 1 or 2. Made once per batch size and contact count."""
+    line = (torch.arange(b, device=device) * nrow).view(b, 1) + (torch.arange(3 * ncon, device=device) + 9).view(1, -1)
+    return line * 3
 
 
 @functools.lru_cache(maxsize=16)
@@ -465,7 +500,9 @@ def _with_contacts(model: RobotModel, params: SimParams, contacts, chol: torch.T
     mean_diag = (trace_pn - (l_z @ l_z.mT).view(b)) / (9 * n)
     dmat = torch.baddbmm(gram[:, 9:9 + nc, 9:9 + nc], f_e.mT, f_e, alpha=-1.0)   # (B,3K,3K)
     vc = torch.baddbmm(hp[:, 9:], f_e.mT, f_q, alpha=-1.0)                        # (B,3K,1)
-    mu = params.friction.reshape(-1, 1) * mu_scale
+    mu = params.friction.reshape(-1, 1)
+    if not (isinstance(mu_scale, float) and mu_scale == 1.0):  # flat ground: mu as it is (x 1.0 is exact)
+        mu = mu * mu_scale
     lam = solve_impulses(dmat, vc.view(b, ncon, 3), gap, mu, params.restitution.reshape(-1, 1),
                          params.baumgarte.reshape(-1, 1), params.friction_damping.reshape(-1, 1), dt,
                          passes, mean_diag).unsqueeze(-1)

@@ -11,27 +11,39 @@ _MUL_SIGN = ((1, -1, -1, -1), (1, 1, 1, -1), (1, -1, 1, 1), (1, 1, -1, 1))
 _TABLES: dict = {}
 
 
-def _tables(device: torch.device, dtype: torch.dtype) -> tuple[torch.Tensor, torch.Tensor]:
+# The rod axis R(q) e_z = (2 (xz + wy), 2 (yz - wx), 1 - 2 (xx + yy)) from the same outer product:
+# the products (xz, wy), (yz, wx), (xx, yy), and the signs and offsets that finish each component.
+_AXIS_IDX = (7, 2, 11, 1, 5, 10)
+_AXIS_SIGN, _AXIS_SCALE, _AXIS_OFFSET = (1.0, -1.0, 1.0), (2.0, 2.0, -2.0), (0.0, 0.0, 1.0)
+
+
+def _tables(device: torch.device, dtype: torch.dtype) -> tuple[torch.Tensor, ...]:
     key = (device, dtype)
     if key not in _TABLES:
         _TABLES[key] = (torch.tensor(_MUL_IDX, device=device).view(16),
-                        torch.tensor(_MUL_SIGN, dtype=dtype, device=device).view(4, 4))
+                        torch.tensor(_MUL_SIGN, dtype=dtype, device=device).view(4, 4),
+                        torch.tensor(_AXIS_IDX, device=device),
+                        *(torch.tensor(v, dtype=dtype, device=device) for v in (_AXIS_SIGN, _AXIS_SCALE, _AXIS_OFFSET)))
     return _TABLES[key]
 
 
 def quat_mul(q: torch.Tensor, r: torch.Tensor) -> torch.Tensor:
     """Hamilton product q * r, shapes (..., 4)."""
-    q, r = torch.broadcast_tensors(q, r)
-    idx, sign = _tables(q.device, q.dtype)
-    outer = (q.unsqueeze(-1) * r.unsqueeze(-2)).flatten(-2)
+    idx, sign = _tables(q.device, q.dtype)[:2]
+    outer = (q.unsqueeze(-1) * r.unsqueeze(-2)).flatten(-2)  # broadcasts q and r
     t = outer.index_select(-1, idx).unflatten(-1, (4, 4)) * sign
-    return ((t[..., 0] + t[..., 1]) + t[..., 2]) + t[..., 3]
+    t0, t1, t2, t3 = t.unbind(-1)
+    return ((t0 + t1) + t2) + t3
 
 
 def quat_axis_z(q: torch.Tensor) -> torch.Tensor:
-    """The body z axis (the rod axis) in the world frame: R(q) e_z, shape (..., 3)."""
-    w, x, y, z = q.unbind(-1)
-    return torch.stack((2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)), dim=-1)
+    """The body z axis (the rod axis) in the world frame: R(q) e_z, shape (..., 3).
+
+    (2 (xz + wy), 2 (yz - wx), 1 - 2 (xx + yy)) in 7 ops instead of 19, bit for bit the same numbers:
+    the sign and the factor 2 are exact, so a + (-1) b = a - b and 1 + (-2) s = 1 - 2 s."""
+    _, _, idx, sign, scale, offset = _tables(q.device, q.dtype)
+    first, second = (q.unsqueeze(-1) * q.unsqueeze(-2)).flatten(-2).index_select(-1, idx).unflatten(-1, (3, 2)).unbind(-1)
+    return torch.addcmul(offset, torch.addcmul(first, second, sign), scale)
 
 
 def quat_from_z_to(a: torch.Tensor) -> torch.Tensor:

@@ -53,9 +53,8 @@ class Simulator:
         self._rest: dict[str, State] | None = None
         self.state: State | None = None
         self.time_s = 0.0
-        self._cap_rod = self.model.cap_rod.cpu().numpy()
-        self._cap_offset = (self.model.cap_sign * self.model.half_length).cpu().numpy().astype(float)
-        self._pairs = np.asarray(self.model.desc.tendon_pairs)
+        self._half_length = float(self.model.half_length)
+        self._pairs = [tuple(p) for p in self.model.desc.tendon_pairs]
 
     def rest_faces(self) -> dict[str, State]:
         if self._rest is None:
@@ -106,17 +105,25 @@ class Simulator:
         return self._output()
 
     def _output(self) -> SimOutput:
-        # Read-out in numpy (physics.end_caps and quat.quat_axis_z, written out): tiny torch ops cost
-        # microseconds each, which is a sizeable part of a one-robot step.
-        pos = self.state.pos[0].detach().cpu().numpy()
-        w, x, y, z = self.state.quat[0].detach().cpu().numpy().T
-        axes = np.stack((2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)), axis=-1)
-        caps = pos[self._cap_rod] + self._cap_offset[:, None] * axes[self._cap_rod]
-        pairs = self._pairs
-        lengths = np.linalg.norm(caps[pairs[:, 1]] - caps[pairs[:, 0]], axis=1) - 2 * self.model.site_offset
-        face = ",".join(str(c) for c in sorted(np.argsort(caps[:, 2], kind="stable")[:3]))
-        axis = caps[0::2, :2].mean(axis=0) - caps[1::2, :2].mean(axis=0)
-        heading = math.atan2(axis[1], axis[0]) + math.pi / 2
+        # Read-out in plain Python floats: physics.end_caps, tendon_lengths and states.se2_pose written
+        # out (test_simulator_api checks them against those). Right after a step has filled the caches
+        # with torch's code, each numpy call on these 6 x 3 arrays cost 5-40 us, and a numpy read-out
+        # took 150-180 us of a 1.3 ms step; this one takes about 40 us.
+        h, pairs, site = self._half_length, self._pairs, 2 * self.model.site_offset
+        caps = []
+        for (px, py, pz), (w, x, y, z) in zip(self.state.pos[0].tolist(), self.state.quat[0].tolist(), strict=True):
+            ax, ay, az = h * (2 * (x * z + w * y)), h * (2 * (y * z - w * x)), h * (1 - 2 * (x * x + y * y))
+            caps += ((px - ax, py - ay, pz - az), (px + ax, py + ay, pz + az))  # caps 2r, 2r+1 at -h, +h
+        lengths = []
+        for i, j in pairs:
+            (xi, yi, zi), (xj, yj, zj) = caps[i], caps[j]
+            dx, dy, dz = xj - xi, yj - yi, zj - zi
+            lengths.append(math.sqrt(dx * dx + dy * dy + dz * dz) - site)
+        face = ",".join(str(c) for c in sorted(sorted(range(6), key=lambda c: caps[c][2])[:3]))
+        xs, ys = [c[0] for c in caps], [c[1] for c in caps]
+        ax = (xs[0] + xs[2] + xs[4]) / 3 - (xs[1] + xs[3] + xs[5]) / 3
+        ay = (ys[0] + ys[2] + ys[4]) / 3 - (ys[1] + ys[3] + ys[5]) / 3
+        heading = math.atan2(ay, ax) + math.pi / 2
         heading = math.atan2(math.sin(heading), math.cos(heading))
-        pose = np.array([caps[:, 0].mean(), caps[:, 1].mean(), heading])
-        return SimOutput(self.time_s, caps, lengths, face, pose)
+        pose = np.array([sum(xs) / 6, sum(ys) / 6, heading])
+        return SimOutput(self.time_s, np.array(caps), np.array(lengths), face, pose)

@@ -102,3 +102,48 @@ def test_steps_under_inference_mode_then_no_grad_share_no_buffer(model, params, 
     with torch.no_grad():
         b = step(model, params, s, cmd, Flat(), 0.01)
     assert torch.equal(a.pos, b.pos) and not b.pos.is_inference()
+
+
+def test_rod_axis_is_the_textbook_rotation_of_e_z_bit_for_bit():
+    """quat_axis_z builds R(q) e_z from one outer product; it must give the textbook expression's numbers."""
+    from tensegrity_sim.quat import quat_axis_z
+
+    q = torch.randn(200, 4, generator=torch.Generator().manual_seed(5), dtype=torch.float64)
+    q = q / torch.linalg.vector_norm(q, dim=-1, keepdim=True)
+    w, x, y, z = q.unbind(-1)
+    textbook = torch.stack((2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)), dim=-1)
+    assert torch.equal(quat_axis_z(q), textbook)
+    assert torch.equal(quat_axis_z(q.view(50, 4, 4)), textbook.view(50, 4, 3))
+
+
+def test_one_robot_contact_compaction_matches_the_batched_one():
+    """compact() takes a shortcut for B = 1; its live contacts (in contact order) must be the batch path's."""
+    from tensegrity_sim.contact import compact
+
+    gen = torch.Generator().manual_seed(1)
+    for _ in range(50):
+        active = torch.rand(1, 9, generator=gen) < 0.4
+        sel, k = compact(active)
+        both, k2 = compact(torch.cat((active, torch.zeros_like(active))))  # 2 robots: the sorting path
+        assert k == k2 == int(active.sum()) and torch.equal(sel, both[:1])
+
+
+def test_kept_tendon_terms_follow_the_parameters(model, params, rest):
+    """Without autograd the step keeps the tendon terms of the last parameters it saw. Changing those
+    parameters in place, or passing new ones, must change the step exactly as fresh terms would."""
+    from tensegrity_sim.model import SimParams
+
+    s, cmd = _thrown(rest, 3, 6)
+    mine = SimParams.from_robot(model)
+    with torch.no_grad():
+        before = step(model, mine, s, cmd, Flat(), 0.01)
+        mine.stiffness_passive.mul_(3.0)  # in place: same object, new version
+        after = step(model, mine, s, cmd, Flat(), 0.01)
+    fresh = step(model, mine, s, cmd, Flat(), 0.01)  # autograd on: never kept
+    assert not torch.equal(before.vel, after.vel)
+    assert torch.allclose(after.vel, fresh.vel, atol=1e-12, rtol=0)
+    stiff = SimParams.from_robot(model, stiffness_actuated=2 * model.desc.stiffness_N_per_m[0])
+    with torch.no_grad():
+        other = step(model, stiff, s, cmd, Flat(), 0.01)
+    assert torch.allclose(other.vel, step(model, stiff, s, cmd, Flat(), 0.01).vel, atol=1e-12, rtol=0)
+    assert not torch.equal(other.vel, before.vel)

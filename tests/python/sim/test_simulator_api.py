@@ -50,3 +50,23 @@ def test_bad_input_is_refused(sim):
         sim.step([float("nan")] * 6)
     with pytest.raises(InputError, match="ground face"):
         sim.reset(face="0,1,2")
+
+
+def test_read_out_is_the_physics_end_caps_lengths_and_pose(sim):
+    """Simulator writes its read-out in plain Python (speed); it must agree with physics.end_caps,
+    tendon_lengths and states.se2_pose of its state, mid-gait, when the robot is off its rest pose."""
+    import torch
+    from tensegrity_sim.physics import end_caps, tendon_lengths
+    from tensegrity_sim.states import se2_pose
+
+    sim.reset(face="0,2,5", pose=(0.4, -0.2, 2.0))
+    flip = np.asarray(sim.model.desc.dir_flip, dtype=float)
+    for _ in range(80):  # wind tendons 1 and 4 in: the robot tips over
+        out = sim.step(-0.8 * flip * np.array([0, 1, 0, 0, 1, 0]))
+    caps = end_caps(sim.model, sim.state)
+    assert np.allclose(out.endcaps_m, caps[0].numpy(), atol=1e-12, rtol=0)
+    assert np.allclose(out.tendon_lengths_m, tendon_lengths(sim.model, caps)[0].numpy(), atol=1e-12, rtol=0)
+    assert np.allclose(out.pose, se2_pose(caps)[0].numpy(), atol=1e-12, rtol=0)
+    lowest = torch.argsort(caps[0, :, 2], stable=True)[:3].sort().values.tolist()
+    assert out.ground_face == ",".join(map(str, lowest))
+    assert out.tendon_lengths_m[1] < 0.19  # the motors did change the shape
