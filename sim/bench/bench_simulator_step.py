@@ -3,9 +3,10 @@
 A step's cost depends on the contact state (sliding contacts need more active-set passes), so this
 times the calls of whole primitives driven the way the SIL twin drives them: the tendon PID (numpy
 here, as on the firmware) turns target shapes into motor commands, one `Simulator.step` per 10 ms.
-Prints per-call milliseconds (median, mean, 95th percentile) and the real-time factor at dt.
+Prints per-call milliseconds (median, mean, 95th percentile) and the real-time factor at dt, over
+all rounds and for the best round.
 
-    .venv/bin/python sim/bench/bench_simulator_step.py [--primitives roll_100_100,cw] [--threads 1]
+    .venv/bin/python sim/bench/bench_simulator_step.py [--primitives roll_100_100,cw] [--threads 1] [--rounds 3]
 """
 from __future__ import annotations
 
@@ -43,6 +44,9 @@ def main() -> int:
     ap.add_argument("--primitives", default="roll_100_100,roll_140_140,cw", help="comma-separated primitives to run")
     ap.add_argument("--threads", type=int, default=1, help="torch CPU threads")
     ap.add_argument("--dt", type=float, default=0.01, help="step (s)")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="times every primitive is run after one warm-up run (default 3); the best round is "
+                         "reported beside the whole, since other jobs on a shared machine only ever slow a round down")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     desc = load_robot("open_source_platform")
@@ -50,14 +54,25 @@ def main() -> int:
     sim.reset()
     flips = np.asarray(desc.dir_flip, dtype=float)
     pid = desc.pid
+    names = args.primitives.split(",")
+    for name in names:  # warm-up: rest states, caches, lazily made constants
+        run(sim, name, pid["kp_per_mm"], pid["max_pwm"], flips)
     times: list[float] = []
-    for name in args.primitives.split(","):
-        t = run(sim, name, pid["kp_per_mm"], pid["max_pwm"], flips)
-        times += t
-        print(f"{name:13s} {len(t):5d} steps  median {1e3 * np.median(t):.3f} ms", flush=True)
+    round_means = []
+    for r in range(args.rounds):
+        this: list[float] = []
+        for name in names:
+            t = run(sim, name, pid["kp_per_mm"], pid["max_pwm"], flips)
+            this += t
+            print(f"round {r + 1} {name:13s} {len(t):5d} steps  median {1e3 * np.median(t):.3f} ms", flush=True)
+        times += this
+        round_means.append(1e3 * float(np.mean(this)))
     ms = 1e3 * np.asarray(times)
+    best = min(round_means)
     print(f"all           {ms.size:5d} steps  median {np.median(ms):.3f} ms  mean {ms.mean():.3f} ms  "
           f"p95 {np.percentile(ms, 95):.3f} ms  real-time factor (mean) {1e3 * args.dt / ms.mean():.1f}")
+    print(f"best round    mean {best:.3f} ms  real-time factor {1e3 * args.dt / best:.1f}  "
+          f"(round means {', '.join(f'{m:.3f}' for m in round_means)} ms)")
     return 0
 
 

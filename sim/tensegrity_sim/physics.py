@@ -497,7 +497,7 @@ def _with_contacts(model: RobotModel, params: SimParams, contacts, chol: torch.T
     f_e, f_q = f_all[..., :nc], f_all[..., nc:nc + 1]
     # (f_all is column-major, as LAPACK leaves it: the sum of squares over its transpose reads memory in order)
     l_z = f_all.mT[:, nc + 1:].reshape(b, 1, 18 * 9)                            # a view: rows are contiguous
-    mean_diag = (trace_pn - (l_z @ l_z.mT).view(b)) / (9 * n)
+    mean_diag = (trace_pn - torch.bmm(l_z, l_z.mT).view(b)) / (9 * n)
     dmat = torch.baddbmm(gram[:, 9:9 + nc, 9:9 + nc], f_e.mT, f_e, alpha=-1.0)   # (B,3K,3K)
     vc = torch.baddbmm(hp[:, 9:], f_e.mT, f_q, alpha=-1.0)                        # (B,3K,1)
     mu = params.friction.reshape(-1, 1)

@@ -54,6 +54,10 @@ class Simulator:
         self.state: State | None = None
         self.time_s = 0.0
         self._half_length = float(self.model.half_length)
+        # The motor commands go in through one numpy buffer that a torch tensor shares (torch.tensor on
+        # a fresh list cost about 24 us per step here).
+        self._cmd = torch.zeros(1, 6, dtype=dtype)
+        self._cmd_buffer = self._cmd.numpy()
         self._pairs = [tuple(p) for p in self.model.desc.tendon_pairs]
 
     def rest_faces(self) -> dict[str, State]:
@@ -93,10 +97,16 @@ class Simulator:
         """Advance dt seconds with motor commands (6,) in [-1, 1] (signed PWM fraction, as driven)."""
         if self.state is None:
             raise RuntimeError("call reset() before step()")
-        arr = np.asarray(motor_commands, dtype=float)
-        if arr.size != 6 or not np.isfinite(arr).all():
+        # Checked in plain Python, like the read-out: numpy calls are slow on the caches a step leaves.
+        seq = motor_commands.ravel().tolist() if isinstance(motor_commands, np.ndarray) else motor_commands
+        try:
+            values = [float(v) for v in seq]
+        except (TypeError, ValueError):
+            values = []
+        if len(values) != 6 or not all(map(math.isfinite, values)):
             raise InputError(f"step: motor commands must be 6 finite numbers, got {motor_commands!r}")
-        cmd = torch.as_tensor(arr.reshape(1, 6), dtype=self.model.dtype, device=self.model.device)
+        self._cmd_buffer[0] = values  # the step reads it and keeps nothing of it
+        cmd = self._cmd
         h = self.dt / self.substeps
         with torch.inference_mode():
             for _ in range(self.substeps):
