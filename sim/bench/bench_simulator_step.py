@@ -6,7 +6,7 @@ here, as on the firmware) turns target shapes into motor commands, one `Simulato
 Prints per-call milliseconds (median, mean, 95th percentile) and the real-time factor at dt, over
 all rounds and for the best round.
 
-    .venv/bin/python sim/bench/bench_simulator_step.py [--primitives roll_100_100,cw] [--threads 1] [--rounds 3]
+    .venv/bin/python sim/bench/bench_simulator_step.py [--primitives roll_100_100,cw] [--threads 1] [--rounds 3] [--clock cpu]
 """
 from __future__ import annotations
 
@@ -20,7 +20,8 @@ from tensegrity_sim.robot import load_robot
 from tensegrity_sim.simulator import Simulator
 
 
-def run(sim: Simulator, name: str, kp_per_mm: float, max_pwm: float, flips: np.ndarray) -> list[float]:
+def run(sim: Simulator, name: str, kp_per_mm: float, max_pwm: float, flips: np.ndarray,
+        clock=time.perf_counter) -> list[float]:
     """Drive primitive `name` from rest with a proportional tendon controller; seconds per step call."""
     out = sim.reset(face="0,2,5")
     shapes = np.asarray(gait_targets_mm(name, "0,2,5"))
@@ -32,9 +33,9 @@ def run(sim: Simulator, name: str, kp_per_mm: float, max_pwm: float, flips: np.n
             k, held = k + 1, 0
             continue
         cmd = np.clip(kp_per_mm * err, -max_pwm, max_pwm) * flips
-        t0 = time.perf_counter()
+        t0 = clock()
         out = sim.step(cmd)
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
         held += 1
     return times
 
@@ -47,7 +48,11 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=3,
                     help="times every primitive is run after one warm-up run (default 3); the best round is "
                          "reported beside the whole, since other jobs on a shared machine only ever slow a round down")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="time by the wall clock (default) or by this process's CPU time, which leaves out the "
+                         "time slices other jobs on a shared machine take (not their effect on the caches)")
     args = ap.parse_args()
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
     torch.set_num_threads(args.threads)
     desc = load_robot("open_source_platform")
     sim = Simulator(desc, dt=args.dt)
@@ -56,13 +61,13 @@ def main() -> int:
     pid = desc.pid
     names = args.primitives.split(",")
     for name in names:  # warm-up: rest states, caches, lazily made constants
-        run(sim, name, pid["kp_per_mm"], pid["max_pwm"], flips)
+        run(sim, name, pid["kp_per_mm"], pid["max_pwm"], flips, clock)
     times: list[float] = []
     round_means = []
     for r in range(args.rounds):
         this: list[float] = []
         for name in names:
-            t = run(sim, name, pid["kp_per_mm"], pid["max_pwm"], flips)
+            t = run(sim, name, pid["kp_per_mm"], pid["max_pwm"], flips, clock)
             this += t
             print(f"round {r + 1} {name:13s} {len(t):5d} steps  median {1e3 * np.median(t):.3f} ms", flush=True)
         times += this
