@@ -24,6 +24,7 @@ published library's setting (sim/bench/authors_settings.py, sim/README.md).
 """
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import torch
@@ -62,6 +63,10 @@ class AuthorsGaitConfig:
     no_slack_payout: bool = True
     #: False: a tendon that arrived keeps servoing (not the authors' behaviour; for ablations only).
     latch: bool = True
+    #: Their simulator's step (s), at which their PID runs. At a finer physics step the controller
+    #: still ticks at this period and its command is held in between (their sums and differences of
+    #: the error are per control step, so running it every physics step would change its gains).
+    control_dt_s: float = 0.01
 
 
 def authors_targets(name: str, face: str, cfg: AuthorsGaitConfig) -> tuple[list[list[float]], list[float]]:
@@ -110,35 +115,27 @@ def run_gait_authors(model: RobotModel, params: SimParams, state: State, targets
     caps = end_caps(model, state)
     max_h = caps[..., 2].amax(-1)
     t = 0.0
-    while True:
-        running = idx < n_shapes
-        if not bool(running.any()) and float(torch.nan_to_num(done_time, nan=t).amax()) + settle_s <= t + 1e-9:
-            break
-        if t >= max_time_s:
-            break
-        lengths = tendon_lengths(model, caps)[:, :6] * 1000.0
-        target = targets_mm[ar, idx.clamp(max=n_shapes - 1)]
-        err = (lengths - target) / rng                      # the authors' sign: > 0 means too long
-        gait_zero = (target - lo).abs() < 1e-9
-        low = (done | (err.abs() < cfg.tol) | ((lengths - target).abs() < cfg.abs_tol_mm)
-               | (gait_zero & (lengths < lo)))
-        done = low if cfg.latch else torch.zeros_like(low)
-        cum = cum + err
-        d_err = torch.where(fresh.unsqueeze(-1), torch.zeros_like(err), err - last)
-        last, fresh = err, torch.zeros_like(fresh)
-        u = torch.where(low, torch.zeros_like(err), cfg.kp * err + cfg.ki * cum + cfg.kd * d_err)
-        u = -u.clamp(-cfg.max_u, cfg.max_u)                 # ours: u > 0 lengthens
-        if cfg.no_slack_payout:
-            u = torch.where((lengths < state.rest[:, :6] * 1000.0) & (u > 0), torch.zeros_like(u), u)
-        u = torch.where(running.unsqueeze(-1), u, torch.zeros_like(u))
-        cmd = 0.5 * (u_prev + u) if cfg.trapezoid else u
-        u_prev = u
+    period = max(1, round(cfg.control_dt_s / dt))  # physics steps per control step
+    for n in itertools.count():
+        if n % period == 0:  # a control tick
+            running = idx < n_shapes
+            if not bool(running.any()) and float(torch.nan_to_num(done_time, nan=t).amax()) + settle_s <= t + 1e-9:
+                break
+            if t >= max_time_s:
+                break
+            u, cmd, u_prev, done, cum, last, fresh = _control(cfg, model, state, caps, targets_mm, ar, idx, n_shapes,
+                                                              rng, lo, done, cum, last, fresh, u_prev, running)
         state = step(model, params, state, cmd * model.dir_flip, terrain, dt)
         caps = end_caps(model, state)
         max_h = torch.maximum(max_h, caps[..., 2].amax(-1))
         t += dt
         since = since + dt
-        # A step ends once every command is 0 (the authors' `while (controls != 0).any()`).
+        if progress is not None:
+            progress(1)
+        if (n + 1) % period:
+            continue  # the command is held until the control step ends
+        # The end of a control step: a gait step ends once every command is 0 (the authors'
+        # `while (controls != 0).any()`).
         step_over = running & ((u == 0).all(-1) | (since >= cfg.step_timeout_s))
         timed_out = timed_out | (step_over & (since >= cfg.step_timeout_s) & ~(u == 0).all(-1))
         idx = idx + step_over.long()
@@ -148,7 +145,27 @@ def run_gait_authors(model: RobotModel, params: SimParams, state: State, targets
         cum = torch.where(reset, torch.zeros_like(cum), cum)
         fresh = fresh | step_over
         done_time = torch.where(step_over & (idx == n_shapes), torch.full_like(done_time, t), done_time)
-        if progress is not None:
-            progress(1)
     timed_out = timed_out | (idx < n_shapes)
     return GaitResult(state, done_time, timed_out, max_h, None, None)
+
+
+def _control(cfg, model, state, caps, targets_mm, ar, idx, n_shapes, rng, lo, done, cum, last, fresh, u_prev,
+             running):
+    """One tick of the authors' per-tendon PID; returns (u, the command to hold, u_prev, done, cum, last, fresh)."""
+    lengths = tendon_lengths(model, caps)[:, :6] * 1000.0
+    target = targets_mm[ar, idx.clamp(max=n_shapes - 1)]
+    err = (lengths - target) / rng                      # the authors' sign: > 0 means too long
+    gait_zero = (target - lo).abs() < 1e-9
+    low = (done | (err.abs() < cfg.tol) | ((lengths - target).abs() < cfg.abs_tol_mm)
+           | (gait_zero & (lengths < lo)))
+    done = low if cfg.latch else torch.zeros_like(low)
+    cum = cum + err
+    d_err = torch.where(fresh.unsqueeze(-1), torch.zeros_like(err), err - last)
+    last, fresh = err, torch.zeros_like(fresh)
+    u = torch.where(low, torch.zeros_like(err), cfg.kp * err + cfg.ki * cum + cfg.kd * d_err)
+    u = -u.clamp(-cfg.max_u, cfg.max_u)                 # ours: u > 0 lengthens
+    if cfg.no_slack_payout:
+        u = torch.where((lengths < state.rest[:, :6] * 1000.0) & (u > 0), torch.zeros_like(u), u)
+    u = torch.where(running.unsqueeze(-1), u, torch.zeros_like(u))
+    cmd = 0.5 * (u_prev + u) if cfg.trapezoid else u
+    return u, cmd, u, done, cum, last, fresh

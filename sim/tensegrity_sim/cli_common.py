@@ -12,11 +12,11 @@ from tensegrity_sim.robot import load_robot
 from tensegrity_sim.terrain import Terrain, parse_terrain
 
 
-def add_common(p: argparse.ArgumentParser) -> None:
+def add_common(p: argparse.ArgumentParser, dt: float = 0.01, dt_help: str = "") -> None:
     p.add_argument("--robot", default="open_source_platform",
                    help="robot description: a built-in platform name or a path to a robot JSON file")
-    p.add_argument("--dt", type=float, default=0.01,
-                   help="simulation time step in s (the contact values were identified at 0.01 s)")
+    p.add_argument("--dt", type=float, default=dt,
+                   help=dt_help or f"simulation time step in s (default {dt}; the contact values were identified at 0.01 s)")
     p.add_argument("--dtype", choices=("float64", "float32"), default="float64", help="tensor precision")
     p.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
     p.add_argument("--threads", type=int, default=1, help="CPU threads for torch (default 1)")

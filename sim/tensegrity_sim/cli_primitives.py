@@ -18,13 +18,23 @@ from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_l
 from tensegrity_sim.rest import authors_start, rest_states
 from tensegrity_sim.validation import HEADER, PUBLISHED_TABLES, compare, load_published, summary
 
+#: The physics step the libraries are generated at (s).
+PRIMITIVES_DT_S = 0.0025
+
 
 def register(sub) -> None:
     p = sub.add_parser("primitives", help="simulate every primitive and write a primitive library",
                        description="Simulate the 11 Table I primitives from settled rest states on each ground "
                                    "face, over perturbed starts and parameters, and write the planner's library "
                                    "format (SE(2) mean and covariance in the planner frame).")
-    add_common(p)
+    # 2.5 ms: the strut's 200 Hz PID then ticks every second step, as on the board (at 10 ms it could only
+    # run at 100 Hz), the authors' controller keeps its 100 Hz, and halving the step again moves the
+    # rolls' mean forward errors by 1-12 points, where going from 10 to 2.5 ms moved them by up to 36
+    # (sim/README.md, "The physics step").
+    add_common(p, dt=PRIMITIVES_DT_S,
+               dt_help=f"physics time step in s (default {PRIMITIVES_DT_S}: the strut's 200 Hz PID ticks every "
+                       "second step, and a smaller step changes the library little; the contact values were "
+                       "identified at 0.01 s, the other sub-commands' default)")
     p.add_argument("--out", required=True, help="library JSON to write")
     p.add_argument("--samples", type=int, default=8, help="perturbed runs per ground face and primitive")
     p.add_argument("--seed", type=int, default=0, help="seed of the torch.Generator for perturbations")

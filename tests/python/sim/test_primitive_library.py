@@ -139,8 +139,46 @@ def test_primitives_cli_records_the_authors_setting_and_rejects_a_bad_site_offse
                  "--only", "roll_100_100", "--samples", "1", "--compare", ""]) == 0
     doc = json.loads(out.read_text())
     assert doc["source"]["params"]["controller"] == "authors"
+    assert doc["source"]["params"]["dt_s"] == 0.0025  # the libraries' step (cli_primitives.PRIMITIVES_DT_S)
     assert doc["source"]["params"]["site_offset_m"] == pytest.approx(0.00775)
     assert load_library(out, platform="open_source_platform").names == ["roll_100_100"]
     capsys.readouterr()
     assert main(["primitives", "--out", str(out), "--site-offset-m", "0.05"]) == 2
     assert "--site-offset-m must be in" in capsys.readouterr().err
+
+
+def test_authors_controller_ticks_at_their_step_on_a_finer_physics_step(authors_model, monkeypatch):
+    """Their PID sums and differences the error per control step (their simulator's 10 ms), so on a
+    5 ms physics step it must tick every second step, its command held in between; on a 10 ms step it
+    ticks every step."""
+    from tensegrity_sim import authors_gait
+    from tensegrity_sim.model import SimParams
+    from tensegrity_sim.rest import authors_start
+
+    params = SimParams.from_robot(authors_model)
+    start = authors_start(authors_model, params)["0,2,5"]
+    rows, ranges = authors_gait.authors_targets("roll_100_100", "0,2,5", authors_gait.AuthorsGaitConfig())
+    real_control = authors_gait._control
+    counts = {"ticks": 0, "steps": 0}
+    held = []
+
+    def control(*args, **kwargs):
+        counts["ticks"] += 1
+        out = real_control(*args, **kwargs)
+        held.append(out[1].clone())
+        return out
+
+    def progress(n):
+        counts["steps"] += n
+
+    monkeypatch.setattr(authors_gait, "_control", control)
+    for dt, per_tick in ((0.01, 1), (0.005, 2)):
+        counts.update(ticks=0, steps=0)
+        held.clear()
+        result = authors_gait.run_gait_authors(
+            authors_model, params, start, torch.tensor([rows], dtype=torch.float64),
+            torch.tensor([ranges], dtype=torch.float64), torch.tensor([80.0], dtype=torch.float64), Flat(), dt,
+            settle_s=0.2, max_time_s=3.0, progress=progress)
+        assert counts["steps"] == per_tick * counts["ticks"] and counts["ticks"] > 50
+        assert any(float(h.abs().max()) > 0.1 for h in held)  # the motors did run
+        assert float((result.state.pos - start.pos).abs().max()) > 0.005  # and moved the robot
