@@ -11,6 +11,7 @@ from tensegrity_base.errors import InputError
 from tensegrity_base.gaits import canonical_face, gait_targets_mm, step_tolerances_mm
 
 from tensegrity_sim.cli_common import add_common, setup
+from tensegrity_sim.cli_primitives import PRIMITIVES_DT_S
 from tensegrity_sim.physics import end_caps
 from tensegrity_sim.rest import face_of, rest_states
 from tensegrity_sim.rollout import run_gait
@@ -21,7 +22,9 @@ def register(sub) -> None:
     p = sub.add_parser("rollout", help="simulate one primitive from rest and report its SE(2) change",
                        description="Run PRIMITIVE from the settled rest state on --face and print the SE(2) "
                                    "change in the planner frame; --out writes the cap trajectory and a plot.")
-    add_common(p)
+    add_common(p, dt=PRIMITIVES_DT_S,
+               dt_help=f"physics time step in s (default {PRIMITIVES_DT_S}, the primitive libraries' step, so a "
+                       "rollout shows what `primitives` simulates; the contact values were identified at 0.01 s)")
     p.add_argument("primitive", help="primitive name, e.g. roll_100_100, cw, ccw")
     p.add_argument("--face", default="0,2,5", help="ground face to start on (one of the roll cycle's)")
     p.add_argument("--out", default="", help="folder for trajectory.json and trajectory.png")
