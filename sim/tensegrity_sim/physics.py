@@ -368,7 +368,7 @@ def _tendon_terms(params: SimParams, dt: float, dtype: torch.dtype) -> tuple[tor
         return compute()
     tensors = (params.stiffness_actuated, params.stiffness_passive, params.damping_actuated, params.damping_passive)
     try:
-        key = (id(params), dt, dtype, torch.is_inference_mode_enabled(), tuple(t._version for t in tensors))
+        key = (dt, dtype, torch.is_inference_mode_enabled(), tuple(t._version for t in tensors))
     except RuntimeError:  # inference tensors keep no version counter: nothing to key on
         return compute()
     kept = getattr(_TENDON_TERMS, "kept", None)
