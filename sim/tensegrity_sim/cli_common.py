@@ -11,6 +11,10 @@ from tensegrity_sim.model import RobotModel, SimParams
 from tensegrity_sim.robot import load_robot
 from tensegrity_sim.terrain import Terrain, parse_terrain
 
+#: The physics step (s) that `primitives` generates libraries at and `rollout` simulates one primitive at
+#: (sim/README.md, "The physics step"); the other sub-commands default to 0.01 s, the identification step.
+PRIMITIVES_DT_S = 0.0025
+
 
 def add_common(p: argparse.ArgumentParser, dt: float = 0.01, dt_help: str = "") -> None:
     p.add_argument("--robot", default="open_source_platform",

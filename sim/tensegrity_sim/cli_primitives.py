@@ -12,14 +12,11 @@ from tensegrity_base.planner.library import load_library, save_library
 from tqdm import tqdm
 
 from tensegrity_sim.authors_gait import AUTHORS_SITE_OFFSET_M, AuthorsGaitConfig
-from tensegrity_sim.cli_common import add_common, setup
+from tensegrity_sim.cli_common import PRIMITIVES_DT_S, add_common, setup
 from tensegrity_sim.model import RobotModel
 from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
 from tensegrity_sim.rest import authors_start, rest_states
 from tensegrity_sim.validation import HEADER, PUBLISHED_TABLES, compare, load_published, summary
-
-#: The physics step the libraries are generated at (s).
-PRIMITIVES_DT_S = 0.0025
 
 
 def register(sub) -> None:

@@ -10,8 +10,7 @@ import torch
 from tensegrity_base.errors import InputError
 from tensegrity_base.gaits import canonical_face, gait_targets_mm, step_tolerances_mm
 
-from tensegrity_sim.cli_common import add_common, setup
-from tensegrity_sim.cli_primitives import PRIMITIVES_DT_S
+from tensegrity_sim.cli_common import PRIMITIVES_DT_S, add_common, setup
 from tensegrity_sim.physics import end_caps
 from tensegrity_sim.rest import face_of, rest_states
 from tensegrity_sim.rollout import run_gait

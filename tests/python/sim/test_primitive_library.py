@@ -139,7 +139,7 @@ def test_primitives_cli_records_the_authors_setting_and_rejects_a_bad_site_offse
                  "--only", "roll_100_100", "--samples", "1", "--compare", ""]) == 0
     doc = json.loads(out.read_text())
     assert doc["source"]["params"]["controller"] == "authors"
-    assert doc["source"]["params"]["dt_s"] == 0.0025  # the libraries' step (cli_primitives.PRIMITIVES_DT_S)
+    assert doc["source"]["params"]["dt_s"] == 0.0025  # the libraries' step (cli_common.PRIMITIVES_DT_S)
     assert doc["source"]["params"]["site_offset_m"] == pytest.approx(0.00775)
     assert load_library(out, platform="open_source_platform").names == ["roll_100_100"]
     capsys.readouterr()
