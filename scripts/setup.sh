@@ -50,7 +50,8 @@ pip_install() {
     echo "setup: 'pip install $*' failed (try $try of 5); trying again in $((try * 15)) s" >&2
     sleep $((try * 15))
   done
-  echo "setup: 'pip install $*' failed 5 times; check the connection to PyPI and run setup again" >&2
+  echo "setup: 'pip install $*' failed 5 times; check the connection to PyPI and the free disk space," \
+       "then run setup again" >&2
   return 1
 }
 # Re-install only when a packaging file or this script changed.
@@ -65,6 +66,15 @@ if [ ! -f "$stamp_file" ] || [ "$(cat "$stamp_file")" != "$stamp_src" ]; then
   fi
   pip_install -e protocol/python -e "base_station[dev]" platformio
   if [ "$WITH_TORCH" = 1 ]; then
+    if ! .venv/bin/python -c "import torch" 2>/dev/null; then
+      # torch and its CUDA wheels unpack to about 6 GB, plus pip's cache and temporary copies.
+      free_kb=$(df -Pk .venv | awk 'NR == 2 {print $4}')
+      if [ "${free_kb:-0}" -lt $((8 * 1024 * 1024)) ]; then
+        echo "setup: only $((free_kb / 1024 / 1024)) GB free where .venv lives ($ROOT); the offline sim tool" \
+             "(torch) needs about 8 GB: free some space, or run scripts/setup.sh --no-torch" >&2
+        exit 1
+      fi
+    fi
     echo "setup: installing the offline sim tool with torch (first time: a few minutes, about 6 GB)"
     pip_install -e sim
   fi
