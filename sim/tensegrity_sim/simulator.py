@@ -61,8 +61,8 @@ class Simulator:
         self._pairs = [tuple(p) for p in self.model.desc.tendon_pairs]
 
     def rest_faces(self) -> dict[str, State]:
-        if self._rest is None:
-            self._rest = rest_states(self.model, self.params, self.dt)
+        if self._rest is None:  # settled at the physics step (dt / substeps), the step they are run at
+            self._rest = rest_states(self.model, self.params, self.dt / self.substeps)
         return self._rest
 
     def reset(self, face: str | None = None, pose: tuple[float, float, float] | None = None,

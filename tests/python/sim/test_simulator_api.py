@@ -70,3 +70,14 @@ def test_read_out_is_the_physics_end_caps_lengths_and_pose(sim):
     lowest = torch.argsort(caps[0, :, 2], stable=True)[:3].sort().values.tolist()
     assert out.ground_face == ",".join(map(str, lowest))
     assert out.tendon_lengths_m[1] < 0.19  # the motors did change the shape
+
+
+def test_a_substepped_simulator_starts_at_rest_for_its_physics_step():
+    """With substeps the physics runs at dt / substeps, so the rest states must be settled at that step:
+    settled at the call's 10 ms instead, the robot moved 1.6 mm in its first second at 2.5 ms."""
+    sim = Simulator("open_source_platform", dt=0.01, substeps=4)
+    start = sim.reset(face="0,2,5").endcaps_m
+    for _ in range(100):
+        out = sim.step([0.0] * 6)
+    assert out.time_s == pytest.approx(1.0)
+    assert np.abs(out.endcaps_m - start).max() < 0.8e-3
