@@ -15,11 +15,7 @@ struct OneStrut {
     explicit OneStrut(const uint8_t *key) : rig{1, key, 200.0f, 200.0f}, base{key, rigs, 1}
     {
         rig.calibrate();
-        base.run_ms(300);
-        tg_frame_t f;
-        tg_frame_clear(&f, TG_MSG_ARM);
-        base.send(&f, TG_NODE_STRUT1);
-        base.run_ms(20);
+        base.link_and_arm(TG_NODE_STRUT1);
     }
     // SET_TARGETS for the strut's two tendons (0.1 mm); every other tendon "leave unchanged".
     void targets(uint16_t a, uint16_t b)

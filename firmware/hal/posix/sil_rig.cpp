@@ -189,6 +189,15 @@ void BaseSim::run_ms(uint32_t ms)
     }
 }
 
+void BaseSim::link_and_arm(uint8_t dst)
+{
+    run_ms(300);
+    tg_frame_t f;
+    tg_frame_clear(&f, TG_MSG_ARM);
+    send(&f, dst);
+    run_ms(20);
+}
+
 int BaseSim::count_type(uint8_t type, uint8_t src) const
 {
     int c = 0;

@@ -55,6 +55,9 @@ public:
     void heartbeat();
     // Runs all rigs for ms (1 ms steps), heartbeats every hb_period_ms (0: none), collecting frames.
     void run_ms(uint32_t ms);
+    // The start of most protocol tests: 300 ms of heartbeats (the struts see a live link), then ARM
+    // to dst and 20 ms for it to act. Arming succeeds only on calibrated struts (SilRig::calibrate).
+    void link_and_arm(uint8_t dst);
     // Frames received so far from the struts (decoded, MAC-checked); clear() forgets them.
     int count() const { return n_; }
     const tg_frame_t &frame(int i) const { return inbox_[i]; }

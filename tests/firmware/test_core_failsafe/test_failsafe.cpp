@@ -190,11 +190,7 @@ void test_boot_comes_up_disarmed_in_standby(void)
     TEST_ASSERT_TRUE((rig.strut.faults() & TG_FAULT_CONFIG_INVALID) != 0);
     SilRig *rigs[1] = {&rig};
     BaseSim base{kKey, rigs, 1};
-    base.run_ms(300);
-    tg_frame_t f;
-    tg_frame_clear(&f, TG_MSG_ARM);
-    base.send(&f, TG_NODE_STRUT2);
-    base.run_ms(20);
+    base.link_and_arm(TG_NODE_STRUT2);
     TEST_ASSERT_EQUAL_UINT8(TG_STATE_DISARMED, rig.strut.state());
     TEST_ASSERT_EQUAL_UINT8(TG_NACK_FAULT_ACTIVE, base.frame(base.last(TG_MSG_NACK)).msg.nack.error);
 }

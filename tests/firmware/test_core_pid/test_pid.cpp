@@ -159,12 +159,9 @@ void test_strut_set_targets_settles_through_sensors(void)
     rig.calibrate();
     SilRig *rigs[] = {&rig};
     BaseSim base(kKey, rigs, 1);
-    base.run_ms(300);
-    tg_frame_t f;
-    tg_frame_clear(&f, TG_MSG_ARM);
-    base.send(&f, TG_NODE_STRUT0);
-    base.run_ms(20);
+    base.link_and_arm(TG_NODE_STRUT0);
     TEST_ASSERT_EQUAL_UINT8(TG_STATE_ARMED_IDLE, rig.strut.state());
+    tg_frame_t f;
     tg_frame_clear(&f, TG_MSG_SET_TARGETS);
     for (int i = 0; i < 6; ++i) f.msg.set_targets.targets_dmm[i] = 0xFFFF;
     const StrutWiring *w = wiring_for(0);

@@ -65,11 +65,8 @@ struct Armed {
     Armed()
     {
         rig.calibrate();
-        base.run_ms(300);
+        base.link_and_arm(TG_NODE_STRUT0);
         tg_frame_t f;
-        tg_frame_clear(&f, TG_MSG_ARM);
-        base.send(&f, TG_NODE_STRUT0);
-        base.run_ms(20);
         tg_frame_clear(&f, TG_MSG_SET_TARGETS);
         for (int i = 0; i < 6; ++i) f.msg.set_targets.targets_dmm[i] = 1900;
         base.send(&f, TG_NODE_STRUT0);
