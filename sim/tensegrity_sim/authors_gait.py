@@ -123,8 +123,9 @@ def run_gait_authors(model: RobotModel, params: SimParams, state: State, targets
                 break
             if t >= max_time_s:
                 break
-            u, cmd, u_prev, done, cum, last, fresh = _control(cfg, model, state, caps, targets_mm, ar, idx, n_shapes,
-                                                              rng, lo, done, cum, last, fresh, u_prev, running)
+            u, cmd, done, cum, last, fresh = _control(cfg, model, state, caps, targets_mm, ar, idx, n_shapes,
+                                                      rng, lo, done, cum, last, fresh, u_prev, running)
+            u_prev = u
         state = step(model, params, state, cmd * model.dir_flip, terrain, dt)
         caps = end_caps(model, state)
         max_h = torch.maximum(max_h, caps[..., 2].amax(-1))
@@ -151,7 +152,7 @@ def run_gait_authors(model: RobotModel, params: SimParams, state: State, targets
 
 def _control(cfg, model, state, caps, targets_mm, ar, idx, n_shapes, rng, lo, done, cum, last, fresh, u_prev,
              running):
-    """One tick of the authors' per-tendon PID; returns (u, the command to hold, u_prev, done, cum, last, fresh)."""
+    """One tick of the authors' per-tendon PID; returns (u, the command to hold, done, cum, last, fresh)."""
     lengths = tendon_lengths(model, caps)[:, :6] * 1000.0
     target = targets_mm[ar, idx.clamp(max=n_shapes - 1)]
     err = (lengths - target) / rng                      # the authors' sign: > 0 means too long
@@ -168,4 +169,4 @@ def _control(cfg, model, state, caps, targets_mm, ar, idx, n_shapes, rng, lo, do
         u = torch.where((lengths < state.rest[:, :6] * 1000.0) & (u > 0), torch.zeros_like(u), u)
     u = torch.where(running.unsqueeze(-1), u, torch.zeros_like(u))
     cmd = 0.5 * (u_prev + u) if cfg.trapezoid else u
-    return u, cmd, u, done, cum, last, fresh
+    return u, cmd, done, cum, last, fresh
