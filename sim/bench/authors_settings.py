@@ -31,12 +31,13 @@ from tensegrity_sim.primitives import (
     simulate_primitive,
 )
 from tensegrity_sim.rest import authors_start, rest_states
-from tensegrity_sim.robot import load_robot
+from tensegrity_sim.robot import load_robot, with_attachment
 from tensegrity_sim.terrain import Flat
 from tensegrity_sim.validation import HEADER, compare, load_published
 
-#: name -> (controller, site_offset_m or None for the robot file's, AuthorsGaitConfig or None, param overrides)
-CONFIGS: dict[str, tuple[str, float | None, AuthorsGaitConfig | None, dict]] = {
+#: name -> (controller, site_offset_m, "sites" (body-fixed) or None for the robot file's, AuthorsGaitConfig or
+#: None, param overrides)
+CONFIGS: dict[str, tuple[str, float | str | None, AuthorsGaitConfig | None, dict]] = {
     "ours": ("firmware", None, None, {}),
     "ours-payout": ("firmware-payout", None, None, {}),    # the firmware cycle without the slack rule
     "authors-controller": ("authors", None, AuthorsGaitConfig(min_length_mm={"roll": 100.0, "cw": 100.0,
@@ -54,6 +55,13 @@ CONFIGS: dict[str, tuple[str, float | None, AuthorsGaitConfig | None, dict]] = {
     "authors-their-units": ("authors", AUTHORS_SITE_OFFSET_M, AuthorsGaitConfig(gravity_mps2=0.981),
                             {"stiffness_actuated": 100.0, "stiffness_passive": 10.0, "damping_actuated": 1.0,
                              "damping_passive": 1.0}),
+    # Body-fixed tendon sites (the robot file's `tendons.sites`, attachment 'sites'), in SI and with the
+    # authors' engine's units.
+    "ours-body-sites": ("firmware", "sites", None, {}),
+    "authors-body-sites": ("authors", "sites", AuthorsGaitConfig(), {}),
+    "authors-body-sites-their-units": ("authors", "sites", AuthorsGaitConfig(gravity_mps2=0.981),
+                                       {"stiffness_actuated": 100.0, "stiffness_passive": 10.0,
+                                        "damping_actuated": 1.0, "damping_passive": 1.0}),
 }
 
 
@@ -62,7 +70,9 @@ def run_config(name: str, start: str, samples: int, seed: int, only: list[str], 
     slack_rule = controller != "firmware-payout"
     controller = "firmware" if controller == "firmware-payout" else controller
     desc = load_robot("open_source_platform")
-    if site is not None:
+    if site == "sites":
+        desc = with_attachment(desc, "sites")
+    elif site is not None:
         desc = dataclasses.replace(desc, site_offset_m=site)
     model = RobotModel.build(desc, dtype=torch.float64)
     params = SimParams.from_robot(model, **overrides)

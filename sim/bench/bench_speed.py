@@ -32,7 +32,7 @@ import torch
 from tensegrity_sim import physics
 from tensegrity_sim.model import RobotModel, SimParams, State
 from tensegrity_sim.rest import rest_states
-from tensegrity_sim.robot import load_robot
+from tensegrity_sim.robot import ATTACHMENTS, load_robot, with_attachment
 from tensegrity_sim.terrain import Flat
 
 
@@ -105,6 +105,8 @@ def main() -> int:
                     help="threads stepping a large batch's chunks side by side (physics.set_step_workers); "
                          "with 2, also pass --threads 1")
     ap.add_argument("--devices", default="auto", help="comma-separated devices; auto = cpu (+ cuda if present)")
+    ap.add_argument("--attachment", choices=ATTACHMENTS, default="centre_line",
+                    help="tendon attachment: centre_line (the robot file's default) or the body-fixed sites")
     ap.add_argument("--scenario", choices=("rest", "gait"), default="rest",
                     help="rest: settled robots holding still; gait: perturbed robots under random commands")
     ap.add_argument("--repeats", type=int, default=3, help="timing rounds per configuration; the fastest is kept")
@@ -128,7 +130,8 @@ def main() -> int:
     impls = {"ours": physics.step}
     if args.baseline:
         impls["baseline"] = _load(args.baseline).step
-    m64 = RobotModel.build(load_robot())
+    desc = with_attachment(load_robot(), args.attachment)
+    m64 = RobotModel.build(desc)
     rest = next(iter(rest_states(m64, SimParams.from_robot(m64), args.dt).values()))
     rows = []
     print(f"scenario {args.scenario}, torch {torch.__version__}, {torch.get_num_threads()} thread(s), "
@@ -139,7 +142,7 @@ def main() -> int:
     for dev in devices:
         sync = torch.cuda.synchronize if dev.startswith("cuda") else (lambda: None)
         for dtype in (torch.float64, torch.float32):
-            model = RobotModel.build(load_robot(), dtype=dtype, device=dev)
+            model = RobotModel.build(desc, dtype=dtype, device=dev)
             params = SimParams.from_robot(model)
             for b in (int(x) for x in args.batches.split(",")):
                 state, cmd = _start(rest, dtype, dev, b, args.scenario)

@@ -157,7 +157,7 @@ def run_gait_authors(model: RobotModel, params: SimParams, state: State, targets
 def _control(cfg, model, state, caps, targets_mm, ar, idx, n_shapes, rng, lo, done, cum, last, fresh, u_prev,
              running):
     """One tick of the authors' per-tendon PID; returns (u, the command to hold, done, cum, last, fresh)."""
-    lengths = tendon_lengths(model, caps)[:, :6] * 1000.0
+    lengths = tendon_lengths(model, state)[:, :6] * 1000.0
     target = targets_mm[ar, idx.clamp(max=n_shapes - 1)]
     err = (lengths - target) / rng                      # the authors' sign: > 0 means too long
     gait_zero = (target - lo).abs() < 1e-9

@@ -16,6 +16,7 @@ from tensegrity_sim.cli_common import PRIMITIVES_DT_S, add_common, setup
 from tensegrity_sim.model import RobotModel
 from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
 from tensegrity_sim.rest import authors_start, rest_states
+from tensegrity_sim.robot import ATTACHMENTS, with_attachment
 from tensegrity_sim.validation import HEADER, PUBLISHED_TABLES, compare, load_published, summary
 
 
@@ -55,7 +56,12 @@ def register(sub) -> None:
     p.add_argument("--site-offset-m", type=float, default=None,
                    help="tendon attachment inset from each cap centre (m), overriding the robot file's "
                         f"site_offset_m; default: the robot file's for --controller firmware, "
-                        f"{AUTHORS_SITE_OFFSET_M} (the authors' geometry) for --controller authors")
+                        f"{AUTHORS_SITE_OFFSET_M} (the authors' geometry) for --controller authors with "
+                        "centre-line tendons")
+    p.add_argument("--attachment", choices=ATTACHMENTS, default=None,
+                   help="where tendons attach: centre_line = on the line between the cap centres (less "
+                        "site_offset_m); sites = at the robot file's body-fixed sites (tendons.sites), which "
+                        "also turn a strut about its own axis; default: the robot file's tendons.attachment")
     p.add_argument("--compare", default=str(PUBLISHED_TABLES),
                    help="published primitive_tables.json to compare against ('' to skip)")
     p.set_defaults(func=run_primitives)
@@ -73,9 +79,15 @@ def register(sub) -> None:
 
 def run_primitives(args) -> int:
     model, params, terrain = setup(args)
+    if args.attachment is not None and args.attachment != model.desc.attachment:
+        model = RobotModel.build(with_attachment(model.desc, args.attachment), dtype=model.dtype, device=model.device)
+    sites = model.sites is not None
+    if sites and args.site_offset_m:
+        raise InputError("--site-offset-m applies to centre-line tendons; with body-fixed sites the sites say "
+                         "where each tendon ends")
     site = args.site_offset_m if args.site_offset_m is not None else (
-        AUTHORS_SITE_OFFSET_M if args.controller == "authors" else None)
-    if site is not None:
+        AUTHORS_SITE_OFFSET_M if args.controller == "authors" and not sites else None)
+    if site is not None and not sites:
         if not 0.0 <= site < model.cap_radius + 1e-12:
             raise InputError(f"--site-offset-m must be in [0, cap radius {model.cap_radius} m], got {site}")
         model = RobotModel.build(dataclasses.replace(model.desc, site_offset_m=site), dtype=model.dtype,
@@ -105,7 +117,8 @@ def run_primitives(args) -> int:
                                               controller=args.controller, authors_cfg=cfg,
                                               slack_rule=not args.no_slack_rule))
             bar.update(1)
-    setting = {"controller": args.controller, "site_offset_m": model.site_offset, "start": args.start}
+    setting = {"controller": args.controller, "attachment": model.desc.attachment,
+               "site_offset_m": model.site_offset, "start": args.start}
     if args.controller == "firmware":
         setting["slack_rule"] = not args.no_slack_rule
     lib = build_library(model.desc.platform, results, params, args.dt, terrain, pert, setting)

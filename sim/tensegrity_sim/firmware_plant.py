@@ -174,7 +174,7 @@ def run_on_firmware(name: str, face: str, sim: Simulator | None = None, start: S
         raise FileNotFoundError(f"strut-sil not found at {exe} (cmake --build build/host --target strut-sil)")
 
     def lengths_mm() -> np.ndarray:
-        return tendon_lengths(model, end_caps(model, sim.state))[0].detach().cpu().numpy() * 1000.0
+        return tendon_lengths(model, sim.state)[0].detach().cpu().numpy() * 1000.0
 
     caps0 = end_caps(model, sim.state).detach().clone()
     start_face = face_of(model, sim.state)[0]

@@ -10,6 +10,7 @@ from dataclasses import dataclass, fields, replace
 import torch
 
 from tensegrity_sim.robot import RobotDescription
+from tensegrity_sim.sites import SiteGeometry
 
 GRAVITY = 9.81
 
@@ -37,6 +38,7 @@ class RobotModel:
     dtype: torch.dtype
     device: torch.device
     tendon_slots: torch.Tensor  # (18,) long: 3 t + rod of cap j of tendon t (t < 9), then of cap i
+    sites: SiteGeometry | None = None  # body-fixed attachment sites (attachment 'sites'), else None
 
     @staticmethod
     def build(desc: RobotDescription, dtype: torch.dtype = torch.float64,
@@ -61,6 +63,9 @@ class RobotModel:
             tendon_slots=torch.tensor([3 * t + cap_rod[p[1]] for t, p in enumerate(desc.tendon_pairs)]
                                       + [3 * t + cap_rod[p[0]] for t, p in enumerate(desc.tendon_pairs)],
                                       device=kw["device"]),
+            sites=None if desc.attachment != "sites" else SiteGeometry.build(
+                desc.tendon_pairs, desc.site_reference_caps_m, desc.site_offsets_m, desc.cap_centre_distance_m / 2,
+                dtype, kw["device"]),
         )
 
     def tensor(self, value) -> torch.Tensor:

@@ -4,7 +4,9 @@ Model (all rods at once, a few dozen tensor ops per step, no Python loop over ro
 
 * Rods are rigid bodies with generalised velocity (v, omega) each, 18 per robot.
 * Tendons are tension-only springs k (l - l0) plus damping c dl/dt between attachment sites on the
-  cap spheres (`site_offset` in from each cap centre along the tendon). They enter the velocity
+  cap spheres: on the centre line (`site_offset` in from each cap centre along the tendon), or at
+  body-fixed sites (the robot file's `tendons.sites`, sites.py), which also turn a rod about its own
+  axis. They enter the velocity
   update implicitly (linearised backward Euler along the tendon), which keeps 1e5 N/m tendons on
   0.24 kg rods stable at the identification step dt = 0.01 s:
       (M + dt sum_t (k dt + c) G_t^T G_t) v+ = M v + dt (f_ext - sum_t G_t^T k (l - l0)),
@@ -13,7 +15,12 @@ Model (all rods at once, a few dozen tensor ops per step, no Python loop over ro
   damp every rigid rotation of the robot (and so its rolling) in proportion to the prestress. The
   explicit part is stable while dt^2 T / (d m_rod / 4) < 1, i.e. prestress below about 100 N at
   dt = 0.01 s; stiffer pretension needs sub-steps. Forces are central, so linear and angular
-  momentum are conserved with the ground removed.
+  momentum are conserved with the ground removed. On body-fixed sites the explicit part also turns
+  the rods about their own axes, whose inertia is 50 times smaller (4.5e-5 kg m^2 on the open-source
+  platform): rods spun hard about their axes (2 rad/s about every axis, free, stiff tendons) gain spin
+  at 2.5 ms and blow up at 10 ms; at 1.25 ms they keep momentum to 1 %. Under gaits at 2.5 ms the
+  rods spin up to 6-10 rad/s about their axes, and no sample of `primitives` blew up (sim/README.md,
+  "Body-fixed tendon sites").
 * Ground contact is a velocity-level impulse on every contact sphere (caps; plus rod-body spheres on
   non-planar terrain) solved together through the Delassus matrix D = Jc A^-1 Jc^T, so stiff tendons
   and several contacts share load correctly. Per active contact (gap < 0) the targets are
@@ -30,8 +37,11 @@ Model (all rods at once, a few dozen tensor ops per step, no Python loop over ro
 
 How it is solved (the same model, in fewer and smaller factorisations; see sim/README.md "Speed"):
 
-* Every generalised force acts through a point on a rod axis, so M^-1 on all of them is a scalar per
-  rod block (1/m, 1/I_perp, see `_scales`); rows are kept scaled by M^-1/2, and the products the
+* Every contact and gravity force acts through a point on a rod axis, and so does every tendon on the
+  centre line, so M^-1 on them is a scalar per rod block (1/m, 1/I_perp, see `_scales`). Tendon rows on
+  body-fixed sites have an axial moment too: their angular parts, the free velocity and the result get
+  the world inertia's axial factor on top (`_axial_scaled`), which is I^-1/2 exactly and leaves every
+  other row as it is. Rows are kept scaled by M^-1/2, and the products the
   step needs (tendon-tendon, tendon-contact, contact-contact, with the free velocity) come from one
   Gram bmm of one row buffer.
 * The implicit tendon system A = M + dt G^T W G is inverted with Woodbury through C = I + H M^-1 H^T
@@ -58,7 +68,8 @@ import torch
 
 from tensegrity_sim.contact import compact, solve_impulses
 from tensegrity_sim.model import GRAVITY, RobotModel, SimParams, State
-from tensegrity_sim.quat import quat_axis_z, quat_integrate, skew
+from tensegrity_sim.quat import quat_axis_z, quat_from_z_to, quat_integrate, skew
+from tensegrity_sim.sites import fit_spin, site_offsets
 from tensegrity_sim.terrain import Flat, Terrain
 
 
@@ -92,10 +103,40 @@ def end_caps(model: RobotModel, state: State) -> torch.Tensor:
     return cap_geometry(model, state)[2]
 
 
-def tendon_lengths(model: RobotModel, caps: torch.Tensor) -> torch.Tensor:
-    """Tendon lengths (B,9) in metres between attachment sites: centre distance - 2 site_offset."""
-    d = caps[:, model.pair_j] - caps[:, model.pair_i]
-    return torch.linalg.vector_norm(d, dim=-1) - 2 * model.site_offset
+def tendon_lengths(model: RobotModel, state_or_caps: State | torch.Tensor) -> torch.Tensor:
+    """Tendon lengths (B,9) in metres between attachment sites, of a State or of end caps (B,6,3).
+
+    Centre-line tendons: centre distance - 2 site_offset. Body-fixed sites (`model.sites`): site to
+    site; from end caps alone the rods' turn about their axes is fitted first (sites.fit_spin)."""
+    if model.sites is None:
+        caps = end_caps(model, state_or_caps) if isinstance(state_or_caps, State) else state_or_caps
+        d = caps[:, model.pair_j] - caps[:, model.pair_i]
+        return torch.linalg.vector_norm(d, dim=-1) - 2 * model.site_offset
+    if isinstance(state_or_caps, State):
+        pos, quat = state_or_caps.pos, state_or_caps.quat
+    else:
+        caps = state_or_caps
+        pos = 0.5 * (caps[:, 0::2] + caps[:, 1::2])
+        quat = fit_spin(model.sites, caps, quat_from_z_to(caps[:, 1::2] - caps[:, 0::2]))
+    ends = site_points(model, pos, quat)
+    return torch.linalg.vector_norm(ends[:, :9] - ends[:, 9:], dim=-1)
+
+
+def site_points(model: RobotModel, pos: torch.Tensor, quat: torch.Tensor) -> torch.Tensor:
+    """World positions (B,18,3) of the tendon ends (sites.py order) for rod centres and orientations."""
+    if model.sites is None:
+        half = model.half_length * quat_axis_z(quat)
+        caps = (pos.unsqueeze(2) + torch.stack((-half, half), dim=2)).view(-1, 6, 3)
+        return caps.index_select(1, torch.cat((model.pair_j, model.pair_i)))
+    return pos.index_select(1, model.sites.rod) + site_offsets(model.sites, quat)
+
+
+def _axial_scaled(x: torch.Tensor, axes: torch.Tensor, factor: float) -> torch.Tensor:
+    """x (B,N,3) with its component along `axes` (B,N,3) multiplied by `factor`: x + (factor - 1) a (a.x).
+
+    With factor sqrt(I_perp / I_ax) this is I^-1/2 on an angular vector, up to the scalar I_perp^-1/2
+    the rows carry already; with sqrt(I_ax / I_perp), I^1/2 up to I_perp^1/2."""
+    return x + (factor - 1.0) * axes * (axes * x).sum(-1, keepdim=True)
 
 
 def _jacobian(offsets: torch.Tensor, select: torch.Tensor) -> torch.Tensor:
@@ -291,8 +332,16 @@ def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.T
     rest = torch.cat((rest_act, state.rest[:, 6:]), dim=1)
 
     axes, cap_offs, caps = cap_geometry(model, state)
-    ends_of = torch.cat((model.pair_j, model.pair_i))                        # (18,) cap j then cap i
-    at_ends = caps.index_select(1, ends_of)                                  # faster than caps[:, ends_of]
+    sites = model.sites
+    if sites is None:  # centre-line tendons: their ends are the caps
+        ends_of = torch.cat((model.pair_j, model.pair_i))                    # (18,) cap j then cap i
+        at_ends = caps.index_select(1, ends_of)                              # faster than caps[:, ends_of]
+        ends = cap_offs.index_select(1, ends_of)                             # (B,18,3) from the rod centres
+    else:  # body-fixed sites: moment arms off the axis, so the rows need the full inertia (below)
+        ends = site_offsets(sites, state.quat)
+        at_ends = state.pos.index_select(1, sites.rod) + ends
+        end_axes = axes.index_select(1, sites.rod)
+        to_perp = (model.inertia_perp / model.inertia_axial) ** 0.5          # I^-1/2 = I_perp^-1/2 on it
     d = at_ends[:, :9] - at_ends[:, 9:]
     dist = torch.linalg.vector_norm(d, dim=-1)
     u = d / dist.unsqueeze(-1)
@@ -314,9 +363,11 @@ def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.T
     # All rows in one buffer: 9 tendon rows, 3K contact rows, then the scaled free velocity M^1/2 p0'
     # (p0' = v + dt M^-1 (gravity + gyroscopic), the spring impulse enters through rho).
     rows = _workspace("rows", (b, nr + 1, 18), dtype, dev, model.tendon_slots)
-    ends = cap_offs.index_select(1, ends_of)                                 # (B,18,3)
     dirs = torch.cat((u, -u), dim=1)
-    blk = (torch.cat((dirs, torch.linalg.cross(ends, dirs)), dim=-1).view(b, 2, 9, 6)
+    moment = torch.linalg.cross(ends, dirs)
+    if sites is not None:  # rows scaled by M^-1/2 with the world inertia, axial part included
+        moment = _axial_scaled(moment, end_axes, to_perp)
+    blk = (torch.cat((dirs, moment), dim=-1).view(b, 2, 9, 6)
            * (w_sqrt.view(b, 1, 9, 1) * half)).view(b, 18, 6)
     rows[:, :9].view(b, 27, 6).index_copy_(1, model.tendon_slots, blk)
     if ncon:
@@ -326,7 +377,10 @@ def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.T
     free = rows[:, nr].view(b, 3, 6)
     lin, rot = free[..., :3], free[..., 3:]
     gyro = torch.linalg.cross(state.omega, ang) * (dt * half[3])
-    if torch.is_grad_enabled():  # out= records no gradient
+    if sites is not None:  # M^1/2 omega with the axial spin's own inertia
+        lin.copy_(state.vel * root[:3])
+        rot.copy_(_axial_scaled(state.omega, axes, 1.0 / to_perp) * root[3:] - gyro)
+    elif torch.is_grad_enabled():  # out= records no gradient
         lin.copy_(state.vel * root[:3])
         rot.copy_(state.omega * root[3:] - gyro)
     else:  # written in place: fewer ops than results copied into the views
@@ -345,8 +399,12 @@ def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.T
         w = torch.cholesky_solve(hp, chol)
         mix = -(rho.unsqueeze(-1) + w)
     else:
-        mix = _with_contacts(model, params, contacts, chol, gram, top, hp, half, dt, passes, rho)
+        mix = _with_contacts(model, params, contacts, chol, gram, top, hp, half, dt, passes, rho,
+                             axes if sites is not None else None)
     v_new = torch.baddbmm(rows[:, nr:].mT, top.mT, mix).squeeze(-1) * half18
+    if sites is not None:  # M^-1/2 back to velocities: the axial part with the axial inertia
+        v_new = v_new.view(b, 3, 6)
+        v_new = torch.cat((v_new[..., :3], _axial_scaled(v_new[..., 3:], axes, to_perp)), dim=-1)
     return _advance(state, v_new, rest, dt)
 
 
@@ -457,7 +515,7 @@ def _z_scale(half: torch.Tensor, n: int, s2: float) -> torch.Tensor:
 
 def _with_contacts(model: RobotModel, params: SimParams, contacts, chol: torch.Tensor, gram: torch.Tensor,
                    top: torch.Tensor, hp: torch.Tensor, half: torch.Tensor, dt: float, passes: int,
-                   rho: torch.Tensor) -> torch.Tensor:
+                   rho: torch.Tensor, rod_axes: torch.Tensor | None = None) -> torch.Tensor:
     """Coefficients (B,9+3K,1) of the rows in the velocity change, v = p0' + M^-1/2 top^T mix, after the
     implicit tendon update and the ground impulses (see module doc).
 
@@ -486,7 +544,12 @@ def _with_contacts(model: RobotModel, params: SimParams, contacts, chol: torch.T
     rhs_t[:, :nc] = gram[:, 9:9 + nc, :9]
     rhs_t[:, nc] = hp[:, :9, 0]
     z_view = rhs_t[:, nc + 1:].mT.view(b, 9, 3, 6)
-    if torch.is_grad_enabled():
+    if rod_axes is not None:  # tendon rows on body-fixed sites have axial angular parts: R^T drops them
+        z = top[:, :9].view(b, 9, 3, 6) * z_scale
+        axes = rod_axes.unsqueeze(1)                                          # (B,1,3,3)
+        z_ang = z[..., 3:] - axes * (axes * z[..., 3:]).sum(-1, keepdim=True)
+        z_view.copy_(torch.cat((z[..., :3], z_ang), dim=-1))
+    elif torch.is_grad_enabled():
         z_view.copy_(top[:, :9].view(b, 9, 3, 6) * z_scale)
     else:
         torch.mul(top[:, :9].view(b, 9, 3, 6), z_scale, out=z_view)

@@ -78,3 +78,22 @@ def skew(v: torch.Tensor) -> torch.Tensor:
         torch.stack((z, o, -x), dim=-1),
         torch.stack((-y, x, o), dim=-1),
     ), dim=-2)
+
+
+def quat_conj(q: torch.Tensor) -> torch.Tensor:
+    """The conjugate (the inverse rotation of a unit quaternion), (..., 4)."""
+    return q * q.new_tensor([1.0, -1.0, -1.0, -1.0])
+
+
+def quat_rotate(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+    """R(q) v for unit quaternions q (..., 4) and vectors v (..., 3): v + 2 w (u x v) + 2 u x (u x v)."""
+    w, u = q[..., :1], q[..., 1:]
+    uv = torch.linalg.cross(u, v)
+    return v + 2.0 * (w * uv + torch.linalg.cross(u, uv))
+
+
+def quat_about_z(angle: torch.Tensor) -> torch.Tensor:
+    """Quaternions (..., 4) of turns by `angle` (...) rad about the body z axis."""
+    half = 0.5 * angle
+    zero = torch.zeros_like(half)
+    return torch.stack((torch.cos(half), zero, zero, torch.sin(half)), dim=-1)

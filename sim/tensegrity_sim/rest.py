@@ -118,14 +118,33 @@ def rest_states(model: RobotModel, params: SimParams, dt: float, terrain: Terrai
     face that ends elsewhere is reported under the face it reached).
     """
     terrain = terrain or Flat()
+
+    extra = EXTRA_SETTLE_S if model.sites is not None else 0
+
+    def settled(state: State, seconds: float) -> State:
+        state = settle(model, params, state, terrain, dt, seconds, shape_mm=shape_mm)
+        for _ in range(extra):  # a second more at a time until it is still
+            if max(float(state.vel.abs().max()), float(state.omega.abs().max())) < STILL:
+                break
+            state = settle(model, params, state, terrain, dt, 1.0, shape_mm=shape_mm)
+        return state
+
     with torch.no_grad():
-        shape = settle(model, params, start_state(model), terrain, dt, shape_mm=shape_mm)
-        canon = settle(model, params, on_face(model, shape, ROLL_CYCLE_FACES[0]), terrain, dt, shape_mm=shape_mm)
+        shape = settled(start_state(model), 2.0)
+        canon = settled(on_face(model, shape, ROLL_CYCLE_FACES[0]), 2.0)
         out = {face_of(model, canon)[0]: canon}
         for k in (1, 2):
-            state = settle(model, params, relabel(model, canon, k), terrain, dt, 1.0, shape_mm=shape_mm)
+            state = settled(relabel(model, canon, k), 1.0)
             out.setdefault(face_of(model, state)[0], state)
     return out
+
+
+#: A rest state is still once no rod moves faster than this (m/s, rad/s). On body-fixed tendon sites,
+#: where the rods' spin about their own axes takes about 4 s to die out, `rest_states` settles up to
+#: EXTRA_SETTLE_S seconds more to get there. Centre-line tendons keep the fixed 2 + 2 (+ 1) s their
+#: libraries were made with (every rest state ends below 1e-3 there).
+STILL = 2e-3
+EXTRA_SETTLE_S = 6
 
 
 def _known(face: str) -> str:

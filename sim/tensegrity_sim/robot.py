@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from tensegrity_base.errors import InputError
@@ -72,6 +72,13 @@ class RobotDescription:
     start_endcaps_m: tuple[tuple[float, float, float], ...]
     source: str = ""
     notes: dict = field(default_factory=dict)
+    #: "centre_line": tendons between cap centres (less site_offset_m at each end); "sites": between
+    #: the body-fixed sites below (sites.py)
+    attachment: str = "centre_line"
+    #: the pose the sites were measured in: cap centres (6 x 3, m), and per tendon the offsets (m, world
+    #: frame) of its sites at caps pair[0] and pair[1] from those caps' centres (9 x 2 x 3); () if none
+    site_reference_caps_m: tuple = ()
+    site_offsets_m: tuple = ()
 
     @property
     def rod_mass_kg(self) -> float:
@@ -112,6 +119,44 @@ def _positive(value, name: str, path: Path) -> float:
     if not v > 0:
         raise InputError(f"{path}: field '{name}' must be positive, got {value!r}")
     return v
+
+
+ATTACHMENTS = ("centre_line", "sites")
+
+
+def _vectors(values, shape: tuple[int, ...], name: str, path: Path) -> tuple:
+    """A nested list of numbers of the given shape (the last dimension 3) as nested tuples."""
+    def walk(v, dims, where):
+        if not isinstance(v, list) or len(v) != dims[0]:
+            raise InputError(f"{path}: field '{where}' must be a list of {dims[0]}, got {v!r}")
+        if len(dims) == 1:
+            return _floats(v, dims[0], where, path)
+        return tuple(walk(x, dims[1:], f"{where}[{i}]") for i, x in enumerate(v))
+    return walk(values, shape, name)
+
+
+def _sites(ten: dict, cap_radius: float, site_offset: float, path: Path) -> tuple[str, tuple, tuple]:
+    """(attachment, reference caps, site offsets) of the 'tendons' block, checked."""
+    attachment = ten.get("attachment", "centre_line")
+    if attachment not in ATTACHMENTS:
+        raise InputError(f"{path}: field 'tendons.attachment' must be one of {list(ATTACHMENTS)}, got {attachment!r}")
+    block = ten.get("sites")
+    if block is None:
+        if attachment == "sites":
+            raise InputError(f"{path}: field 'tendons.attachment' is 'sites' but there is no 'tendons.sites' block")
+        return attachment, (), ()
+    caps = _vectors(_get(block, "reference_caps_m", "tendons.sites.", path), (6, 3), "tendons.sites.reference_caps_m", path)
+    offs = _vectors(_get(block, "offsets_m", "tendons.sites.", path), (9, 2, 3), "tendons.sites.offsets_m", path)
+    for t, ends in enumerate(offs):
+        for e, o in enumerate(ends):
+            if math.hypot(*o) > 1.5 * cap_radius:
+                raise InputError(f"{path}: field 'tendons.sites.offsets_m[{t}][{e}]' puts a site "
+                                 f"{math.hypot(*o) * 1000:.1f} mm from its cap centre; the cap radius is "
+                                 f"{cap_radius * 1000:.1f} mm")
+    if attachment == "sites" and site_offset != 0.0:
+        raise InputError(f"{path}: field 'tendons.site_offset_m' must be 0 with attachment 'sites' "
+                         f"(the sites already say where each tendon ends), got {site_offset}")
+    return attachment, caps, offs
 
 
 def parse_robot(doc: dict, path: Path) -> RobotDescription:
@@ -157,13 +202,16 @@ def parse_robot(doc: dict, path: Path) -> RobotDescription:
                 "d_tau_s", "len_min_mm", "len_max_mm", "stall_ms"):
         if not isinstance(pid.get(key), (int, float)):
             raise InputError(f"{path}: field 'pid.{key}' must be a number, got {pid.get(key)!r}")
+    cap_radius = _positive(rod.get("cap_radius_m"), "rod.cap_radius_m", path)
+    site_offset = float(_get(ten, "site_offset_m", "tendons.", path))
+    attachment, site_caps, site_offs = _sites(ten, cap_radius, site_offset, path)
     start = _get(doc, "start_endcaps_m", "", path)
     if len(start) != 6 or any(len(c) != 3 for c in start):
         raise InputError(f"{path}: field 'start_endcaps_m' must be 6 x 3 positions")
     return RobotDescription(
         platform=str(_get(doc, "platform", "", path)),
         cap_centre_distance_m=_positive(rod.get("cap_centre_distance_m"), "rod.cap_centre_distance_m", path),
-        cap_radius_m=_positive(rod.get("cap_radius_m"), "rod.cap_radius_m", path),
+        cap_radius_m=cap_radius,
         mass_parts=tuple(parts),
         body_contact_offsets_m=tuple(float(o) for o in rod.get("body_contact_offsets_m", [])),
         body_contact_radius_m=float(rod.get("body_contact_radius_m", 0.0)),
@@ -172,7 +220,7 @@ def parse_robot(doc: dict, path: Path) -> RobotDescription:
         stiffness_N_per_m=_floats(_get(ten, "stiffness_N_per_m", "tendons.", path), 9, "tendons.stiffness_N_per_m", path),
         damping_N_s_per_m=_floats(_get(ten, "damping_N_s_per_m", "tendons.", path), 9, "tendons.damping_N_s_per_m", path),
         rest_length_m=_floats(_get(ten, "rest_length_m", "tendons.", path), 9, "tendons.rest_length_m", path),
-        site_offset_m=float(_get(ten, "site_offset_m", "tendons.", path)),
+        site_offset_m=site_offset,
         winch_radius_m=_positive(mot.get("winch_radius_m"), "motors.winch_radius_m", path),
         no_load_speed_rpm=_positive(mot.get("no_load_speed_rpm"), "motors.no_load_speed_rpm", path),
         motor_speed_scale=_positive(mot.get("speed_scale"), "motors.speed_scale", path),
@@ -184,7 +232,22 @@ def parse_robot(doc: dict, path: Path) -> RobotDescription:
         start_endcaps_m=tuple(tuple(float(v) for v in c) for c in start),  # type: ignore[misc]
         source=str(doc.get("source", "")),
         notes=dict(doc.get("notes", {})),
+        attachment=attachment, site_reference_caps_m=site_caps, site_offsets_m=site_offs,
     )
+
+
+def with_attachment(desc: RobotDescription, attachment: str) -> RobotDescription:
+    """The same robot with its tendons attached `attachment` ('centre_line' or 'sites'); 'sites' needs
+    the file's `tendons.sites` block and sets site_offset_m to 0."""
+    if attachment not in ATTACHMENTS:
+        raise InputError(f"tendon attachment must be one of {list(ATTACHMENTS)}, got {attachment!r}")
+    if attachment == desc.attachment:
+        return desc
+    if attachment == "sites":
+        if not desc.site_offsets_m:
+            raise InputError(f"robot {desc.platform!r} has no 'tendons.sites' block: its sites are not known")
+        return replace(desc, attachment="sites", site_offset_m=0.0)
+    return replace(desc, attachment="centre_line")
 
 
 def load_robot(name_or_path: str | Path = "open_source_platform") -> RobotDescription:

@@ -68,7 +68,7 @@ def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: tor
     rec, times = [], []
     t, n = 0.0, 0
     while True:
-        lengths = tendon_lengths(model, caps)[:, :6] * 1000.0
+        lengths = tendon_lengths(model, state)[:, :6] * 1000.0
         target = targets_mm[ar, idx.clamp(max=n_shapes - 1)]
         # A slack-held tendon counts as arrived, on the target it was held at (a new step's target
         # releases it at the next PID tick; the firmware's sequencer skips it on a step's first update).

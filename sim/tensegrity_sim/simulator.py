@@ -17,7 +17,7 @@ from tensegrity_base.errors import InputError
 from tensegrity_base.gaits import canonical_face, tables
 
 from tensegrity_sim.model import RobotModel, SimParams, State
-from tensegrity_sim.physics import end_caps, step
+from tensegrity_sim.physics import end_caps, step, tendon_lengths
 from tensegrity_sim.rest import rest_states
 from tensegrity_sim.robot import RobotDescription, load_robot
 from tensegrity_sim.states import move_se2, se2_pose, state_from_caps
@@ -129,11 +129,15 @@ class Simulator:
         for (px, py, pz), (w, x, y, z) in zip(self.state.pos[0].tolist(), self.state.quat[0].tolist(), strict=True):
             ax, ay, az = h * (2 * (x * z + w * y)), h * (2 * (y * z - w * x)), h * (1 - 2 * (x * x + y * y))
             caps += ((px - ax, py - ay, pz - az), (px + ax, py + ay, pz + az))  # caps 2r, 2r+1 at -h, +h
-        lengths = []
-        for i, j in pairs:
-            (xi, yi, zi), (xj, yj, zj) = caps[i], caps[j]
-            dx, dy, dz = xj - xi, yj - yi, zj - zi
-            lengths.append(math.sqrt(dx * dx + dy * dy + dz * dz) - site)
+        if self.model.sites is not None:  # body-fixed sites: site to site, through torch
+            with torch.inference_mode():
+                lengths = tendon_lengths(self.model, self.state)[0].tolist()
+        else:
+            lengths = []
+            for i, j in pairs:
+                (xi, yi, zi), (xj, yj, zj) = caps[i], caps[j]
+                dx, dy, dz = xj - xi, yj - yi, zj - zi
+                lengths.append(math.sqrt(dx * dx + dy * dy + dz * dz) - site)
         face = ",".join(str(c) for c in sorted(sorted(range(6), key=lambda c: caps[c][2])[:3]))
         xs, ys = [c[0] for c in caps], [c[1] for c in caps]
         ax = (xs[0] + xs[2] + xs[4]) / 3 - (xs[1] + xs[3] + xs[5]) / 3

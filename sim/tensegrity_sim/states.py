@@ -6,8 +6,9 @@ import math
 import torch
 
 from tensegrity_sim.model import RobotModel, State
-from tensegrity_sim.physics import tendon_lengths
+from tensegrity_sim.physics import _jacobian, site_points, tendon_lengths
 from tensegrity_sim.quat import quat_from_z_to, quat_mul
+from tensegrity_sim.sites import fit_spin
 
 
 def state_from_caps(model: RobotModel, caps: torch.Tensor, rest: torch.Tensor | None = None,
@@ -25,6 +26,8 @@ def state_from_caps(model: RobotModel, caps: torch.Tensor, rest: torch.Tensor | 
     axis = hi - lo
     axis = axis / axis.norm(dim=-1, keepdim=True)
     quat = quat_from_z_to(axis)
+    if model.sites is not None:  # body-fixed sites: turn each rod about its axis to fit them
+        quat = fit_spin(model.sites, _caps_of(model, pos, axis), quat)
     vel = torch.zeros_like(pos)
     omega = torch.zeros_like(pos)
     if vel_caps is not None:
@@ -34,7 +37,7 @@ def state_from_caps(model: RobotModel, caps: torch.Tensor, rest: torch.Tensor | 
         length = (hi - lo).norm(dim=-1, keepdim=True)
         omega = torch.linalg.cross(axis, (vhi - vlo) / length)
     if rest is None:
-        lengths = tendon_lengths(model, _caps_of(model, pos, axis))
+        lengths = tendon_lengths(model, State(pos, quat, vel, omega, pos.new_zeros(b, 9)))
         rest = torch.cat((torch.minimum(lengths[:, :6], model.base_rest[:6]),
                           model.base_rest[6:].expand(b, 3)), dim=1)
     return State(pos, quat, vel, omega, rest)
@@ -96,16 +99,16 @@ def equilibrium_rest(model: RobotModel, params, state: State) -> torch.Tensor:
     rest = length - tension / stiffness. A run's first frame gives lengths, not rest lengths; this
     is the prestress a robot standing in that shape must carry.
     """
-    from tensegrity_sim.physics import _jacobian, cap_geometry  # local: avoid an import cycle
-
     b = state.batch
-    axes, offs, caps = cap_geometry(model, state)
+    # tendon ends (sites.py order: pair[1] ends, then pair[0] ends), their offsets and rods
+    ends = site_points(model, state.pos, state.quat)
+    rod = torch.cat((model.cap_rod[model.pair_j], model.cap_rod[model.pair_i]))
     eye = torch.eye(3, dtype=model.dtype, device=model.device)
-    j = _jacobian(offs, eye[model.cap_rod])
-    d = caps[:, model.pair_j] - caps[:, model.pair_i]
+    j = _jacobian(ends - state.pos.index_select(1, rod), eye[rod])
+    d = ends[:, :9] - ends[:, 9:]
     dist = d.norm(dim=-1)
     u = d / dist.unsqueeze(-1)
-    g = torch.einsum("bti,btia->bta", u, j[:, model.pair_j] - j[:, model.pair_i])   # (B,9,18)
+    g = torch.einsum("bti,btia->bta", u, j[:, :9] - j[:, 9:])                       # (B,9,18)
     k = params.tendon_stiffness().expand(b, 9)
     length = dist - 2 * model.site_offset
     t_pass = (k[:, 6:] * (length[:, 6:] - state.rest[:, 6:])).clamp(min=0)

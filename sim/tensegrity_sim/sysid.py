@@ -74,7 +74,7 @@ def rollout_loss(model: RobotModel, params: SimParams, runs: list[Run], terrain:
     errs = []
     ci = 0
     for k in range(1, targets.shape[0] + 1):
-        lengths = tendon_lengths(model, end_caps(model, state))[:, :6] * 1000.0
+        lengths = tendon_lengths(model, state)[:, :6] * 1000.0
         u = pid.update(targets[k - 1], lengths)
         state = step(model, params, state, motor_commands(u, model.dir_flip), terrain, dt)
         while ci < len(checks) and checks[ci][0] == k:
@@ -202,7 +202,7 @@ def drop_runs(model: RobotModel, hidden: SimParams, rests: list, heights_m: list
             target = torch.as_tensor(rest_mm, dtype=model.dtype).view(1, 6)
             frames = [caps0.numpy()]
             for _ in range(n):
-                lengths = tendon_lengths(model, end_caps(model, state))[:, :6] * 1000.0
+                lengths = tendon_lengths(model, state)[:, :6] * 1000.0
                 state = step(model, hidden, state, motor_commands(pid.update(target, lengths), model.dir_flip),
                              terrain, dt)
                 frames.append(end_caps(model, state)[0].numpy())
@@ -243,7 +243,7 @@ def throw_runs(model: RobotModel, hidden: SimParams, rests: list, heights_m: lis
             target = torch.as_tensor(rest_mm, dtype=model.dtype).view(1, 6)
             frames = [caps0.numpy(), caps1.numpy()]
             for k in range(n):
-                lengths = tendon_lengths(model, end_caps(model, state))[:, :6] * 1000.0
+                lengths = tendon_lengths(model, state)[:, :6] * 1000.0
                 state = step(model, hidden, state, motor_commands(pid.update(target, lengths), model.dir_flip),
                              terrain, dt)
                 if k >= 1:

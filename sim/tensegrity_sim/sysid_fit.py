@@ -69,7 +69,7 @@ def candidate_losses(model: RobotModel, params: SimParams, values: torch.Tensor,
     total = torch.zeros(k_count, dtype=model.dtype)
     ci = 0
     for k in range(1, targets.shape[0] + 1):
-        lengths = tendon_lengths(model, end_caps(model, state))[:, :6] * 1000.0
+        lengths = tendon_lengths(model, state)[:, :6] * 1000.0
         u = pid.update(targets[k - 1], lengths)
         state = step(model, p, state, motor_commands(u, model.dir_flip), terrain, dt)
         lo = ci

@@ -33,3 +33,21 @@ def rest(model, params):
     from tensegrity_sim.rest import rest_states
 
     return rest_states(model, params, 0.01)
+
+
+@pytest.fixture(scope="session")
+def sites_model():
+    """The open-source platform with its tendons on the robot file's body-fixed sites (`tendons.sites`)."""
+    from tensegrity_sim.model import RobotModel
+    from tensegrity_sim.robot import load_robot, with_attachment
+
+    return RobotModel.build(with_attachment(load_robot("open_source_platform"), "sites"), dtype=torch.float64)
+
+
+@pytest.fixture(scope="session")
+def sites_rest(sites_model):
+    """{face: settled state} of `sites_model` on flat ground at dt = 0.01 s."""
+    from tensegrity_sim.model import SimParams
+    from tensegrity_sim.rest import rest_states
+
+    return rest_states(sites_model, SimParams.from_robot(sites_model), 0.01)

@@ -53,7 +53,7 @@ def _robot_rollout(model, rest_state, p, steps=60):
     target = torch.tensor([[200.0, 200.0, 110.0, 200.0, 200.0, 110.0]], dtype=model.dtype)
     s = rest_state
     for _ in range(steps):
-        lengths = tendon_lengths(model, end_caps(model, s))[:, :6] * 1000
+        lengths = tendon_lengths(model, s)[:, :6] * 1000
         u = pid.update(target, lengths)
         s = step(model, p, s, motor_commands(u, model.dir_flip), Flat(), DT)
     caps = end_caps(model, s)

@@ -1,0 +1,202 @@
+"""Body-fixed tendon attachment sites (robot file `tendons.sites`, attachment 'sites'; sim/tensegrity_sim/sites.py).
+
+The sites are the open-source platform's as its robot file gives them (the bearings of the authors'
+simulator config, on each cap's equator at the cap radius)."""
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+import torch
+from tensegrity_base.errors import InputError
+from tensegrity_sim.model import RobotModel, State
+from tensegrity_sim.physics import end_caps, site_points, step, tendon_lengths
+from tensegrity_sim.quat import quat_axis_z
+from tensegrity_sim.rest import settle, start_state
+from tensegrity_sim.robot import DATA_DIR, load_robot, parse_robot, with_attachment
+from tensegrity_sim.states import state_from_caps
+from tensegrity_sim.terrain import Flat
+
+DT = 0.01
+
+
+def _reference_caps(model):
+    return torch.tensor(model.desc.site_reference_caps_m, dtype=model.dtype).unsqueeze(0)
+
+
+def _site_offsets_from_caps(model, state):
+    """(B,9,2,3): each tendon's sites at pair[0], pair[1] less those caps' centres, as the robot file orders them."""
+    ends, caps = site_points(model, state.pos, state.quat), end_caps(model, state)
+    pi, pj = model.pair_i, model.pair_j
+    return torch.stack((ends[:, 9:] - caps[:, pi], ends[:, :9] - caps[:, pj]), dim=2)
+
+
+def test_sites_sit_where_the_robot_file_puts_them_and_stay_there_under_a_rigid_turn(sites_model):
+    m = sites_model
+    file_offsets = torch.tensor(m.desc.site_offsets_m, dtype=m.dtype)
+    assert torch.allclose(file_offsets.norm(dim=-1), torch.full((9, 2), m.cap_radius, dtype=m.dtype), atol=1e-6)
+    s = state_from_caps(m, _reference_caps(m))
+    assert torch.allclose(_site_offsets_from_caps(m, s)[0], file_offsets, atol=1e-12)
+    # the whole robot turned by a rotation the shortest-arc rod frames do not follow: the fitted turn
+    # about each rod axis still puts every site where the same rotation takes it
+    axis = torch.tensor([0.3, -0.8, 0.5], dtype=m.dtype)
+    axis = axis / axis.norm()
+    k = torch.tensor([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]], dtype=m.dtype)
+    rot = torch.linalg.matrix_exp(1.9 * k)
+    turned = state_from_caps(m, _reference_caps(m) @ rot.T)
+    assert torch.allclose(_site_offsets_from_caps(m, turned)[0], file_offsets @ rot.T, atol=1e-9)
+    # and lengths from caps alone (recorded runs) agree with lengths from the state
+    assert torch.allclose(tendon_lengths(m, end_caps(m, turned)), tendon_lengths(m, turned), atol=1e-12)
+
+
+def test_sites_at_the_cap_centres_give_the_centre_line_model_step_for_step(model, params):
+    desc = dataclasses.replace(model.desc, attachment="sites",
+                               site_reference_caps_m=model.desc.start_endcaps_m,
+                               site_offsets_m=tuple(((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)) for _ in range(9)))
+    centre = RobotModel.build(desc, dtype=torch.float64)
+    assert centre.sites is not None and model.sites is None
+    g = torch.Generator().manual_seed(0)
+    cmds = torch.rand(150, 1, 6, generator=g, dtype=torch.float64) * 2 - 1
+    a, b = start_state(model), start_state(centre)
+    with torch.no_grad():
+        for c in cmds:  # the rods fall, land and are wound about: contacts on and off, tendons taut and slack
+            a = step(model, params, a, c, Flat(), 0.0025)
+            b = step(centre, params, b, c, Flat(), 0.0025)
+    assert torch.allclose(end_caps(model, a), end_caps(centre, b), atol=1e-9)
+    assert torch.allclose(tendon_lengths(model, a), tendon_lengths(centre, b), atol=1e-12)
+    assert float(end_caps(model, a).sub(end_caps(model, start_state(model))).norm(dim=-1).max()) > 0.01
+
+
+def test_a_tendon_on_its_sites_turns_its_rod_about_the_rod_axis(model, sites_model, params):
+    # Wind tendon 0 in hard from the start shape, no ground: on body-fixed sites it spins rods about
+    # their own axes; on the centre line no force can, so the axial spin stays zero.
+    cmd = torch.zeros(1, 6, dtype=torch.float64)
+    cmd[0, 0] = -float(model.dir_flip[0])
+    spins = {}
+    for name, m in (("centre", model), ("sites", sites_model)):
+        s = start_state(m)
+        with torch.no_grad():
+            for _ in range(40):
+                s = step(m, params, s, cmd, Flat(), 0.0025, ground=False, gravity=0.0)
+        spins[name] = float((quat_axis_z(s.quat) * s.omega).sum(-1).abs().max())
+    assert spins["centre"] < 1e-9
+    assert spins["sites"] > 0.1
+
+
+def test_momentum_is_conserved_on_sites_with_the_ground_removed(sites_model, params):
+    # At 1.25 ms: with sites, this test's random spins (2 rad/s about every axis, the rods' own axes
+    # included) grow to 18 rad/s about the rod axes at 2.5 ms and blow up at 10 ms (physics.py docstring).
+    m = sites_model
+    dt = 0.00125
+    g = torch.Generator().manual_seed(3)
+    s = start_state(m)
+    s = State(s.pos, s.quat, torch.randn(1, 3, 3, generator=g, dtype=m.dtype) * 0.3,
+              torch.randn(1, 3, 3, generator=g, dtype=m.dtype) * 2.0, s.rest)
+
+    def momenta(s):
+        a = quat_axis_z(s.quat)
+        spin = m.inertia_perp * s.omega + (m.inertia_axial - m.inertia_perp) * a * (a * s.omega).sum(-1, keepdim=True)
+        return (m.mass * s.vel).sum(1), (m.mass * torch.linalg.cross(s.pos, s.vel) + spin).sum(1)
+
+    lin0, ang0 = momenta(s)
+    axial = []
+    with torch.no_grad():
+        for _ in range(3200):
+            s = step(m, params, s, torch.full((1, 6), 0.5, dtype=m.dtype), Flat(), dt, gravity=0.0, ground=False)
+            lin, ang = momenta(s)
+            assert torch.allclose(lin, lin0, atol=1e-10)
+            assert (ang - ang0).norm() < 0.02 * ang0.norm()
+            axial.append(float((quat_axis_z(s.quat) * s.omega).sum(-1).abs().max()))
+    assert max(axial) > 0.5  # the sites did pass torque about the rod axes around
+
+
+def test_a_robot_on_sites_at_rest_drifts_less_than_a_millimetre_in_ten_seconds(sites_model, params, sites_rest):
+    m = sites_model
+    s0 = settle(m, params, next(iter(sites_rest.values())), Flat(), DT, seconds=2.0)
+    s = s0
+    with torch.no_grad():
+        for _ in range(1000):
+            s = step(m, params, s, torch.zeros(1, 6, dtype=m.dtype), Flat(), DT)
+    assert (end_caps(m, s) - end_caps(m, s0)).norm(dim=-1).max().item() < 1e-3
+    assert sorted(sites_rest) == ["0,2,5", "0,3,4", "1,2,4"]
+
+
+@pytest.mark.parametrize("name,value,rel_h", [("friction", 1.172, 1e-5), ("stiffness_passive", 500.0, 1e-5)])
+def test_rollout_gradients_on_sites_match_finite_differences(sites_model, params, sites_rest, name, value, rel_h):
+    m = sites_model
+    s0 = next(iter(sites_rest.values()))
+    target = torch.tensor([[200.0, 200.0, 110.0, 200.0, 200.0, 110.0]], dtype=m.dtype)
+    from tensegrity_sim.controller import PidConfig, TendonPid, motor_commands
+
+    def loss(p):
+        pid = TendonPid(PidConfig.from_dict(m.desc.pid), 1, DT)
+        s = s0
+        for _ in range(40):
+            u = pid.update(target, tendon_lengths(m, s)[:, :6] * 1000)
+            s = step(m, p, s, motor_commands(u, m.dir_flip), Flat(), DT)
+        return ((end_caps(m, s) - end_caps(m, s0) - 0.05) ** 2).mean()
+
+    x = torch.tensor(value, dtype=torch.float64, requires_grad=True)
+    (g,) = torch.autograd.grad(loss(params.replace(**{name: x})), x)
+    h = abs(value) * rel_h
+    with torch.no_grad():
+        lp = loss(params.replace(**{name: torch.tensor(value + h, dtype=torch.float64)}))
+        lm = loss(params.replace(**{name: torch.tensor(value - h, dtype=torch.float64)}))
+    fd = float((lp - lm) / (2 * h))
+    assert abs(fd) > 0
+    assert g.item() == pytest.approx(fd, rel=0.05)
+
+
+def test_the_simulator_reports_site_to_site_lengths():
+    from tensegrity_sim.simulator import Simulator
+
+    sim = Simulator(with_attachment(load_robot(), "sites"), dt=0.01)
+    sim.reset(face="0,2,5")
+    flip = np.asarray(sim.model.desc.dir_flip, dtype=float)
+    for _ in range(30):
+        out = sim.step(-0.8 * flip * np.array([0, 1, 0, 0, 1, 0]))
+    assert np.allclose(out.tendon_lengths_m, tendon_lengths(sim.model, sim.state)[0].numpy(), atol=1e-12, rtol=0)
+    centre_line = torch.linalg.vector_norm(end_caps(sim.model, sim.state)[:, sim.model.pair_j]
+                                           - end_caps(sim.model, sim.state)[:, sim.model.pair_i], dim=-1)
+    # sites on the cap surfaces: every tendon is shorter than its centre line
+    assert bool((torch.as_tensor(out.tendon_lengths_m) < centre_line[0] - 0.005).all())
+
+
+def _doc():
+    return json.loads((DATA_DIR / "open_source_platform.json").read_text())
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda t: t.update(attachment="glued"), "tendons.attachment"),
+    (lambda t: (t.update(attachment="sites"), t.pop("sites")), "no 'tendons.sites' block"),
+    (lambda t: t["sites"]["offsets_m"][4][1].__setitem__(0, 0.05), "tendons.sites.offsets_m[4][1]"),
+    (lambda t: t["sites"]["reference_caps_m"].pop(), "tendons.sites.reference_caps_m"),
+    (lambda t: t.update(attachment="sites", site_offset_m=0.005), "tendons.site_offset_m"),
+])
+def test_bad_sites_in_a_robot_file_are_named(tmp_path, edit, message):
+    doc = _doc()
+    edit(doc["tendons"])
+    with pytest.raises(InputError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        parse_robot(doc, tmp_path / "robot.json")
+
+
+def test_with_attachment_switches_the_model_and_needs_the_sites_block():
+    desc = with_attachment(dataclasses.replace(load_robot(), site_offset_m=0.00775), "sites")
+    assert desc.site_offset_m == 0.0 and RobotModel.build(desc).sites is not None
+    assert RobotModel.build(with_attachment(desc, "centre_line")).sites is None
+    with pytest.raises(InputError, match="no 'tendons.sites' block"):
+        with_attachment(dataclasses.replace(load_robot(), site_offsets_m=()), "sites")
+
+
+def test_primitives_cli_runs_on_sites_and_records_it(tmp_path, capsys):
+    from tensegrity_sim.cli import main
+
+    out = tmp_path / "lib.json"
+    # the authors' start (not settled) keeps this short; their 7.75 mm inset is not applied on sites
+    assert main(["primitives", "--out", str(out), "--attachment", "sites", "--controller", "authors",
+                 "--start", "authors", "--only", "roll_100_100", "--samples", "1", "--compare", ""]) == 0
+    params = json.loads(out.read_text())["source"]["params"]
+    assert params["attachment"] == "sites" and params["site_offset_m"] == 0.0
+    capsys.readouterr()
+    assert main(["primitives", "--out", str(out), "--attachment", "sites", "--site-offset-m", "0.005"]) == 2
+    assert "applies to centre-line tendons" in capsys.readouterr().err
