@@ -48,7 +48,6 @@ public:
         uint32_t at = drained_seen_ ? drained_ms_ : now_ms;
         return (int32_t)(at - last_ms_) > (int32_t)timeout_ms_;
     }
-    bool standby_due(uint32_t now_ms) const { return age_ms(now_ms) > timeout_ms_ + kStandbyAfterMs; }
 
 private:
     uint32_t timeout_ms_ = 200;

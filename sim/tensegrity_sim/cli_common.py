@@ -2,18 +2,21 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 import torch
 from tensegrity_base.errors import InputError
 
 from tensegrity_sim import physics
 from tensegrity_sim.model import RobotModel, SimParams
-from tensegrity_sim.robot import load_robot
+from tensegrity_sim.robot import ATTACHMENTS, load_robot, with_attachment
 from tensegrity_sim.terrain import Terrain, parse_terrain
 
 #: The physics step (s) that `primitives` generates libraries at and `rollout` simulates one primitive at
 #: (sim/README.md, "The physics step"); the other sub-commands default to 0.01 s, the identification step.
 PRIMITIVES_DT_S = 0.0025
+#: The largest step measured stable for robots on body-fixed tendon sites (sim/README.md).
+SITES_DT_S = 0.0025
 
 
 def add_common(p: argparse.ArgumentParser, dt: float = 0.01, dt_help: str = "") -> None:
@@ -27,6 +30,10 @@ def add_common(p: argparse.ArgumentParser, dt: float = 0.01, dt_help: str = "") 
     p.add_argument("--workers", type=int, default=1,
                    help="threads stepping a large batch's cache-sized chunks side by side (default 1; 2 on a "
                         "2-core machine with --threads 1 is faster from 1,024 robots at float64; same results)")
+    p.add_argument("--attachment", choices=ATTACHMENTS, default=None,
+                   help="where tendons attach: centre_line = on the line between the cap centres (less "
+                        "site_offset_m); sites = at the robot file's body-fixed sites (tendons.sites), which "
+                        "also turn a strut about its own axis; default: the robot file's tendons.attachment")
     p.add_argument("--terrain", default="flat",
                    help="flat | incline:DEG[:AZ_DEG] | step:EDGE_X_M:DROP_M | patches:MU_SCALE:X0:X1:Y0:Y1[,...]")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
@@ -42,7 +49,14 @@ def setup(args) -> tuple[RobotModel, SimParams, Terrain]:
         raise InputError(f"--workers must be at least 1, got {args.workers}")
     physics.set_step_workers(args.workers)
     dtype = torch.float64 if args.dtype == "float64" else torch.float32
-    model = RobotModel.build(load_robot(args.robot), dtype=dtype, device=args.device)
+    desc = load_robot(args.robot)
+    if args.attachment is not None:
+        desc = with_attachment(desc, args.attachment)
+    if desc.attachment == "sites" and args.dt > SITES_DT_S:
+        print(f"warning: --dt {args.dt} s with body-fixed tendon sites: above {SITES_DT_S} s stiff tendons can "
+              "spin a strut up about its own axis until the step blows up (sim/README.md, \"Body-fixed tendon "
+              "sites\")", file=sys.stderr)
+    model = RobotModel.build(desc, dtype=dtype, device=args.device)
     overrides = {}
     for item in args.param:
         name, _, value = item.partition("=")

@@ -16,7 +16,6 @@ from tensegrity_sim.cli_common import PRIMITIVES_DT_S, add_common, setup
 from tensegrity_sim.model import RobotModel
 from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
 from tensegrity_sim.rest import authors_start, rest_states
-from tensegrity_sim.robot import ATTACHMENTS, with_attachment
 from tensegrity_sim.validation import HEADER, PUBLISHED_TABLES, compare, load_published, summary
 
 
@@ -58,10 +57,6 @@ def register(sub) -> None:
                         f"site_offset_m; default: the robot file's for --controller firmware, "
                         f"{AUTHORS_SITE_OFFSET_M} (the authors' geometry) for --controller authors with "
                         "centre-line tendons")
-    p.add_argument("--attachment", choices=ATTACHMENTS, default=None,
-                   help="where tendons attach: centre_line = on the line between the cap centres (less "
-                        "site_offset_m); sites = at the robot file's body-fixed sites (tendons.sites), which "
-                        "also turn a strut about its own axis; default: the robot file's tendons.attachment")
     p.add_argument("--compare", default=str(PUBLISHED_TABLES),
                    help="published primitive_tables.json to compare against ('' to skip)")
     p.set_defaults(func=run_primitives)
@@ -79,8 +74,6 @@ def register(sub) -> None:
 
 def run_primitives(args) -> int:
     model, params, terrain = setup(args)
-    if args.attachment is not None and args.attachment != model.desc.attachment:
-        model = RobotModel.build(with_attachment(model.desc, args.attachment), dtype=model.dtype, device=model.device)
     sites = model.sites is not None
     if sites and args.site_offset_m:
         raise InputError("--site-offset-m applies to centre-line tendons; with body-fixed sites the sites say "

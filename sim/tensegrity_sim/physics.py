@@ -18,8 +18,8 @@ Model (all rods at once, a few dozen tensor ops per step, no Python loop over ro
   momentum are conserved with the ground removed. On body-fixed sites the explicit part also turns
   the rods about their own axes, whose inertia is 50 times smaller (4.5e-5 kg m^2 on the open-source
   platform): rods spun hard about their axes (2 rad/s about every axis, free, stiff tendons) gain spin
-  at 2.5 ms and blow up at 10 ms; at 1.25 ms they keep momentum to 1 %. Under gaits at 2.5 ms the
-  rods spin up to 6-10 rad/s about their axes, and no sample of `primitives` blew up (sim/README.md,
+  at 2.5 ms and blow up at 10 ms; at 1.25 ms they keep momentum to about 1 %. Under gaits at 2.5 ms
+  the rods spin up to 6-12 rad/s about their axes, and no sample of `primitives` blew up (sim/README.md,
   "Body-fixed tendon sites").
 * Ground contact is a velocity-level impulse on every contact sphere (caps; plus rod-body spheres on
   non-planar terrain) solved together through the Delassus matrix D = Jc A^-1 Jc^T, so stiff tendons
@@ -203,7 +203,8 @@ def _scales(model: RobotModel, dtype: torch.dtype, device: torch.device) -> tupl
     at a point on a rod axis (cap centres, body spheres) and the gyroscopic torque
     (I_ax - I_perp)(a.omega) omega x a is normal to the axis too, so the angular part of every
     generalised force is normal to the axis, where the world inertia is I_perp: M^-1 on them is these
-    scalars exactly (the axial spin is never driven, and so is conserved)."""
+    scalars exactly (the axial spin is never driven, and so is conserved). Tendons on body-fixed sites
+    are the exception: `_step` gives their rows' axial parts the axial inertia (`_axial_scaled`)."""
     key = (model.mass, model.inertia_perp, dtype, device)
     if key not in _SCALES:
         half = torch.tensor([model.mass ** -0.5] * 3 + [model.inertia_perp ** -0.5] * 3, dtype=dtype, device=device)

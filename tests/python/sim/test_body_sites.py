@@ -1,7 +1,6 @@
 """Body-fixed tendon attachment sites (robot file `tendons.sites`, attachment 'sites'; sim/tensegrity_sim/sites.py).
 
-The sites are the open-source platform's as its robot file gives them (the bearings of the authors'
-simulator config, on each cap's equator at the cap radius)."""
+The sites are the open-source platform's as its robot file gives them (the authors' simulator model's)."""
 import dataclasses
 import json
 
@@ -34,7 +33,6 @@ def _site_offsets_from_caps(model, state):
 def test_sites_sit_where_the_robot_file_puts_them_and_stay_there_under_a_rigid_turn(sites_model):
     m = sites_model
     file_offsets = torch.tensor(m.desc.site_offsets_m, dtype=m.dtype)
-    assert torch.allclose(file_offsets.norm(dim=-1), torch.full((9, 2), m.cap_radius, dtype=m.dtype), atol=1e-6)
     s = state_from_caps(m, _reference_caps(m))
     assert torch.allclose(_site_offsets_from_caps(m, s)[0], file_offsets, atol=1e-12)
     # the whole robot turned by a rotation the shortest-arc rod frames do not follow: the fitted turn
@@ -85,7 +83,7 @@ def test_a_tendon_on_its_sites_turns_its_rod_about_the_rod_axis(model, sites_mod
 
 def test_momentum_is_conserved_on_sites_with_the_ground_removed(sites_model, params):
     # At 1.25 ms: with sites, this test's random spins (2 rad/s about every axis, the rods' own axes
-    # included) grow to 18 rad/s about the rod axes at 2.5 ms and blow up at 10 ms (physics.py docstring).
+    # included) grow to 24 rad/s about the rod axes at 2.5 ms and blow up at 10 ms (physics.py docstring).
     m = sites_model
     dt = 0.00125
     g = torch.Generator().manual_seed(3)
@@ -200,3 +198,18 @@ def test_primitives_cli_runs_on_sites_and_records_it(tmp_path, capsys):
     capsys.readouterr()
     assert main(["primitives", "--out", str(out), "--attachment", "sites", "--site-offset-m", "0.005"]) == 2
     assert "applies to centre-line tendons" in capsys.readouterr().err
+
+
+def test_every_sub_command_takes_the_attachment_and_warns_above_the_sites_step(capsys):
+    import argparse
+
+    from tensegrity_sim.cli_common import add_common, setup
+
+    p = argparse.ArgumentParser()
+    add_common(p)
+    model, _, _ = setup(p.parse_args(["--attachment", "sites"]))        # the identification step, 0.01 s
+    assert model.sites is not None
+    assert "spin a strut up about its own axis" in capsys.readouterr().err
+    model, _, _ = setup(p.parse_args(["--attachment", "sites", "--dt", "0.0025"]))
+    assert model.sites is not None and capsys.readouterr().err == ""
+    assert setup(p.parse_args([]))[0].sites is None                       # the robot file's: centre line
