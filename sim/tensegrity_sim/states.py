@@ -18,6 +18,7 @@ def state_from_caps(model: RobotModel, caps: torch.Tensor, rest: torch.Tensor | 
     rest (B,9): tendon rest lengths; by default actuated tendons start just taut (rest = length)
     and passive ones at their rest length. vel_caps (B,6,3): optional cap velocities (m/s), from
     which rod linear and angular velocities are taken (the axial spin is unobservable, set to 0).
+    On body-fixed tendon sites each rod's turn about its own axis is fitted to them (sites.fit_spin).
     """
     caps = torch.as_tensor(caps, dtype=model.dtype, device=model.device)
     b = caps.shape[0]
