@@ -141,7 +141,8 @@ def run_sysid(args) -> int:
         _plot_scan(args.scan, values, losses, out / "scan.png")
         print(f"scan of {args.scan} on {len(scan_runs)} run(s): {best:.4f} (loss {losses.min():.3e} m^2), "
               f"wrote {out / 'scan.png'}")
-    report = {"version": 1, "kind": "tensegrity-sysid-report", "robot": model.desc.platform, "dt_s": args.dt,
+    report = {"version": 1, "kind": "tensegrity-sysid-report", "robot": model.desc.platform,
+              "attachment": model.desc.attachment, "dt_s": args.dt,
               "dataset": str(args.dataset), "fit_runs": [r.name for r in fit_runs], "holdout_runs": hold,
               "checkpoints": args.checkpoints, "method": args.method, "initial": res.initial, "identified": res.final,
               "bounds": {n: BOUNDS[n] for n in fit}, "loss_initial_m2": res.losses[0], "loss_best_m2": res.best_loss,

@@ -213,3 +213,21 @@ def test_every_sub_command_takes_the_attachment_and_warns_above_the_sites_step(c
     model, _, _ = setup(p.parse_args(["--attachment", "sites", "--dt", "0.0025"]))
     assert model.sites is not None and capsys.readouterr().err == ""
     assert setup(p.parse_args([]))[0].sites is None                       # the robot file's: centre line
+
+
+@pytest.mark.slow
+def test_sysid_on_sites_recovers_hidden_contact_parameters(tmp_path):
+    # Synthetic drops and throws of the robot on its sites with hidden (mu, epsilon, beta), then the
+    # default robust fit from the robot file's values, all at the sites' 2.5 ms step (about a minute).
+    from tensegrity_sim.cli import main
+
+    runs, report = tmp_path / "runs.json", tmp_path / "report"
+    common = ["--attachment", "sites", "--dt", "0.0025"]
+    assert main(["synth-runs", *common, "--out", str(runs), "--param", "restitution=-0.5", "--param",
+                 "baumgarte=0.25", "--param", "friction=0.8", "--heights", "0.02,0.04", "--seconds", "0.3",
+                 "--throws", "0.4,0;0,-0.4"]) == 0
+    assert main(["sysid", str(runs), *common, "--checkpoints", "frames", "--report", str(report)]) == 0
+    found = json.loads((report / "identified.json").read_text())
+    assert found["attachment"] == "sites"
+    for name, truth in (("friction", 0.8), ("restitution", -0.5), ("baumgarte", 0.25)):
+        assert found["identified"][name] == pytest.approx(truth, rel=0.10), name
