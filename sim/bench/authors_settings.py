@@ -35,8 +35,8 @@ from tensegrity_sim.robot import load_robot, with_attachment
 from tensegrity_sim.terrain import Flat
 from tensegrity_sim.validation import HEADER, compare, load_published
 
-#: name -> (controller, site_offset_m, "sites" (body-fixed) or None for the robot file's, AuthorsGaitConfig or
-#: None, param overrides)
+#: name -> (controller, site (a site_offset_m, "sites" for the body-fixed sites, or None for the robot
+#: file's setting), AuthorsGaitConfig or None, param overrides)
 CONFIGS: dict[str, tuple[str, float | str | None, AuthorsGaitConfig | None, dict]] = {
     "ours": ("firmware", None, None, {}),
     "ours-payout": ("firmware-payout", None, None, {}),    # the firmware cycle without the slack rule
