@@ -19,8 +19,8 @@ Model (all rods at once, a few dozen tensor ops per step, no Python loop over ro
   the rods about their own axes, whose inertia is 50 times smaller (4.5e-5 kg m^2 on the open-source
   platform): rods spun hard about their axes (2 rad/s about every axis, free, stiff tendons) gain spin
   at 2.5 ms and blow up at 10 ms; at 1.25 ms they keep momentum to about 1 %. Under gaits at 2.5 ms
-  the rods spin up to 6-12 rad/s about their axes, and no sample of `primitives` blew up (sim/README.md,
-  "Body-fixed tendon sites").
+  the rods turn at up to 10-18 rad/s about their axes (39 for a step where a cap lands sliding), and
+  no sample of `primitives` blew up (sim/README.md, "Body-fixed tendon sites").
 * Ground contact is a velocity-level impulse on every contact sphere (caps; plus rod-body spheres on
   non-planar terrain) solved together through the Delassus matrix D = Jc A^-1 Jc^T, so stiff tendons
   and several contacts share load correctly. Per active contact (gap < 0) the targets are
@@ -31,7 +31,10 @@ Model (all rods at once, a few dozen tensor ops per step, no Python loop over ro
   lambda_t = friction_damping mu lambda_n d (a linear row; d opposes the slip velocity), then a
   final projection enforces the cone. Our reading of the authors' `friction_damping` is this ratio
   of kinetic to static friction: applied to sticking contacts as a velocity fraction it would make
-  every loaded contact creep, and a robot at rest would never be at rest. Every branch is a mask, so the step is
+  every loaded contact creep, and a robot at rest would never be at rest. With centre-line tendons the
+  impulses act through the sphere centre; on body-fixed sites, whose tendons spin the rods about their
+  axes, at the touching point, so the floor resists a spinning cap (and a rod can roll like a log).
+  Every branch is a mask, so the step is
   differentiable almost everywhere in mu, epsilon, beta, friction damping, stiffness and damping.
 * Positions then move with the new velocities (semi-implicit Euler; quaternions by the exponential map).
 
@@ -372,7 +375,10 @@ def _step(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.T
            * (w_sqrt.view(b, 1, 9, 1) * half)).view(b, 18, 6)
     rows[:, :9].view(b, 27, 6).index_copy_(1, model.tendon_slots, blk)
     if ncon:
-        _contact_rows(contacts, half, rows)
+        if sites is None:
+            _contact_rows(contacts, half, rows)
+        else:
+            _contact_rows(contacts, half, rows, axes, to_perp)
     ang = model.inertia_perp * state.omega + (model.inertia_axial - model.inertia_perp) * axes * (
         (axes * state.omega).sum(-1, keepdim=True))                          # I omega (B,3,3)
     free = rows[:, nr].view(b, 3, 6)
@@ -458,9 +464,11 @@ def _contacts(model: RobotModel, state: State, terrain: Terrain, axes: torch.Ten
         rod_of = select.argmax(-1)
         centres = state.pos.index_select(1, rod_of) + offs
         along += model.desc.body_contact_offsets_m
-    # Friction acts through the sphere centre, not the touching point: the caps do not roll on the
-    # floor (tendons anchored on the cap surfaces stop a rod spinning about its own axis), and
-    # with tendons through the cap centres the axial spin is then never excited.
+    # With centre-line tendons friction acts through the sphere centre, not the touching point: the
+    # caps do not roll on the floor (tendons anchored on the cap surfaces stop a rod spinning about
+    # its own axis), and with tendons through the cap centres the axial spin is then never excited.
+    # On body-fixed sites the tendons do turn the rods about their axes, and friction acts at the
+    # touching point (below), so a spinning cap is resisted by the floor as a real one is.
     flat = type(terrain) is Flat  # same numbers as the general path, a dozen fewer ops per step
     if flat:
         gap, normal, mu_scale = (centres[..., 2] - terrain.height) - radii, None, 1.0
@@ -475,15 +483,22 @@ def _contacts(model: RobotModel, state: State, terrain: Terrain, axes: torch.Ten
     gap = gap.gather(1, sel)
     frame = None
     if not flat:
-        frame = _tangent_frame(normal.gather(1, sel.unsqueeze(-1).expand(b, ncon, 3)))
+        live_normal = normal.gather(1, sel.unsqueeze(-1).expand(b, ncon, 3))
+        frame = _tangent_frame(live_normal)
         mu_scale = mu_scale.gather(1, sel)
+    if model.sites is not None:  # the touching point: one radius from the centre against the normal
+        depth = radii.index_select(0, sel.reshape(-1)).view(b, ncon, 1)
+        offs = offs - depth * (_const("flat_frame", 3, dtype, dev)[0] if flat else live_normal)
     moments = (len(along), sum(along), sum(o * o for o in along))
     return offs, rod, gap, frame, mu_scale, moments
 
 
-def _contact_rows(contacts, half: torch.Tensor, rows: torch.Tensor) -> None:
+def _contact_rows(contacts, half: torch.Tensor, rows: torch.Tensor, rod_axes: torch.Tensor | None = None,
+                  to_perp: float = 1.0) -> None:
     """Write the contact rows Jc M^-1/2 into rows 9 .. 9 + 3K of the row buffer `rows` (B,R,18),
-    contiguous: per contact the rows (n, t1, t2) of [d, r x d] on its rod, zeros on the other two."""
+    contiguous: per contact the rows (n, t1, t2) of [d, r x d] on its rod, zeros on the other two.
+    With `rod_axes` (B,3,3) (body-fixed sites: friction at the touching point, off the rod axis) the
+    angular parts get the axial inertia's factor `to_perp`, as the tendon rows do."""
     offs, rod, gap, frame, _, _ = contacts
     b, ncon = gap.shape
     if frame is None:  # flat ground: one constant frame, r x d as one small matmul
@@ -492,6 +507,9 @@ def _contact_rows(contacts, half: torch.Tensor, rows: torch.Tensor) -> None:
     else:
         lin = frame
         angular = torch.linalg.cross(offs.unsqueeze(2).expand_as(frame), frame)
+    if rod_axes is not None:
+        along = rod_axes.gather(1, rod.unsqueeze(-1).expand(b, ncon, 3)).unsqueeze(2)   # (B,K,1,3)
+        angular = _axial_scaled(angular, along, to_perp)
     blk = torch.cat((lin, angular), dim=-1) * half                            # (B,K,3,6)
     # Zero the rows, then copy each 6-block into its rod's slot of the buffer seen as (B R 3, 6)
     # blocks: (batch R + 9 + 3 contact + row) 3 + rod. Faster than a scatter on the 5-d view.
@@ -533,7 +551,9 @@ def _with_contacts(model: RobotModel, params: SimParams, contacts, chol: torch.T
     # depend on the contact frames), per rod [[n I, -s1 [a]x], [s1 [a]x, s2 (1 - a a^T)]] for n spheres
     # at axial offsets o (s1 = sum o, s2 = sum o^2), and Z = H P R^T for N = R^T R. The offsets are
     # symmetric (s1 = 0) in every robot file and H's angular parts are normal to the axis, so
-    # Z = H~ M^-1/2 diag(sqrt(n) (linear), sqrt(s2) (angular)).
+    # Z = H~ M^-1/2 diag(sqrt(n) (linear), sqrt(s2) (angular)). On body-fixed sites the touching
+    # points sit a radius off the axis; the regularisation's scale keeps the sphere centres' N (it is
+    # a scale, 1e-4 of the mean diagonal), and Z drops the tendon rows' axial parts to match it.
     n, s1, s2 = moments
     if abs(s1) > 1e-9:
         raise ValueError(f"contact spheres must sit symmetrically about each rod centre (offsets sum to {s1} m)")

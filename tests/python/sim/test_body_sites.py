@@ -8,15 +8,21 @@ import numpy as np
 import pytest
 import torch
 from tensegrity_base.errors import InputError
-from tensegrity_sim.model import RobotModel, State
+from tensegrity_sim.model import RobotModel, SimParams, State
 from tensegrity_sim.physics import end_caps, site_points, step, tendon_lengths
 from tensegrity_sim.quat import quat_axis_z
-from tensegrity_sim.rest import settle, start_state
+from tensegrity_sim.rest import rest_states, settle, start_state
 from tensegrity_sim.robot import DATA_DIR, load_robot, parse_robot, with_attachment
 from tensegrity_sim.states import state_from_caps
 from tensegrity_sim.terrain import Flat
 
 DT = 0.01
+
+
+@pytest.fixture(scope="module")
+def sites_rest_fine(sites_model, params):
+    """{face: settled state} of `sites_model` at its 2.5 ms step."""
+    return rest_states(sites_model, params, 0.0025)
 
 
 def _reference_caps(model):
@@ -47,7 +53,8 @@ def test_sites_sit_where_the_robot_file_puts_them_and_stay_there_under_a_rigid_t
     assert torch.allclose(tendon_lengths(m, end_caps(m, turned)), tendon_lengths(m, turned), atol=1e-12)
 
 
-def test_sites_at_the_cap_centres_give_the_centre_line_model_step_for_step(model, params):
+def test_sites_at_the_cap_centres_give_the_centre_line_tendons_step_for_step(model, params):
+    # Without the ground: on sites friction acts at the touching point, not the cap centre (next test).
     desc = dataclasses.replace(model.desc, attachment="sites",
                                site_reference_caps_m=model.desc.start_endcaps_m,
                                site_offsets_m=tuple(((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)) for _ in range(9)))
@@ -57,12 +64,40 @@ def test_sites_at_the_cap_centres_give_the_centre_line_model_step_for_step(model
     cmds = torch.rand(150, 1, 6, generator=g, dtype=torch.float64) * 2 - 1
     a, b = start_state(model), start_state(centre)
     with torch.no_grad():
-        for c in cmds:  # the rods fall, land and are wound about: contacts on and off, tendons taut and slack
-            a = step(model, params, a, c, Flat(), 0.0025)
-            b = step(centre, params, b, c, Flat(), 0.0025)
+        for c in cmds:  # the robot falls and is wound about at random: tendons taut and slack
+            a = step(model, params, a, c, Flat(), 0.0025, ground=False)
+            b = step(centre, params, b, c, Flat(), 0.0025, ground=False)
     assert torch.allclose(end_caps(model, a), end_caps(centre, b), atol=1e-9)
     assert torch.allclose(tendon_lengths(model, a), tendon_lengths(centre, b), atol=1e-12)
     assert float(end_caps(model, a).sub(end_caps(model, start_state(model))).norm(dim=-1).max()) > 0.01
+
+
+def test_on_sites_the_floor_turns_a_spinning_cap_into_a_rolling_rod(model, sites_model):
+    # One rod lying on the floor (tendons off), spun about its own axis: on sites friction acts where
+    # the caps touch the floor, so the rod rolls away like a log and slows to rolling without slip;
+    # on the centre line friction acts through the cap centres and the rod spins on the spot.
+    loose = {"stiffness_actuated": 0.0, "stiffness_passive": 0.0, "damping_actuated": 0.0, "damping_passive": 0.0}
+    out = {}
+    for name, m in (("centre", model), ("sites", sites_model)):
+        p = SimParams.from_robot(m, **loose)
+        caps = torch.tensor([[-m.half_length, 0.0, m.cap_radius], [m.half_length, 0.0, m.cap_radius],
+                             [-m.half_length, 1.0, m.cap_radius], [m.half_length, 1.0, m.cap_radius],
+                             [-m.half_length, 2.0, m.cap_radius], [m.half_length, 2.0, m.cap_radius]],
+                            dtype=m.dtype).unsqueeze(0)
+        s = state_from_caps(m, caps, rest=m.base_rest.unsqueeze(0).clone())
+        omega = s.omega.clone()
+        omega[0, 0] = torch.tensor([5.0, 0.0, 0.0], dtype=m.dtype)  # rod 0 about its own axis (x)
+        s = State(s.pos, s.quat, s.vel, omega, s.rest)
+        with torch.no_grad():
+            for _ in range(200):
+                s = step(m, p, s, torch.zeros(1, 6, dtype=m.dtype), Flat(), 0.0025)
+        out[name] = (float(s.pos[0, 0, 1]), float(s.omega[0, 0, 0]), float(s.vel[0, 0, 1]))
+    y, spin, vy = out["centre"]
+    assert abs(y) < 1e-6 and spin == pytest.approx(5.0, rel=1e-6)
+    y, spin, vy = out["sites"]
+    assert y < -0.01                                             # rolled in -y (spin +x on the floor)
+    assert 0.5 < spin < 4.5                                      # slowed by the slip ...
+    assert vy == pytest.approx(-spin * sites_model.cap_radius, rel=0.02)  # ... to rolling without slip
 
 
 def test_a_tendon_on_its_sites_turns_its_rod_about_the_rod_axis(model, sites_model, params):
@@ -119,19 +154,24 @@ def test_a_robot_on_sites_at_rest_drifts_less_than_a_millimetre_in_ten_seconds(s
     assert sorted(sites_rest) == ["0,2,5", "0,3,4", "1,2,4"]
 
 
-@pytest.mark.parametrize("name,value,rel_h", [("friction", 1.172, 1e-5), ("stiffness_passive", 500.0, 1e-5)])
-def test_rollout_gradients_on_sites_match_finite_differences(sites_model, params, sites_rest, name, value, rel_h):
+@pytest.mark.parametrize("name,value,rel_h", [("friction", 1.172, 1e-6), ("stiffness_passive", 500.0, 1e-6)])
+def test_rollout_gradients_on_sites_match_finite_differences(sites_model, params, sites_rest_fine, name, value,
+                                                              rel_h):
+    # At the sites' 2.5 ms step, 0.2 s. With friction at the touching points the loss is rough:
+    # central differences at 1e-4 and 1e-5 relative disagree with each other (and in sign), at 1e-6
+    # they agree with the gradient to 1e-4 (sim/README.md, "Body-fixed tendon sites").
     m = sites_model
-    s0 = next(iter(sites_rest.values()))
+    dt = 0.0025
+    s0 = next(iter(sites_rest_fine.values()))
     target = torch.tensor([[200.0, 200.0, 110.0, 200.0, 200.0, 110.0]], dtype=m.dtype)
     from tensegrity_sim.controller import PidConfig, TendonPid, motor_commands
 
     def loss(p):
-        pid = TendonPid(PidConfig.from_dict(m.desc.pid), 1, DT)
+        pid = TendonPid(PidConfig.from_dict(m.desc.pid), 1, dt)
         s = s0
-        for _ in range(40):
+        for _ in range(80):
             u = pid.update(target, tendon_lengths(m, s)[:, :6] * 1000)
-            s = step(m, p, s, motor_commands(u, m.dir_flip), Flat(), DT)
+            s = step(m, p, s, motor_commands(u, m.dir_flip), Flat(), dt)
         return ((end_caps(m, s) - end_caps(m, s0) - 0.05) ** 2).mean()
 
     x = torch.tensor(value, dtype=torch.float64, requires_grad=True)
@@ -142,7 +182,7 @@ def test_rollout_gradients_on_sites_match_finite_differences(sites_model, params
         lm = loss(params.replace(**{name: torch.tensor(value - h, dtype=torch.float64)}))
     fd = float((lp - lm) / (2 * h))
     assert abs(fd) > 0
-    assert g.item() == pytest.approx(fd, rel=0.05)
+    assert g.item() == pytest.approx(fd, rel=0.01)
 
 
 def test_the_simulator_reports_site_to_site_lengths():
