@@ -271,3 +271,31 @@ def test_sysid_on_sites_recovers_hidden_contact_parameters(tmp_path):
     assert found["attachment"] == "sites"
     for name, truth in (("friction", 0.8), ("restitution", -0.5), ("baumgarte", 0.25)):
         assert found["identified"][name] == pytest.approx(truth, rel=0.10), name
+
+
+@pytest.mark.slow
+def test_the_authors_setting_on_sites_reproduces_the_published_library():
+    # The published library was made in the authors' engine: in SI a tenth of real gravity, tendons of
+    # 100 / 10 N/m and 1 N s/m, their body-fixed sites, their unsettled start, their gait execution.
+    # That setting in our engine meets the issue's criteria on 10 of 11 primitives (4 samples, seed 0;
+    # 10 of 11 at 8 samples too: sim/README.md, "Body-fixed tendon sites"); on the centre line, 2.
+    from tensegrity_sim.authors_gait import AuthorsGaitConfig
+    from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
+    from tensegrity_sim.rest import authors_start
+    from tensegrity_sim.validation import compare, load_published
+
+    desc = with_attachment(load_robot("open_source_platform"), "sites")
+    model = RobotModel.build(desc, dtype=torch.float64)
+    params = SimParams.from_robot(model, stiffness_actuated=100.0, stiffness_passive=10.0, damping_actuated=1.0,
+                                  damping_passive=1.0)
+    cfg, dt, pert = AuthorsGaitConfig(gravity_mps2=0.981), 0.0025, Perturbation(samples=4)
+    gen = torch.Generator().manual_seed(0)
+    start = authors_start(model, params)
+    results = [simulate_primitive(model, params, start, name, Flat(), dt, pert, gen, controller="authors",
+                                  authors_cfg=cfg) for name in all_primitive_names()]
+    rows = compare(build_library(desc.platform, results, params, dt, Flat(), pert), load_published(desc.platform))
+    met = [r.name for r in rows if r.passed]
+    assert len(met) >= 9, [r.row() for r in rows]
+    assert {"cw", "ccw"} <= set(met)                                 # both turns turn the published way
+    worst_roll = max(abs(r.forward_error) for r in rows if r.is_roll)
+    assert worst_roll < 0.25                                         # every roll within 25 % of its distance
