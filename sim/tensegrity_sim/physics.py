@@ -94,11 +94,15 @@ def _const(kind: str, n: int, dtype: torch.dtype, device: torch.device, value: f
 
 def cap_geometry(model: RobotModel, state: State) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Rod axes (B,3,3), cap offsets from their rod centre (B,6,3) and cap centres (B,6,3), m."""
-    axes = quat_axis_z(state.quat)
+    return _cap_geometry(model, state.pos, state.quat)
+
+
+def _cap_geometry(model: RobotModel, pos: torch.Tensor, quat: torch.Tensor) -> tuple[torch.Tensor, ...]:
+    axes = quat_axis_z(quat)
     # Caps 2r and 2r+1 sit at -h and +h along rod r (RobotModel.build): a stack, not two gathers.
     half = model.half_length * axes
     offs = torch.stack((-half, half), dim=2)                                 # (B,3,2,3)
-    return axes, offs.view(-1, 6, 3), (state.pos.unsqueeze(2) + offs).view(-1, 6, 3)
+    return axes, offs.view(-1, 6, 3), (pos.unsqueeze(2) + offs).view(-1, 6, 3)
 
 
 def end_caps(model: RobotModel, state: State) -> torch.Tensor:
@@ -128,9 +132,7 @@ def tendon_lengths(model: RobotModel, state_or_caps: State | torch.Tensor) -> to
 def site_points(model: RobotModel, pos: torch.Tensor, quat: torch.Tensor) -> torch.Tensor:
     """World positions (B,18,3) of the tendon ends (sites.py order) for rod centres and orientations."""
     if model.sites is None:
-        half = model.half_length * quat_axis_z(quat)
-        caps = (pos.unsqueeze(2) + torch.stack((-half, half), dim=2)).view(-1, 6, 3)
-        return caps.index_select(1, torch.cat((model.pair_j, model.pair_i)))
+        return _cap_geometry(model, pos, quat)[2].index_select(1, torch.cat((model.pair_j, model.pair_i)))
     return pos.index_select(1, model.sites.rod) + site_offsets(model.sites, quat)
 
 
