@@ -38,7 +38,9 @@ def state_from_caps(model: RobotModel, caps: torch.Tensor, rest: torch.Tensor | 
         length = (hi - lo).norm(dim=-1, keepdim=True)
         omega = torch.linalg.cross(axis, (vhi - vlo) / length)
     if rest is None:
-        lengths = tendon_lengths(model, State(pos, quat, vel, omega, pos.new_zeros(b, 9)))
+        # centre line: from the caps as rebuilt (bit for bit what the libraries were made with)
+        lengths = tendon_lengths(model, _caps_of(model, pos, axis) if model.sites is None
+                                 else State(pos, quat, vel, omega, pos.new_zeros(b, 9)))
         rest = torch.cat((torch.minimum(lengths[:, :6], model.base_rest[:6]),
                           model.base_rest[6:].expand(b, 3)), dim=1)
     return State(pos, quat, vel, omega, rest)
