@@ -71,8 +71,8 @@ import torch
 
 from tensegrity_sim.contact import compact, solve_impulses
 from tensegrity_sim.model import GRAVITY, RobotModel, SimParams, State
-from tensegrity_sim.quat import quat_axis_z, quat_from_z_to, quat_integrate, skew
-from tensegrity_sim.sites import fit_spin, site_offsets
+from tensegrity_sim.quat import quat_axis_z, quat_integrate, skew
+from tensegrity_sim.sites import rods_from_caps, site_offsets
 from tensegrity_sim.terrain import Flat, Terrain
 
 
@@ -121,10 +121,8 @@ def tendon_lengths(model: RobotModel, state_or_caps: State | torch.Tensor) -> to
         return torch.linalg.vector_norm(d, dim=-1) - 2 * model.site_offset
     if isinstance(state_or_caps, State):
         pos, quat = state_or_caps.pos, state_or_caps.quat
-    else:
-        caps = state_or_caps
-        pos = 0.5 * (caps[:, 0::2] + caps[:, 1::2])
-        quat = fit_spin(model.sites, caps, quat_from_z_to(caps[:, 1::2] - caps[:, 0::2]))
+    else:  # the rods as state_from_caps builds them
+        pos, _, quat, _ = rods_from_caps(state_or_caps, model.half_length, model.sites)
     ends = site_points(model, pos, quat)
     return torch.linalg.vector_norm(ends[:, :9] - ends[:, 9:], dim=-1)
 

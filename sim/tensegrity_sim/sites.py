@@ -47,17 +47,31 @@ class SiteGeometry:
         world = torch.cat((offs[:, 1], offs[:, 0]))                            # (18, 3)
         rod = cap // 2
         # the reference rods rebuilt at the model's length about their midpoints, as states are built
-        axis = caps[1::2] - caps[0::2]
-        axis = axis / torch.linalg.vector_norm(axis, dim=-1, keepdim=True)
-        mid = 0.5 * (caps[1::2] + caps[0::2])
-        caps = torch.stack((mid - half_length * axis, mid + half_length * axis), dim=1).view(6, 3)
-        q_ref = quat_from_z_to(axis)[rod]                                      # (18, 4)
+        _, _, quat, rebuilt = rods_from_caps(caps.unsqueeze(0), half_length)
+        caps, q_ref = rebuilt[0], quat[0, rod]                                 # (6, 3), (18, 4)
         sign = torch.where(cap % 2 == 1, 1.0, -1.0).to(dtype)
         axial = torch.zeros(18, 3, **kw)
         axial[:, 2] = sign * half_length
         body = axial + quat_rotate(quat_conj(q_ref), world)
         return SiteGeometry(body, rod, cap, partner, _bearings(caps.unsqueeze(0), q_ref.unsqueeze(0), cap,
                                                                  partner)[0])
+
+
+def rods_from_caps(caps: torch.Tensor, half_length: float, sites: SiteGeometry | None = None
+                   ) -> tuple[torch.Tensor, ...]:
+    """Rods through end caps (B,6,3): centres (B,3,3), unit axes (B,3,3), orientations (B,3,4) and the
+    caps rebuilt at `half_length` from each centre (B,6,3). Without `sites` the orientations are the
+    shortest arcs from the body z axis; with them each rod is turned about its axis to fit them."""
+    lo, hi = caps[:, 0::2], caps[:, 1::2]
+    pos = 0.5 * (lo + hi)
+    axis = hi - lo
+    axis = axis / axis.norm(dim=-1, keepdim=True)
+    quat = quat_from_z_to(axis)
+    half = half_length * axis
+    rebuilt = torch.stack((pos - half, pos + half), dim=2).view(-1, 6, 3)   # caps 2r, 2r+1 at -h, +h
+    if sites is not None:
+        quat = fit_spin(sites, rebuilt, quat)
+    return pos, axis, quat, rebuilt
 
 
 def _bearings(caps: torch.Tensor, q_end: torch.Tensor, cap: torch.Tensor, partner: torch.Tensor) -> torch.Tensor:

@@ -7,8 +7,8 @@ import torch
 
 from tensegrity_sim.model import RobotModel, State
 from tensegrity_sim.physics import _jacobian, site_points, tendon_lengths
-from tensegrity_sim.quat import quat_from_z_to, quat_mul
-from tensegrity_sim.sites import fit_spin
+from tensegrity_sim.quat import quat_mul
+from tensegrity_sim.sites import rods_from_caps
 
 
 def state_from_caps(model: RobotModel, caps: torch.Tensor, rest: torch.Tensor | None = None,
@@ -23,12 +23,7 @@ def state_from_caps(model: RobotModel, caps: torch.Tensor, rest: torch.Tensor | 
     caps = torch.as_tensor(caps, dtype=model.dtype, device=model.device)
     b = caps.shape[0]
     lo, hi = caps[:, 0::2], caps[:, 1::2]
-    pos = 0.5 * (lo + hi)
-    axis = hi - lo
-    axis = axis / axis.norm(dim=-1, keepdim=True)
-    quat = quat_from_z_to(axis)
-    if model.sites is not None:  # body-fixed sites: turn each rod about its axis to fit them
-        quat = fit_spin(model.sites, _caps_of(model, pos, axis), quat)
+    pos, axis, quat, rebuilt = rods_from_caps(caps, model.half_length, model.sites)
     vel = torch.zeros_like(pos)
     omega = torch.zeros_like(pos)
     if vel_caps is not None:
@@ -38,17 +33,11 @@ def state_from_caps(model: RobotModel, caps: torch.Tensor, rest: torch.Tensor | 
         length = (hi - lo).norm(dim=-1, keepdim=True)
         omega = torch.linalg.cross(axis, (vhi - vlo) / length)
     if rest is None:
-        # centre line: from the caps as rebuilt (bit for bit what the libraries were made with)
-        lengths = tendon_lengths(model, _caps_of(model, pos, axis) if model.sites is None
+        lengths = tendon_lengths(model, rebuilt if model.sites is None
                                  else State(pos, quat, vel, omega, pos.new_zeros(b, 9)))
         rest = torch.cat((torch.minimum(lengths[:, :6], model.base_rest[:6]),
                           model.base_rest[6:].expand(b, 3)), dim=1)
     return State(pos, quat, vel, omega, rest)
-
-
-def _caps_of(model: RobotModel, pos: torch.Tensor, axis: torch.Tensor) -> torch.Tensor:
-    offs = (model.cap_sign * model.half_length).unsqueeze(-1) * axis[:, model.cap_rod]
-    return pos[:, model.cap_rod] + offs
 
 
 def se2_pose(caps: torch.Tensor) -> torch.Tensor:
