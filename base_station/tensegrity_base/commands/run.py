@@ -124,7 +124,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="--camera realsense|replay: estimate at most this many frames per second (default 30)")
     p.add_argument("--no-plot", action="store_true", help="do not draw trajectory.png")
     p.add_argument("--json", action="store_true", help="print the end record as JSON")
+    add_view_options(p)
     p.set_defaults(func=run)
+
+
+def add_view_options(p: argparse.ArgumentParser) -> None:
+    """--view, --foxglove, --quiet, --no-mcap, --frame-hz (tensegrity_base.view)."""
+    p.add_argument("--view", nargs="?", const="127.0.0.1:8750", default=None, metavar="HOST:PORT",
+                   help="serve a live view of the run (course, pose, plan, strut health, camera) at "
+                        "http://HOST:PORT/ (default 127.0.0.1:8750; port 0 picks a free one)")
+    p.add_argument("--foxglove", nargs="?", const="127.0.0.1:8765", default=None, metavar="HOST:PORT",
+                   help="serve the run live over the Foxglove WebSocket protocol (the channels of run.mcap) "
+                        "for the Foxglove app: ws://HOST:PORT (default 127.0.0.1:8765)")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress line per primitive on stderr (the end line on stdout stays)")
+    p.add_argument("--no-mcap", action="store_true", help="do not write run.mcap (log.jsonl is always written)")
+    p.add_argument("--frame-hz", type=float, default=2.0,
+                   help="camera frames kept in run.mcap and shown live, per second at most (new images "
+                        "only: a robot at rest is one image; default 2)")
 
 
 def build_spec(args: argparse.Namespace, run_dir: Path, robot: str = "sil") -> object:
@@ -190,6 +207,13 @@ def camera_started_hook(camera: Any, use_strain: bool,
     return hook
 
 
+def open_view(args: argparse.Namespace, spec: Any) -> Any:
+    """The --view / --foxglove / --quiet / --no-mcap / --frame-hz wiring of a RunSpec."""
+    from tensegrity_base.view.wiring import RunViews
+
+    return RunViews.from_args(args, spec)
+
+
 def run(args: argparse.Namespace) -> int:
     from tensegrity_base.daemon.session import run_session
 
@@ -200,7 +224,7 @@ def run(args: argparse.Namespace) -> int:
                                ("--tracker-config", args.tracker_config)) if v is not None]
         if used:
             raise InputError(f"{', '.join(used)}: for the robot's camera (--robot udp); the SIL camera has its own")
-    camera = None
+    camera = view = None
     if args.robot == "udp":
         _check_udp(args)
         from tensegrity_base.course import load_course
@@ -216,13 +240,18 @@ def run(args: argparse.Namespace) -> int:
         run_dir = Path(args.log) if args.log else Path("runs") / _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
         spec = build_spec(args, run_dir, args.robot)
         spec.plot = not args.no_plot
+        view = open_view(args, spec)
         if camera is not None:
             spec.camera = camera
-            spec.on_started = camera_started_hook(camera, not args.no_strain)
+            spec.on_started = camera_started_hook(camera, not args.no_strain, then=view.on_started)
+        else:
+            spec.on_started = view.on_started
         end = run_session(spec)
     finally:
         if camera is not None:
             camera.close()
+        if view is not None:
+            view.close()
     if args.json:
         print(json.dumps(end))
     else:

@@ -10,11 +10,18 @@ A run folder holds
 
 Every record is flushed to disk as it is written, so a crash or Ctrl-C leaves a complete log up
 to the moment it happened; `close()` writes the final "end" record.
+
+Observers (the MCAP recorder, the live view, the console progress lines: `tensegrity_base.view`)
+see the run as it goes: each gets `record(rec)` for every record written (the dict of its line),
+`saved(name, data)` for every JSON file saved (course.json ...), `frame(t, jpeg, meta)` for camera
+frames (`RunLog.frame`; not in log.jsonl) and `close()` after the "end" record. A failing observer
+is reported once on stderr and dropped: it never stops the run or loses a log line.
 """
 from __future__ import annotations
 
 import json
 import math
+import sys
 import threading
 import time
 from pathlib import Path
@@ -42,10 +49,11 @@ def _clean(value: Any) -> Any:
 class RunLog:
     """Append-only JSON-lines log of one run (thread-safe; every record is flushed)."""
 
-    def __init__(self, run_dir: Path, meta: dict[str, Any]):
+    def __init__(self, run_dir: Path, meta: dict[str, Any], observers: list[Any] | None = None):
         self.dir = Path(run_dir)
         self.dir.mkdir(parents=True, exist_ok=True)
         self._lock = threading.Lock()
+        self._observers = list(observers or [])
         self._t0 = time.monotonic()
         self._file = (self.dir / LOG_NAME).open("w", encoding="utf-8")
         self._closed = False
@@ -55,33 +63,59 @@ class RunLog:
         """Seconds since the run started (the `t` of the next record)."""
         return time.monotonic() - self._t0
 
-    def _line(self, kind: str, fields: dict[str, Any]) -> str:
+    def _record(self, kind: str, fields: dict[str, Any]) -> tuple[dict[str, Any], str]:
         record = {"t": round(self.now(), 6), "kind": kind, **_clean(fields)}
-        return json.dumps(record, separators=(",", ":")) + "\n"
+        return record, json.dumps(record, separators=(",", ":")) + "\n"
+
+    def _tell(self, method: str, *args: Any) -> None:
+        """Call `method` of every observer (under the lock, so they see records in log order)."""
+        for ob in list(self._observers):
+            fn = getattr(ob, method, None)
+            if fn is None:
+                continue
+            try:
+                fn(*args)
+            except Exception as exc:  # noqa: BLE001 - a viewer's bug must not stop the robot's run
+                self._observers.remove(ob)
+                print(f"run log: {type(ob).__name__} stopped ({method}: {exc!r}); log.jsonl goes on",
+                      file=sys.stderr)
 
     def write(self, kind: str, **fields: Any) -> None:
         """Append one record; records written after close() (other threads' late telemetry) are dropped."""
-        line = self._line(kind, fields)
+        record, line = self._record(kind, fields)
         with self._lock:
             if self._closed:
                 return
             self._file.write(line)
             self._file.flush()
+            self._tell("record", record)
+
+    def frame(self, t: float, jpeg: bytes, meta: dict[str, Any]) -> None:
+        """A camera frame (JPEG bytes) captured at `t` (time.monotonic() s) for the observers."""
+        with self._lock:
+            if not self._closed:
+                self._tell("frame", t - self._t0, jpeg, _clean(meta))
 
     def save_json(self, name: str, data: Any) -> Path:
         path = self.dir / name
-        path.write_text(json.dumps(_clean(data), indent=1))
+        clean = _clean(data)
+        path.write_text(json.dumps(clean, indent=1))
+        with self._lock:
+            if not self._closed:
+                self._tell("saved", name, clean)
         return path
 
     def close(self, **end_fields: Any) -> None:
-        """Write the "end" record and summary.json, then close the file (idempotent)."""
-        line = self._line("end", end_fields)
+        """Write the "end" record and summary.json, then close the file and the observers (idempotent)."""
+        record, line = self._record("end", end_fields)
         with self._lock:  # "end" and closing in one step: nothing another thread writes may follow it
             if self._closed:
                 return
             self._file.write(line)
             self._closed = True
             self._file.close()
+            self._tell("record", record)
+            self._tell("close")
         self.save_json("summary.json", {"version": LOG_VERSION, **end_fields})
 
 

@@ -44,6 +44,10 @@ class RunSpec:
     calibration: Path | None = None  # strain calibration to push before ARM (SIL: the reference one)
     plot: bool = True
     on_started: Any = None  # callable(session) for tests: called once the loop is about to start
+    mcap: bool = True  # write run.mcap beside log.jsonl (view.record)
+    foxglove_ws: tuple[str, int] | None = None  # also serve run.mcap's channels live to Foxglove here
+    observers: list[Any] = field(default_factory=list)  # more RunLog observers (live view, progress lines)
+    frame_hz: float = 2.0  # camera frames kept for run.mcap and the live view, per second at most
 
 
 class _Terminated(Exception):
@@ -64,11 +68,14 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
     """Run once; returns the end record (also written to the log and summary.json)."""
     from tensegrity_base.planner.library import library_to_dict
 
+    from tensegrity_base.view.observers import run_observers
+
     run_dir = Path(spec.run_dir)
     log = RunLog(run_dir, {"mode": spec.loop.mode, "robot": spec.robot, "course_path": spec.course_path,
                            "library_path": spec.library_path, "loss": spec.loss, "heartbeat_hz": spec.heartbeat_hz, "plan_margin_m": spec.plan_margin_m,
                            "loop": asdict(spec.loop),
-                           "sil": _sil_meta(spec.sil) if spec.sil is not None else None})
+                           "sil": _sil_meta(spec.sil) if spec.sil is not None else None},
+                 observers=run_observers(spec, run_dir))
     log.save_json("course.json", spec.course.to_dict())
     log.save_json("library.json", library_to_dict(spec.library))
     robot = None
@@ -89,6 +96,9 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
             link = StrutLink(key, next_boot_id(), bind=spec.bind, heartbeat_hz=spec.heartbeat_hz, loss=spec.loss,
                              seed=spec.sil.seed + 2, on_record=log.write)
             robot = SilRobot(spec.course, spec.library, key_file, work, spec.sil)
+            from tensegrity_base.view.frames import attach_frames
+
+            attach_frames(robot.camera, log, spec.frame_hz)
             robot.start(link.port)
             camera, on_done = robot.camera, robot.on_primitive_done
         else:

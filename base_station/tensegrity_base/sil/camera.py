@@ -60,7 +60,8 @@ class RenderCamera:
 
     plant: the PrimitivePlant it films. fps: frame rate. stall_s: a read() that waits this long
     for a frame returns an invalid reading. glue: a render_glue.RenderEstimate (made from `course`
-    and `seed` when None).
+    and `seed` when None). on_frame: None, or a callable(t_capture, rgb, measurement) given every
+    newly drawn and estimated frame (view.frames.FrameTap saves them, subsampled, for the run log).
     """
 
     def __init__(self, plant: PrimitivePlant, course: Any, camera_model: Any | None = None, seed: int = 0,
@@ -84,6 +85,7 @@ class RenderCamera:
         self._failure: BaseException | None = None
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
+        self.on_frame: Any = None
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> RenderCamera:
@@ -185,6 +187,8 @@ class RenderCamera:
                                       time.monotonic() - t0, sim_s=waited, reason=m.reason)
                 self._scene = scene
                 self.estimates += 1
+                if self.on_frame is not None:
+                    self.on_frame(t_capture, drawn.rgb, m)
             else:  # the same scene: the same image, so the same estimate, captured again
                 reading = replace(self._latest, t=t_capture, compute_s=0.0, sim_s=0.0)
             with self._cond:

@@ -36,6 +36,7 @@ class Measurement:
     camera: int = 0
     render_s: float = 0.0
     estimate_s: float = 0.0
+    caps_px: list[list[float]] | None = None  # the detected end caps in the image (u, v pixels)
 
 
 @dataclass
@@ -97,8 +98,9 @@ class RenderEstimate:
         if not est.valid or est.pose is None:
             return Measurement(False, None, None, 0.0, est.reason, k, drawn.render_s, t2 - t1)
         f = ",".join(str(c) for c in sorted(est.ground_face)) if est.ground_face else None
+        uv, _ = self.cameras[k].project(est.endcaps_m)
         return Measurement(True, tuple(float(v) for v in est.pose), f, float(np.mean(est.confidence)), "", k,
-                           drawn.render_s, t2 - t1)
+                           drawn.render_s, t2 - t1, np.round(uv, 1).tolist())
 
     def measure(self, x: float, y: float, heading: float, face: str) -> Measurement:
         """Draw and estimate in one go."""
