@@ -1,0 +1,81 @@
+"""Reading run.mcap back with the `mcap` library's reader, keeping what is readable.
+
+A run killed mid-way leaves an MCAP without its summary section (or cut inside a record): the
+reader then goes record by record from the start and stops at the first damaged one, reporting
+the file and the byte offset; everything before it is returned.
+"""
+from __future__ import annotations
+
+import json
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tensegrity_base.errors import InputError
+
+
+@dataclass
+class McapContents:
+    """What a run.mcap holds: per topic its schema name and encoding, message counts, the JSON
+    messages decoded (topics with message_encoding json, when asked for), and problems found."""
+
+    path: Path
+    channels: dict[str, dict[str, str]] = field(default_factory=dict)
+    counts: Counter = field(default_factory=Counter)
+    json_messages: dict[str, list[Any]] = field(default_factory=dict)
+    raw: dict[str, list[bytes]] = field(default_factory=dict)
+    log_times_ns: dict[str, list[int]] = field(default_factory=dict)
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return not self.problems
+
+
+def read_mcap(path: Path | str, decode_json: bool = True, keep_raw: tuple[str, ...] = ()) -> McapContents:
+    """Every message of `path` (record by record, so a truncated file gives what it has);
+    `keep_raw`: topics whose message bytes to keep (e.g. "/camera/image")."""
+    from mcap.exceptions import McapError
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{p}: no such MCAP file")
+    out = McapContents(p)
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    with p.open("rb") as f:
+        reader = StreamReader(f, skip_magic=False)
+        where = 0
+        try:
+            for rec in reader.records:
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = rec
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = rec
+                    sc = schemas.get(rec.schema_id)
+                    out.channels[rec.topic] = {"schema": sc.name if sc else "", "schema_encoding": sc.encoding if sc else "",
+                                               "message_encoding": rec.message_encoding}
+                elif isinstance(rec, Message):
+                    ch = channels.get(rec.channel_id)
+                    if ch is None:
+                        out.problems.append(f"{p}: byte {where}: a message on channel {rec.channel_id}, "
+                                            "which no channel record announced; skipped")
+                        continue
+                    out.counts[ch.topic] += 1
+                    out.log_times_ns.setdefault(ch.topic, []).append(rec.log_time)
+                    if decode_json and ch.message_encoding == "json":
+                        try:
+                            out.json_messages.setdefault(ch.topic, []).append(json.loads(rec.data))
+                        except ValueError as exc:
+                            out.problems.append(f"{p}: {ch.topic} message {out.counts[ch.topic]}: not JSON ({exc})")
+                    if ch.topic in keep_raw:
+                        out.raw.setdefault(ch.topic, []).append(bytes(rec.data))
+                where = f.tell()
+        except (McapError, EOFError, ValueError, OSError, KeyError, IndexError) as exc:
+            total = p.stat().st_size
+            out.problems.append(f"{p}: damaged or cut short after byte {where} of {total} ({type(exc).__name__}: "
+                                f"{exc}); kept the {sum(out.counts.values())} messages before it")
+    return out
