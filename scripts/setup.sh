@@ -2,7 +2,8 @@
 # One setup path: turns a fresh Debian machine (root, package registries only) into a working one.
 #   - Debian packages: compilers, CMake, the Cortex-M0+ cross toolchain, clang (fuzzing), valgrind
 #     (instruction counts), qemu-user (Cortex-M0+ instruction counts of the protocol decoder),
-#     graphviz and openscad (hardware drawings and CAD).
+#     graphviz and openscad (hardware drawings and CAD), chromium (the live view's browser test,
+#     driven headless by playwright; playwright's own browser download does not work offline).
 #   - .venv/ with the protocol codec, the base station (no torch) and the offline sim tool (torch),
 #     plus the test tools and the PlatformIO CLI for users who have internet.
 # A second run on a ready machine only checks and returns in seconds.
@@ -20,7 +21,8 @@ for a in "$@"; do
 done
 
 APT_PKGS=(build-essential cmake ninja-build gcc-arm-none-eabi libnewlib-arm-none-eabi clang
-          libclang-rt-14-dev valgrind qemu-user graphviz openscad python3 python3-venv python3-dev git)
+          libclang-rt-14-dev valgrind qemu-user graphviz openscad python3 python3-venv python3-dev git
+          chromium)
 missing=()
 for p in "${APT_PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -25,6 +25,7 @@ class McapContents:
     counts: Counter = field(default_factory=Counter)
     json_messages: dict[str, list[Any]] = field(default_factory=dict)
     raw: dict[str, list[bytes]] = field(default_factory=dict)
+    schema_data: dict[str, bytes] = field(default_factory=dict)  # per topic: its schema's bytes
     log_times_ns: dict[str, list[int]] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
 
@@ -36,7 +37,6 @@ class McapContents:
 def read_mcap(path: Path | str, decode_json: bool = True, keep_raw: tuple[str, ...] = ()) -> McapContents:
     """Every message of `path` (record by record, so a truncated file gives what it has);
     `keep_raw`: topics whose message bytes to keep (e.g. "/camera/image")."""
-    from mcap.exceptions import McapError
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
 
@@ -58,6 +58,7 @@ def read_mcap(path: Path | str, decode_json: bool = True, keep_raw: tuple[str, .
                     sc = schemas.get(rec.schema_id)
                     out.channels[rec.topic] = {"schema": sc.name if sc else "", "schema_encoding": sc.encoding if sc else "",
                                                "message_encoding": rec.message_encoding}
+                    out.schema_data[rec.topic] = bytes(sc.data) if sc else b""
                 elif isinstance(rec, Message):
                     ch = channels.get(rec.channel_id)
                     if ch is None:
@@ -74,8 +75,21 @@ def read_mcap(path: Path | str, decode_json: bool = True, keep_raw: tuple[str, .
                     if ch.topic in keep_raw:
                         out.raw.setdefault(ch.topic, []).append(bytes(rec.data))
                 where = f.tell()
-        except (McapError, EOFError, ValueError, OSError, KeyError, IndexError) as exc:
+        except Exception as exc:  # noqa: BLE001 - the mcap reader raises struct.error, McapError, EOFError ... on damage
             total = p.stat().st_size
             out.problems.append(f"{p}: damaged or cut short after byte {where} of {total} ({type(exc).__name__}: "
                                 f"{exc}); kept the {sum(out.counts.values())} messages before it")
     return out
+
+
+def decode_protobuf(contents: McapContents, topic: str) -> list[Any]:
+    """The kept raw messages of a protobuf `topic` (read_mcap's keep_raw) as protobuf messages,
+    built from the FileDescriptorSet the MCAP carries as the schema (needs the `protobuf` package)."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+
+    fds = descriptor_pb2.FileDescriptorSet.FromString(contents.schema_data[topic])
+    pool = descriptor_pool.DescriptorPool()
+    for fd in fds.file:
+        pool.Add(fd)
+    cls = message_factory.GetMessageClass(pool.FindMessageTypeByName(contents.channels[topic]["schema"]))
+    return [cls.FromString(b) for b in contents.raw.get(topic, [])]

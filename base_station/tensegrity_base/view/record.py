@@ -32,6 +32,7 @@ from typing import Any
 MCAP_NAME = "run.mcap"
 JSON_TOPICS = {"telemetry": "/struts/telemetry", "health": "/struts/health", "strut_fault": "/struts/faults"}
 EVENTS_TOPIC = "/events"
+CHUNK_BYTES = 64 * 1024
 RECORD_SCHEMA_NAME = "tensegrity.RunLogRecord"
 # One log.jsonl line: `t` and `kind` always, the rest depends on the kind (daemon/runlog.py).
 RECORD_SCHEMA = {"$schema": "https://json-schema.org/draft/2020-12/schema", "title": RECORD_SCHEMA_NAME,
@@ -62,7 +63,12 @@ class FoxgloveRecorder:
         self.path = Path(run_dir) / MCAP_NAME
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.ctx = foxglove.Context()
-        self._writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self.ctx)
+        from foxglove.mcap import MCAPWriteOptions
+
+        # Small chunks: a run killed mid-way (power loss, SIGKILL) loses at most the last chunk, and
+        # the chunk being filled is all the writer holds in memory.
+        options = MCAPWriteOptions(chunk_size=CHUNK_BYTES, compression_threads=0)
+        self._writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self.ctx, writer_options=options)
         self.server = None
         if ws is not None:
             self.server = foxglove.start_server(name="tensegrity-base", host=ws[0], port=ws[1], context=self.ctx)

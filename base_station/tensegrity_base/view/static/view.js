@@ -3,6 +3,7 @@
 const CAP_COLORS = ["#d92626", "#d92626", "#26992f", "#26992f", "#264dd9", "#264dd9"];
 const $ = (id) => document.getElementById(id);
 let lastFrame = 0;
+window.liveUpdates = 0;  // state messages drawn (the browser test reads the update rate from it)
 
 function fmt(v, digits) { return v === null || v === undefined ? "-" : Number(v).toFixed(digits); }
 
@@ -130,6 +131,7 @@ function update(st) {
   $("status").textContent = st.end ? `${st.end.success ? "SUCCESS" : "FAILURE"}: ${st.end.reason}`
     : `${(st.start && st.start.mode) || "?"} loop, robot ${(st.start && st.start.robot) || "?"}, running`;
   document.body.dataset.version = st.version;
+  window.liveUpdates += 1;
 }
 
 function connect() {
