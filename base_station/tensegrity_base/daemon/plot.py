@@ -38,6 +38,11 @@ def _draw_course(ax: Any, course: dict[str, Any]) -> None:
         ax.plot(*goal["position"], marker="*", color="green", ms=14, label="goal")
 
 
+def plan_label(mode: str | None, n_plans: int) -> str:
+    """The legend of the planned paths: open loop plans once, so its plan is not "each re-plan"."""
+    return "planned (each re-plan)" if mode != "open" and n_plans > 1 else "planned"
+
+
 def plot_run(run_dir: Path, out: Path | None = None) -> Path:
     """Draw run_dir's trajectory into out (default run_dir/trajectory.png); returns the path."""
     run_dir = Path(run_dir)
@@ -47,11 +52,12 @@ def plot_run(run_dir: Path, out: Path | None = None) -> Path:
     fig, ax = plt.subplots(figsize=(10, 5))
     _draw_course(ax, course)
     first = True
-    for r in records:
-        if r["kind"] == "plan" and r.get("success") and r.get("poses"):
-            xs, ys = zip(*[(p[0], p[1]) for p in r["poses"]], strict=False)
-            ax.plot(xs, ys, color="tab:blue", alpha=0.25, lw=1, label="planned (each re-plan)" if first else None)
-            first = False
+    plans = [r for r in records if r["kind"] == "plan" and r.get("success") and r.get("poses")]
+    label = plan_label(records[0].get("mode"), len(plans))
+    for r in plans:
+        xs, ys = zip(*[(p[0], p[1]) for p in r["poses"]], strict=False)
+        ax.plot(xs, ys, color="tab:blue", alpha=0.25 if len(plans) > 1 else 0.8, lw=1, label=label if first else None)
+        first = False
     measured = [r["pose"] for r in records if r["kind"] == "pose" and r.get("used")]
     if measured:
         xs, ys = zip(*[(p[0], p[1]) for p in measured], strict=False)
