@@ -7,7 +7,9 @@ Prints, per configuration: success rate, collision rate, short-of-goal rate, mea
 time from a primitive's end to the next EXECUTE (wall clock, median and p95 pooled over all runs,
 with the median of each part: settle, pose = frame wait + estimate + sim drawing, plan, load), and the
 heartbeat check (telemetry frames showing a running motor more than 350 ms after the last
-heartbeat that left the base station). Writes everything to --out as JSON.
+heartbeat that left the base station). Writes everything to --out as JSON, and ends with the
+Table III rows of the run folders (`tensegrity-base table RUNS --by mode,loss`), also written to
+RUNS/table.md.
 
     .venv/bin/python base_station/bench_sil/run_trials.py --trials 50 --jobs 3 --out runs/bench_sil.json
 """
@@ -30,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str]) -> dict:
     run_dir = runs / f"{cfg['name']}-seed{seed:03d}"
     cmd = [sys.executable, "-m", "tensegrity_base.cli", "run", "--robot", "sil", "--mode", cfg["mode"],
-           "--loss", str(cfg["loss"]), "--seed", str(seed), "--log", str(run_dir), "--no-plot", "--json", *extra]
+           "--loss", str(cfg["loss"]), "--seed", str(seed), "--log", str(run_dir), "--no-plot", "--json", "--quiet", *extra]
     t0 = time.monotonic()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
     wall = time.monotonic() - t0
@@ -121,7 +123,24 @@ def main() -> int:
         if pm:
             print(f"{k}: end -> EXECUTE parts, median ms: " + ", ".join(f"{n} {t * 1e3:.1f}" for n, t in pm.items()))
     print(f"results: {a.out}")
+    print_table([runs / f"{c['name']}-seed{s:03d}" for c, s in jobs], runs / "table.md")
     return 0
+
+
+def print_table(run_dirs: list[Path], out: Path) -> None:
+    """The Table III rows of these run folders (tensegrity-base table), printed and saved to `out`."""
+    from tensegrity_base.view.table import aggregate, format_table, load_rows
+
+    rows, problems = load_rows([str(d) for d in run_dirs if (d / "log.jsonl").is_file()])
+    for p in problems:
+        print(f"warning: {p}", file=sys.stderr)
+    if not rows:
+        print("table: no readable run folder", file=sys.stderr)
+        return
+    text = format_table(aggregate(rows, ["mode", "loss"]), ["mode", "loss"], "md")
+    out.write_text(text + "\n")
+    print(text)
+    print(f"table: {out}")
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run folders, or folders of run folders")
     p.add_argument("--by", default="mode", metavar="KEYS",
                    help="group by these, comma separated: mode, platform, terrain (the SIL noise preset, or "
-                        "'hardware'), robot, course (default: mode)")
+                        "'hardware'), robot, course (file name), loss (the --loss fraction) (default: mode)")
     p.add_argument("--format", choices=["md", "csv", "json"], default="md",
                    help="md: a Markdown table (default); csv; json (one object per group)")
     p.add_argument("--plot", metavar="OUT.png", default=None,

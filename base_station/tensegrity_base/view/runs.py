@@ -63,6 +63,7 @@ class RunRow:
     terrain: str
     robot: str
     course: str
+    loss: str
     success: bool
     collided: bool
     short_of_goal: bool
@@ -110,7 +111,8 @@ def run_row(run_dir: Path) -> RunRow:
             errors_deg.setdefault(p["name"], []).append(abs(math.degrees(e[2])))
     return RunRow(path=run_dir, mode=str(start.get("mode") or "?"), platform=_platform(run_dir, start, problems),
                   terrain=terrain, robot=str(start.get("robot") or "?"),
-                  course=str(Path(str(start.get("course_path") or "?")).name), success=success, collided=collided,
+                  course=str(Path(str(start.get("course_path") or "?")).name), loss=f"{float(start.get('loss') or 0.0):g}",
+                  success=success, collided=collided,
                   short_of_goal=not success and not collided, ended_by=ended_by,
                   primitives=int((end or {}).get("primitives") or sum(1 for p in prims if p.get("completed"))),
                   duration_s=float(records[-1].get("t") or 0.0), complete=end is not None,

@@ -16,7 +16,7 @@ import numpy as np
 from tensegrity_base.errors import InputError
 from tensegrity_base.view.runs import RunRow, run_row
 
-GROUP_KEYS = ("mode", "platform", "terrain", "robot", "course")
+GROUP_KEYS = ("mode", "platform", "terrain", "robot", "course", "loss")
 
 
 def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
