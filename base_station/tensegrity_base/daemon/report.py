@@ -81,9 +81,10 @@ def _fmt(v: float | None, unit: str = "", scale: float = 1.0, digits: int = 3) -
     return "-" if v is None else f"{v * scale:.{digits}f}{unit}"
 
 
-def format_report(run_dir: Path) -> str:
-    """Human-readable summary + Table II style table of one run folder."""
-    records = read_log(run_dir)
+def format_report(run_dir: Path, records: list[dict[str, Any]] | None = None) -> str:
+    """Human-readable summary + Table II style table of one run folder (of `records` if given:
+    e.g. the readable part of a damaged log)."""
+    records = read_log(run_dir) if records is None else records
     s = summarize(records)
     lines = [
         f"run {run_dir}",
