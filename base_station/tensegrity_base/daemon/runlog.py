@@ -5,6 +5,7 @@ A run folder holds
                   clock) and `kind`; the first line is kind "start" with the format `version`.
   course.json     the course the run used (as loaded, SI units)
   library.json    the primitive library the run used (or a note naming its source)
+  run.mcap        the same run for Foxglove and other MCAP tools (view.record), camera frames too
   trajectory.png  the trajectory plot (written at the end by daemon.plot)
   summary.json    the end record again, for scripts that want one small file
 
