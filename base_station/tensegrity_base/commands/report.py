@@ -25,7 +25,6 @@ def report(args: argparse.Namespace) -> int:
     from tensegrity_base.daemon.plot import plot_run
     from tensegrity_base.daemon.report import format_report, primitive_errors, summarize
     from tensegrity_base.daemon.runlog import read_log
-
     from tensegrity_base.errors import InputError
     from tensegrity_base.view.runs import read_log_lenient
 

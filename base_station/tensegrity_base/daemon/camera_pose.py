@@ -20,6 +20,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -42,6 +43,9 @@ class CameraPoseSource:
     time = when the frame is due), "live" takes them as the source delivers them.
     max_rate_hz: at most this many frames per second are estimated (0 = no limit).
     stall_s: a read() that waits this long for a new frame returns an invalid reading.
+    on_frame: None, or a callable(t_capture, rgb, facts) given every estimated frame (facts: valid,
+    pose, face, caps_px: the detected caps in the image); view.frames.FrameTap keeps some for the
+    run log (run.mcap, the live view). Set it before start().
     """
 
     def __init__(self, source: Any, estimator: Any, name: str = "camera",
@@ -63,6 +67,8 @@ class CameraPoseSource:
         self._cond = threading.Condition()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        self.on_frame: Any = None
+        self._caps_px: list[list[float]] | None = None
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> CameraPoseSource:
@@ -166,6 +172,9 @@ class CameraPoseSource:
                 self._latest = reading
                 self.frames_estimated += 1
                 self._cond.notify_all()
+            if self.on_frame is not None:
+                self.on_frame(t_capture, frame.rgb, SimpleNamespace(camera=0, valid=reading.valid, pose=reading.pose,
+                                                                    face=reading.face, caps_px=self._caps_px))
 
     def _estimate(self, frame: Any, t_capture: float) -> PoseReading:
         from tensegrity_base.pose.se2 import pose_from_endcaps
@@ -179,8 +188,12 @@ class CameraPoseSource:
         truth = None
         if frame.truth_endcaps_m is not None:
             truth = tuple(float(v) for v in pose_from_endcaps(frame.truth_endcaps_m))
+        self._caps_px = None
         if not est.valid or est.pose is None:
             return PoseReading(t_capture, False, None, None, 0.0, truth, compute_s, reason=est.reason)
+        camera = getattr(self.estimator, "camera", None)
+        if camera is not None and est.endcaps_m is not None:
+            self._caps_px = np.round(camera.project(est.endcaps_m)[0], 1).tolist()
         face = ",".join(str(c) for c in sorted(est.ground_face)) if est.ground_face else None
         return PoseReading(t_capture, True, tuple(float(v) for v in est.pose), face, float(np.mean(est.confidence)),
                            truth, compute_s)

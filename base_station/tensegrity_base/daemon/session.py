@@ -67,7 +67,6 @@ def make_planner(library: Any, course: Any, config: Any = None) -> Any:
 def run_session(spec: RunSpec) -> dict[str, Any]:
     """Run once; returns the end record (also written to the log and summary.json)."""
     from tensegrity_base.planner.library import library_to_dict
-
     from tensegrity_base.view.observers import run_observers
 
     run_dir = Path(spec.run_dir)
@@ -107,6 +106,9 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
             link = StrutLink(load_key(spec.key_file), next_boot_id(), bind=spec.bind, heartbeat_hz=spec.heartbeat_hz,
                              loss=spec.loss, on_record=log.write)
             camera, on_done = spec.camera, None
+            from tensegrity_base.view.frames import attach_frames
+
+            attach_frames(camera, log, spec.frame_hz)
         found = link.discover(timeout_s=spec.discover_timeout_s)
         log.write("discovered", struts={s: {"fw": i.fw, "addr": list(i.addr), "boot_id": i.boot_id}
                                         for s, i in found.items()})

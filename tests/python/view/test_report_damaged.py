@@ -14,7 +14,7 @@ def _run(tmp_path):
     log = RunLog(tmp_path, {"mode": "closed", "robot": "sil"}, observers=[FoxgloveRecorder(tmp_path)])
     for k in range(3000):
         log.write("telemetry", strut=k % 3, state="RUNNING", motor_cmd=[k, 0], fault_flags=0, pad="y" * 100)
-    for k in range(4):
+    for _ in range(4):
         log.write("primitive", name="ccw", completed=True, error=[0.01, 0.0, 0.02], collided=False)
     log.close(success=True, reason="goal reached", primitives=4, collisions=0)
     return tmp_path
