@@ -36,7 +36,7 @@ def test_robot_camera_frames_are_kept_at_the_chosen_rate_with_the_caps_where_the
         estimated = cam.frames_estimated
     assert tap is not None and len(log.frames) >= 3 and len(log.frames) <= estimated
     ts = [t for t, _, _ in log.frames]
-    assert all(b - a >= 0.25 - 1e-9 for a, b in zip(ts, ts[1:]))  # never more than 4 a second
+    assert all(b - a >= 0.25 - 1e-9 for a, b in zip(ts, ts[1:], strict=False))  # never more than 4 a second
     t, jpeg, meta = log.frames[-1]
     img = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
     assert img.shape == (CAMERA.height, CAMERA.width, 3) and meta["valid"]
