@@ -71,9 +71,14 @@ class FoxgloveRecorder:
         self._writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self.ctx, writer_options=options)
         self.server = None
         if ws is not None:
-            self.server = foxglove.start_server(name="tensegrity-base", host=ws[0], port=ws[1], context=self.ctx)
-            print(f"foxglove: ws://{ws[0]}:{self.server.port} (open it in the Foxglove app)", file=sys.stderr,
-                  flush=True)
+            try:
+                self.server = foxglove.start_server(name="tensegrity-base", host=ws[0], port=ws[1], context=self.ctx)
+            except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types; the recording goes on
+                print(f"foxglove: cannot serve on {ws[0]}:{ws[1]} ({exc}); run.mcap is still written",
+                      file=sys.stderr, flush=True)
+            else:
+                print(f"foxglove: ws://{ws[0]}:{self.server.port} (open it in the Foxglove app)", file=sys.stderr,
+                      flush=True)
         c = self.ctx
         self.tf = FrameTransformChannel("/tf", context=c)
         self.pose = PoseInFrameChannel("/robot/pose", context=c)

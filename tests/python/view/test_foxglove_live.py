@@ -43,3 +43,21 @@ def test_foxglove_clients_see_the_channels_and_get_poses_live(tmp_path, browser)
     finally:
         log.close(success=False, reason="test over")
     assert json.loads((tmp_path / "summary.json").read_text())["reason"] == "test over"
+
+
+def test_a_busy_foxglove_port_is_reported_and_run_mcap_is_still_written(tmp_path, capsys):
+    import socket
+
+    from tensegrity_base.view.mcap_read import read_mcap
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        rec = FoxgloveRecorder(tmp_path, ws=("127.0.0.1", port))
+    assert rec.server is None
+    assert f"foxglove: cannot serve on 127.0.0.1:{port}" in capsys.readouterr().err
+    log = RunLog(tmp_path, {"mode": "closed"}, observers=[rec])
+    log.write("pose", valid=True, used=True, pose=[0.3, 0.6, 0.0], face="0,2,5")
+    log.close(success=True, reason="goal reached")
+    assert read_mcap(tmp_path / "run.mcap").counts["/tf"] == 1
