@@ -47,3 +47,24 @@ def test_quiet_leaves_the_progress_lines_out_and_no_mcap_turns_the_recording_off
 def test_the_open_loop_plan_is_not_called_each_re_plan():
     assert plan_label("open", 1) == "planned"
     assert plan_label("closed", 12) == "planned (each re-plan)"
+
+
+def test_a_busy_or_malformed_view_address_exits_2_before_the_robot_starts(tmp_path):
+    import socket
+    import subprocess
+    import sys
+
+    def run(*extra):
+        return subprocess.run([sys.executable, "-m", "tensegrity_base.cli", "run", "--robot", "sil",
+                               "--log", str(tmp_path / "run"), *extra], capture_output=True, text=True, timeout=60)
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        r = run("--view", f"127.0.0.1:{busy.getsockname()[1]}")
+    assert r.returncode == 2 and "--view 127.0.0.1:" in r.stderr and "cannot serve there" in r.stderr
+    r = run("--view", "localhost:http")
+    assert r.returncode == 2 and "expected HOST:PORT" in r.stderr
+    r = run("--frame-hz", "0")
+    assert r.returncode == 2 and "--frame-hz 0" in r.stderr
+    assert not (tmp_path / "run" / "sil").exists()  # no strut was started
