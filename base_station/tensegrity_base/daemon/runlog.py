@@ -80,6 +80,11 @@ class RunLog:
                 self._observers.remove(ob)
                 print(f"run log: {type(ob).__name__} stopped ({method}: {exc!r}); log.jsonl goes on",
                       file=sys.stderr)
+                if method != "close" and hasattr(ob, "close"):
+                    try:
+                        ob.close()  # e.g. finish run.mcap with what it has
+                    except Exception:  # noqa: BLE001, S110 - already reported above
+                        pass
 
     def write(self, kind: str, **fields: Any) -> None:
         """Append one record; records written after close() (other threads' late telemetry) are dropped."""

@@ -118,3 +118,24 @@ def test_a_sil_run_writes_run_mcap_with_camera_frames_and_prints_progress(strut_
     goal = COURSE["goal"]["position"]
     d = math.hypot(first["pose_after"][0] - goal[0], first["pose_after"][1] - goal[1])
     assert f"to goal {d:.2f} m" in lines[0]
+
+
+def test_a_failing_observer_is_dropped_closed_and_the_log_goes_on(tmp_path, capsys):
+    class Broken:
+        closed = False
+
+        def record(self, rec):
+            if rec["kind"] == "plan":
+                raise RuntimeError("viewer bug")
+
+        def close(self):
+            Broken.closed = True
+
+    broken = Broken()
+    log = RunLog(tmp_path, {"mode": "closed"}, observers=[broken, FoxgloveRecorder(tmp_path)])
+    log.write("plan", success=True, poses=[[0, 0, 0], [1, 0, 0]])
+    log.write("pose", valid=True, used=True, pose=[0.3, 0.6, 0.0], face="0,2,5")
+    log.close(success=True, reason="goal reached")
+    assert Broken.closed and "Broken stopped (record: RuntimeError('viewer bug'))" in capsys.readouterr().err
+    assert [r["kind"] for r in records_of(tmp_path)] == ["start", "plan", "pose", "end"]
+    assert read_mcap(tmp_path / MCAP_NAME).counts["/events"] == 4  # the other observer saw everything
