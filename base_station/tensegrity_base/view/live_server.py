@@ -52,6 +52,8 @@ class LiveServer:
             raise ValueError("LiveServer: rate_hz must be > 0")
         self.state, self.period_s = state, 1.0 / rate_hz
         self._stop = threading.Event()
+        self._streams = 0  # event streams open now
+        self._streams_lock = threading.Lock()
         server = self
 
         class Handler(BaseHTTPRequestHandler):
@@ -89,16 +91,24 @@ class LiveServer:
                 self.send_header("Content-Type", "text/event-stream")
                 self.send_header("Cache-Control", "no-store")
                 self.end_headers()
+                with server._streams_lock:
+                    server._streams += 1
                 try:
                     next_t = time.monotonic()
-                    while not server._stop.is_set():
+                    while True:
+                        stopping = server._stop.is_set()  # then this is the last one: the run's final state
                         data = json.dumps(server.state.snapshot(), separators=(",", ":"))
                         self.wfile.write(f"data: {data}\n\n".encode())
                         self.wfile.flush()
+                        if stopping:
+                            break
                         next_t += server.period_s
                         server._stop.wait(max(0.0, next_t - time.monotonic()))
                 except (BrokenPipeError, ConnectionResetError):
                     return  # the browser went away
+                finally:
+                    with server._streams_lock:
+                        server._streams -= 1
 
         self.httpd = ThreadingHTTPServer((host, port), Handler)
         self.httpd.daemon_threads = True
@@ -110,8 +120,15 @@ class LiveServer:
     def url(self) -> str:
         return f"http://{self.host}:{self.port}/"
 
-    def close(self) -> None:
+    def close(self, final_wait_s: float = 1.0) -> None:
+        """Send every open stream the final state (the run's end), then stop serving."""
         self._stop.set()
+        deadline = time.monotonic() + final_wait_s
+        while time.monotonic() < deadline:
+            with self._streams_lock:
+                if self._streams == 0:
+                    break
+            time.sleep(0.02)
         self.httpd.shutdown()
         self.httpd.server_close()
         self._thread.join(timeout=2.0)

@@ -95,6 +95,10 @@ def test_a_sil_run_with_view_can_be_watched_live(strut_sil, browser, tmp_path):
         page.wait_for_function("document.getElementById('camera').naturalWidth > 0", timeout=30000)
         assert page.locator("#struts tbody tr").count() == 3
         assert "ms" in page.inner_text("#strut-0")  # a live link age
+        proc.wait(timeout=240)
+        # the run's end reaches the page before its server goes, and the page keeps it
+        page.wait_for_function("document.getElementById('link').textContent === 'run over'", timeout=10000)
+        assert page.inner_text("#status").startswith(("SUCCESS: ", "FAILURE: "))
         page.close()
     finally:
         out, _ = proc.communicate(timeout=240)

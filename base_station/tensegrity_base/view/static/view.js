@@ -136,8 +136,16 @@ function update(st) {
 
 function connect() {
   const es = new EventSource("/events");
+  let ended = false;
   es.onopen = () => { $("link").textContent = "live"; $("link").className = "badge live"; };
-  es.onerror = () => { $("link").textContent = "disconnected (retrying)"; $("link").className = "badge down"; };
-  es.onmessage = (ev) => update(JSON.parse(ev.data));
+  es.onerror = () => {
+    if (ended) {  // the run is over and its server gone: keep its last picture
+      es.close();
+      $("link").textContent = "run over"; $("link").className = "badge";
+    } else {
+      $("link").textContent = "disconnected (retrying)"; $("link").className = "badge down";
+    }
+  };
+  es.onmessage = (ev) => { const st = JSON.parse(ev.data); ended = Boolean(st.end); update(st); };
 }
 connect();
