@@ -68,3 +68,14 @@ def test_a_busy_or_malformed_view_address_exits_2_before_the_robot_starts(tmp_pa
     r = run("--frame-hz", "0")
     assert r.returncode == 2 and "--frame-hz 0" in r.stderr
     assert not (tmp_path / "run" / "sil").exists()  # no strut was started
+
+
+def test_the_command_line_loads_no_viewer_module_until_a_command_needs_it():
+    import subprocess
+    import sys
+
+    code = ("import sys, tensegrity_base.cli as c; c.build_parser(); "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('foxglove', 'mcap', 'playwright') "
+            "or m.startswith('tensegrity_base.view')))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr
