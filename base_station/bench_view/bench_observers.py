@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """CPU cost of watching a run: replays a run folder's log.jsonl into the run.mcap recorder and the
 live view's state (the observers every record of a run passes through) and times one live-view
-snapshot as sent 10 times a second. Prints CPU seconds (time.process_time), not wall clock.
+snapshot as sent 12.5 times a second. Prints CPU seconds (time.process_time), not wall clock.
 
     .venv/bin/python base_station/bench_view/bench_observers.py runs/demo-20261223-120000
 """
@@ -50,7 +50,7 @@ def main() -> int:
             text = json.dumps(st.snapshot())
         per = (time.process_time() - t0) / a.snapshots
         print(f"live view snapshot as JSON: {1e3 * per:.2f} ms CPU, {len(text)} bytes "
-              f"(x 10 a second per browser: {100 * per * 10:.2f} % of a core)")
+              f"(x 12.5 a second per browser: {100 * per * 12.5:.2f} % of a core)")
     return 0
 
 

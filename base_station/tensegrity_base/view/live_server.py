@@ -3,7 +3,7 @@ state as Server-Sent Events at a fixed rate, and the latest camera frame.
 
   GET /              the page (static/index.html)
   GET /view.js       its script, /view.css its style
-  GET /events        text/event-stream: a LiveState snapshot as JSON every 1/rate_hz s
+  GET /events        text/event-stream: a LiveState snapshot as JSON every 1/rate_hz s (12.5 Hz)
   GET /state         the same snapshot once (JSON)
   GET /frame.jpg     the latest camera frame (404 before the first)
 
@@ -24,7 +24,7 @@ from tensegrity_base.view.live_state import LiveState
 STATIC = Path(__file__).resolve().parent / "static"
 FILES = {"/": ("index.html", "text/html; charset=utf-8"), "/index.html": ("index.html", "text/html; charset=utf-8"),
          "/view.js": ("view.js", "text/javascript; charset=utf-8"), "/view.css": ("view.css", "text/css; charset=utf-8")}
-DEFAULT_RATE_HZ = 10.0
+DEFAULT_RATE_HZ = 12.5  # above the 10 Hz the view promises, with room for a busy machine
 
 
 def parse_view_address(text: str | None) -> tuple[str, int]:

@@ -50,7 +50,7 @@ def test_the_page_loads_locally_updates_at_10_hz_follows_the_pose_and_shows_a_fa
     n0, t0 = page.evaluate("window.liveUpdates"), time.monotonic()
     page.wait_for_timeout(3000)
     rate = (page.evaluate("window.liveUpdates") - n0) / (time.monotonic() - t0)
-    assert rate >= 9.0, f"{rate:.1f} updates/s"  # the server sends 10 a second
+    assert rate >= 10.0, f"{rate:.1f} updates/s"  # the server sends 12.5 a second
 
     _pose(log, 0.55)  # the robot moved
     page.wait_for_function("document.getElementById('pose').textContent.startsWith('(0.550')", timeout=5000)
