@@ -27,6 +27,7 @@ class McapContents:
     raw: dict[str, list[bytes]] = field(default_factory=dict)
     schema_data: dict[str, bytes] = field(default_factory=dict)  # per topic: its schema's bytes
     log_times_ns: dict[str, list[int]] = field(default_factory=dict)
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)  # MCAP metadata records by name
     problems: list[str] = field(default_factory=list)
 
     @property
@@ -37,7 +38,7 @@ class McapContents:
 def read_mcap(path: Path | str, decode_json: bool = True, keep_raw: tuple[str, ...] = ()) -> McapContents:
     """Every message of `path` (record by record, so a truncated file gives what it has);
     `keep_raw`: topics whose message bytes to keep (e.g. "/camera/image")."""
-    from mcap.records import Channel, Message, Schema
+    from mcap.records import Channel, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
 
     p = Path(path)
@@ -59,6 +60,8 @@ def read_mcap(path: Path | str, decode_json: bool = True, keep_raw: tuple[str, .
                     out.channels[rec.topic] = {"schema": sc.name if sc else "", "schema_encoding": sc.encoding if sc else "",
                                                "message_encoding": rec.message_encoding}
                     out.schema_data[rec.topic] = bytes(sc.data) if sc else b""
+                elif isinstance(rec, Metadata):
+                    out.metadata[rec.name] = dict(rec.metadata)
                 elif isinstance(rec, Message):
                     ch = channels.get(rec.channel_id)
                     if ch is None:

@@ -19,7 +19,11 @@ Topics (Foxglove well-known schemas unless said):
 
 Every log.jsonl record lands on exactly one JSON channel (telemetry, health, faults or events), so
 a reader can check the file against the log record for record. Log times are the run's wall clock
-(the start record's wall_time plus the record's `t`).
+(the start record's wall_time plus the record's `t`). Metadata records "run" (the start record's
+fields) and "outcome" (the end record's) say what the run was and how it ended.
+
+The file is flushed after every primitive: a run killed mid-way (power loss, SIGKILL) leaves an
+MCAP without its summary that still holds everything up to the last primitive (mcap_read reads it).
 """
 from __future__ import annotations
 
@@ -109,8 +113,13 @@ class FoxgloveRecorder:
         kind = rec.get("kind")
         if kind == "start" and self._wall0 is None:
             self._wall0 = float(rec.get("wall_time", time.time()))
+            self._writer.write_metadata("run", _strings(rec))
         ns = self._ns(float(rec.get("t", 0.0)))
         self.json[json_topic(kind)].log(json.dumps(rec, separators=(",", ":")).encode(), log_time=ns)
+        if kind == "primitive":
+            self._writer.flush()
+        elif kind == "end":
+            self._writer.write_metadata("outcome", _strings(rec))
         if kind == "pose" and rec.get("valid") and rec.get("pose"):
             self.pose.log(scene.pose_in_frame(ns, rec["pose"]), log_time=ns)
             if rec.get("used"):
@@ -156,6 +165,11 @@ class FoxgloveRecorder:
         finally:
             if self.server is not None:
                 self.server.stop()
+
+
+def _strings(rec: dict[str, Any]) -> dict[str, str]:
+    """An MCAP metadata record's key-value strings (nested values as JSON)."""
+    return {str(k): v if isinstance(v, str) else json.dumps(v) for k, v in rec.items()}
 
 
 def endcaps_of(rec: dict[str, Any]) -> list[list[float]] | None:

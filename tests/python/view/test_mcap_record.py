@@ -75,6 +75,7 @@ def test_a_logged_run_reads_back_from_the_mcap_record_for_record(tmp_path):
     assert 2 * math.atan2(robot[3].rotation.z, robot[3].rotation.w) == pytest.approx(0.3)
     (plan,) = decode_protobuf(m, "/plan")
     assert [(p.x, p.y) for p in plan.entities[0].lines[0].points] == [(0.3, 0.6), (0.5, 0.6)]
+    assert m.metadata["run"]["mode"] == "closed" and m.metadata["outcome"]["reason"] == "goal reached"
     # log times are the run's wall clock: start wall_time + t
     t_start = m.log_times_ns["/events"][0] / 1e9
     assert t_start == pytest.approx(recs[0]["wall_time"] + recs[0]["t"], abs=1e-6)
@@ -139,3 +140,17 @@ def test_a_failing_observer_is_dropped_closed_and_the_log_goes_on(tmp_path, caps
     assert Broken.closed and "Broken stopped (record: RuntimeError('viewer bug'))" in capsys.readouterr().err
     assert [r["kind"] for r in records_of(tmp_path)] == ["start", "plan", "pose", "end"]
     assert read_mcap(tmp_path / MCAP_NAME).counts["/events"] == 4  # the other observer saw everything
+
+
+def test_a_run_killed_mid_way_keeps_its_mcap_up_to_the_last_primitive(tmp_path):
+    rec = FoxgloveRecorder(tmp_path)
+    log = RunLog(tmp_path, {"mode": "closed"}, observers=[rec])
+    for k in range(3):
+        log.write("pose", valid=True, used=True, pose=[0.3 + 0.1 * k, 0.6, 0.0], face="0,2,5")
+        log.write("primitive", name="roll_100_100", completed=True)
+    log.write("pose", valid=True, used=True, pose=[0.7, 0.6, 0.0], face="0,2,5")  # after the last flush
+    # the process dies here: nothing closes the writer; read what is on disk now
+    m = read_mcap(tmp_path / MCAP_NAME)
+    assert not m.complete and "cut short" in m.problems[0]
+    assert m.counts["/tf"] == 3 and [r["kind"] for r in m.json_messages["/events"]][-1] == "primitive"
+    rec.close()
