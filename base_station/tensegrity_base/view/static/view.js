@@ -63,6 +63,10 @@ function drawCourse(st) {
         ctx.fillStyle = CAP_COLORS[i]; ctx.beginPath(); ctx.arc(x, y, 5, 0, 2 * Math.PI); ctx.fill();
       });
     }
+    if (st.pose.truth) {  // the SIL plant's true pose (the twin only): a hollow circle
+      const [tx, ty] = T(st.pose.truth[0], st.pose.truth[1]);
+      ctx.strokeStyle = "#000"; ctx.lineWidth = 1; ctx.beginPath(); ctx.arc(tx, ty, 8, 0, 2 * Math.PI); ctx.stroke();
+    }
     const [px, py] = T(st.pose.pose[0], st.pose.pose[1]), h = st.pose.pose[2];
     ctx.strokeStyle = "#000"; ctx.lineWidth = 2; ctx.beginPath(); ctx.moveTo(px, py);
     ctx.lineTo(px + 25 * Math.cos(h), py - 25 * Math.sin(h)); ctx.stroke();
