@@ -37,8 +37,9 @@ def _pose(log, x):
 def test_the_page_loads_locally_updates_at_10_hz_follows_the_pose_and_shows_a_fault(live, browser):
     log, server = live
     page = browser.new_page()
-    requests = []
+    requests, errors = [], []
     page.on("request", lambda r: requests.append(r.url))
+    page.on("pageerror", lambda e: errors.append(str(e)))
     _pose(log, 0.3)
     for s in range(3):
         log.write("telemetry", strut=s, state="ARMED_IDLE", motor_cmd=[0, 0], fault_flags=0)
@@ -64,6 +65,7 @@ def test_the_page_loads_locally_updates_at_10_hz_follows_the_pose_and_shows_a_fa
     row = page.inner_text("#strut-2")
     assert "FAULT" in row and "STEP_TIMEOUT" in row
     assert requests and all(u.startswith(server.url) for u in requests), requests  # nothing from elsewhere
+    assert errors == []  # the page's script never failed
     page.close()
 
 
@@ -87,6 +89,8 @@ def test_a_sil_run_with_view_can_be_watched_live(strut_sil, browser, tmp_path):
             time.sleep(0.1)
         assert url, "".join(lines)
         page = browser.new_page()
+        errors = []
+        page.on("pageerror", lambda e: errors.append(str(e)))
         page.goto(url)
         page.wait_for_function("document.getElementById('pose').textContent.startsWith('(')", timeout=60000)
         first = page.inner_text("#pose")
@@ -99,6 +103,7 @@ def test_a_sil_run_with_view_can_be_watched_live(strut_sil, browser, tmp_path):
         # the run's end reaches the page before its server goes, and the page keeps it
         page.wait_for_function("document.getElementById('link').textContent === 'run over'", timeout=10000)
         assert page.inner_text("#status").startswith(("SUCCESS: ", "FAILURE: "))
+        assert errors == []
         page.close()
     finally:
         out, _ = proc.communicate(timeout=240)
