@@ -34,6 +34,14 @@ foreach(part protocol/c firmware)
   endif()
 endforeach()
 
+# The real board image (Arduino core + libraries + our firmware) from ../shared/board-sdk, as
+# PlatformIO builds it: no diagnostic in our files, flash / static RAM budget. Skipped (ctest
+# shows "Not Run: skipped") only when the SDK folder is absent.
+add_test(NAME board_image
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/build_board_image.py
+                 --build-dir ${CMAKE_CURRENT_BINARY_DIR}/board)
+set_tests_properties(board_image PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+
 # Cortex-M0+ cross build of the portable code: flash/RAM budget, no double, no heap.
 add_test(NAME arm_m0plus_budget
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_arm_budget.py

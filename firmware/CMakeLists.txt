@@ -16,7 +16,6 @@ add_library(tg_strut_core STATIC
     core/hal_strain.cpp
     core/link.cpp
     core/pid.cpp
-    core/plant_model.cpp
     core/sensing.cpp
     core/sequencer.cpp
     core/strut.cpp
@@ -33,6 +32,7 @@ add_library(tg_hal_posix STATIC
     hal/posix/datagram_link.cpp
     hal/posix/loopback_udp.cpp
     hal/posix/motor_driver.cpp
+    hal/posix/plant_model.cpp
     hal/posix/plant_port.cpp
     hal/posix/sil_rig.cpp
     hal/posix/storage.cpp

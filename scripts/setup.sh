@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # One setup path: turns a fresh Debian machine (root, package registries only) into a working one.
-#   - Debian packages: compilers, CMake, the Cortex-M0+ cross toolchain, clang (fuzzing), valgrind
+#   - Debian packages: compilers, CMake, the Cortex-M0+ cross toolchain (with its C++ headers, for
+#     the board image), clang (fuzzing), valgrind
 #     (instruction counts), qemu-user (Cortex-M0+ instruction counts of the protocol decoder),
 #     graphviz and openscad (hardware drawings and CAD).
 #   - .venv/ with the protocol codec, the base station (no torch) and the offline sim tool (torch),
@@ -19,7 +20,8 @@ for a in "$@"; do
   esac
 done
 
-APT_PKGS=(build-essential cmake ninja-build gcc-arm-none-eabi libnewlib-arm-none-eabi clang
+APT_PKGS=(build-essential cmake ninja-build gcc-arm-none-eabi libnewlib-arm-none-eabi
+          libstdc++-arm-none-eabi-newlib libstdc++-arm-none-eabi-dev clang
           libclang-rt-14-dev valgrind qemu-user graphviz openscad python3 python3-venv python3-dev git)
 missing=()
 for p in "${APT_PKGS[@]}"; do

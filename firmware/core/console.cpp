@@ -58,6 +58,7 @@ bool parse_ip(const char *s, uint8_t out[4])
 const char *const kHelp[] = {
     "commands: help | show | id N | ssid NAME | pass PASSWORD | key HEX64 | base A.B.C.D PORT\n",
     "          port N | set PARAM INDEX VALUE | get PARAM INDEX | save\n",
+    "note: on the board, uploading an image erases the saved configuration: provision again after it\n",
 };
 
 }  // namespace

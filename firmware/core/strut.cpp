@@ -8,9 +8,6 @@
 namespace tg {
 
 namespace {
-constexpr float kChargeUa = 42.0f;  // MPR121 charge current and time as the robot used them
-constexpr float kChargeUs = 1.0f;
-constexpr float kVdd = 3.3f;
 constexpr float kLengthTauS = 0.01f;  // length low-pass (16 Hz corner)
 constexpr uint32_t kHelloSilenceMs = 3000;
 
@@ -44,20 +41,24 @@ void Strut::begin()
     if (!(hal_.storage->load(&c, sizeof c) && config_intact(c))) config_defaults(c);
     c.boot_count++;
     cfg_ = c;
-    (void)save_config();  // persists the boot count: boot ids strictly increase across restarts
+    // Boot ids strictly increase across restarts only if the count is stored: when the write
+    // fails, a later boot would reuse this id and the base station would reject the strut as a
+    // replay, so the link stays off for this boot (the strut cannot arm; the console says why).
+    boot_stored_ = save_config();
+    if (!boot_stored_) hal_.console->write("error: storage write failed: boot counter not stored, link off\n");
     wiring_ = wiring_for(cfg_.strut_id);
     configure_from(cfg_);
     seq_.clear();
     hal_.motors->standby();
     state_ = TG_STATE_DISARMED;
-    if (wiring_ != nullptr && cfg_.key_set) {
+    if (wiring_ != nullptr && cfg_.key_set && boot_stored_) {
         link_.begin(hal_.net, cfg_.key, (uint8_t)(TG_NODE_STRUT0 + cfg_.strut_id), cfg_.boot_count);
     }
 }
 
 void Strut::provision(uint8_t strut_id, const uint8_t key[kKeyBytes])
 {
-    if (armed() || strut_id > 2 || key == nullptr) return;
+    if (armed() || strut_id > 2 || key == nullptr || !boot_stored_) return;
     cfg_.strut_id = strut_id;
     memcpy(cfg_.key, key, kKeyBytes);
     cfg_.key_set = 1;
@@ -83,9 +84,10 @@ void Strut::configure_from(const Config &c)
         ss.min_mm[i] = c.sensor_min_mm[i];
         ss.max_mm[i] = c.sensor_max_mm[i];
     }
-    ss.charge_ua = kChargeUa;
-    ss.charge_us = kChargeUs;
-    ss.vdd = kVdd;
+    StrainSensor::Charge q = hal_.strain->charge();  // what the board wrote into the front end
+    ss.charge_ua = q.current_ua;
+    ss.charge_us = q.time_us;
+    ss.vdd = q.vdd;
     ss.lpf_tau_s = kLengthTauS;
     sense_.configure(ss, dt);
     hb_.configure((uint32_t)c.heartbeat_timeout_ms);
@@ -98,7 +100,7 @@ bool Strut::apply_config(const Config &c)
     configure_from(cfg_);
     // The wiring and node id are fixed for a boot once the link runs; a new strut id takes effect
     // at the next boot. A first provisioning (no link yet) starts the link now.
-    if (!link_.ready() && cfg_.key_set && cfg_.strut_id <= 2) {
+    if (!link_.ready() && cfg_.key_set && cfg_.strut_id <= 2 && boot_stored_) {
         wiring_ = wiring_for(cfg_.strut_id);
         link_.begin(hal_.net, cfg_.key, (uint8_t)(TG_NODE_STRUT0 + cfg_.strut_id), cfg_.boot_count);
     }
@@ -383,7 +385,19 @@ void Strut::post(const tg_frame_t &f, bool command)
     // The control tick never encodes or MACs a frame itself: events wait here and poll() sends
     // one per pass, so a tick's duration is the control work alone.
     if (outbox_n_ >= kOutbox) {
-        ++outbox_dropped_;  // cannot happen at these rates; FAULT state is in telemetry anyway
+        // Full (a burst of events while the link stalls). A FAULT is never dropped for a LOG: it
+        // takes the newest queued LOG's slot; anything else is dropped. Either way the drop is
+        // counted (outbox_dropped()) and reported by a LOG once there is room (flush_one).
+        ++outbox_dropped_;
+        if (f.header.type != TG_MSG_FAULT) return;
+        uint8_t victim = kOutbox;
+        for (uint8_t k = 0; k < kOutbox; ++k) {
+            uint8_t j = (uint8_t)((outbox_head_ + k) % kOutbox);
+            if (outbox_[j].header.type == TG_MSG_LOG) victim = j;
+        }
+        if (victim == kOutbox) return;  // four FAULTs queued: the newest is dropped
+        outbox_[victim] = f;
+        outbox_cmd_[victim] = command;
         return;
     }
     uint8_t i = (uint8_t)((outbox_head_ + outbox_n_) % kOutbox);
@@ -400,6 +414,13 @@ bool Strut::flush_one(uint32_t now_ms)
     else (void)link_.send(&f);
     outbox_head_ = (uint8_t)((outbox_head_ + 1) % kOutbox);
     --outbox_n_;
+    if (outbox_dropped_ != outbox_reported_ && outbox_n_ == 0) {
+        char text[40];
+        TextBuf t(text, sizeof text);
+        t.str("outbox_overflow dropped=").u32(outbox_dropped_);
+        outbox_reported_ = outbox_dropped_;
+        send_log(2, kLogOutboxOverflow, text);
+    }
     return true;
 }
 

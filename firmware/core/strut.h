@@ -38,6 +38,7 @@ constexpr uint8_t kFwMajor = 1, kFwMinor = 0, kFwPatch = 0;
 constexpr uint16_t kLogStepStart = 100;      // LOG code: "step_start exec=E prim=P step=S t_ms=T"
 constexpr uint16_t kLogPrimitiveDone = 101;  // LOG code: "primitive_done exec=E prim=P t_ms=T"
 constexpr uint16_t kLogSlack = 102;          // LOG code: "slack tendon=T len_mm=L target_mm=X"
+constexpr uint16_t kLogOutboxOverflow = 110; // LOG code (warning): "outbox_overflow dropped=N" (total)
 constexpr uint32_t kTelemetryIdleMs = 50;    // 20 Hz while not running a primitive (SPEC section 6)
 constexpr uint32_t kTelemetryRunMs = 50;     // 20 Hz while running
 constexpr uint32_t kHelloMs = 1000;
@@ -73,6 +74,10 @@ public:
     uint8_t state() const { return state_; }
     uint16_t faults() const;
     const Config &config() const { return cfg_; }
+    // Events (FAULT, LOG, STEP_REACHED) the full outbox could not take since boot.
+    uint32_t outbox_dropped() const { return outbox_dropped_; }
+    // false when this boot's count could not be stored: the link stays off (no boot id reuse).
+    bool boot_stored() const { return boot_stored_; }
     const Link &link() const { return link_; }
     const Sequencer &sequencer() const { return seq_; }
     const ClockSync &clock_sync() const { return sync_; }
@@ -154,7 +159,9 @@ private:
     tg_frame_t outbox_[kOutbox];
     bool outbox_cmd_[kOutbox] = {};
     uint8_t outbox_head_ = 0, outbox_n_ = 0;
-    uint32_t outbox_dropped_ = 0;
+    uint32_t outbox_dropped_ = 0;    // events the full outbox could not take
+    uint32_t outbox_reported_ = 0;   // outbox_dropped_ as of the last outbox_overflow LOG
+    bool boot_stored_ = true;        // this boot's count reached storage (else: no link)
     bool base_boot_seen_ = false;
     uint32_t base_boot_ = 0;
     uint16_t reported_faults_ = 0;

@@ -1,7 +1,6 @@
 // clock.h (Arduino): micros() / millis() of the SAMD21 core.
 #pragma once
-#include <Arduino.h>
-
+#include "board_libs.h"
 #include "hal_clock.h"
 
 namespace tg {

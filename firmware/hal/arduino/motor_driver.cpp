@@ -1,12 +1,11 @@
 // motor_driver.cpp (Arduino): see motor_driver.h.
 //
-// The SparkFun library sets the direction pins, brake and standby; its drive() also calls
-// analogWrite(), which the SAMD core runs on TCC0 at 48 MHz / 65536 = 732 Hz (audible whine). We
-// let it configure the pins once, then set TCC0's period for 20 kHz and write the duty cycle into
-// the compare buffer ourselves after every drive() (the SparkFun library has no frequency setting).
+// analogWrite()'s first call on a pin attaches it to TCC0 and starts TCC0 at 48 MHz / 65536 =
+// 732 Hz (audible). begin() lets the core do that once with duty 0, then, with TCC0 stopped,
+// sets the 20 kHz period and zeroes the counter: a counter left above the new, shorter period
+// would otherwise run on to 65535 before wrapping (one long pulse). Duty cycles go into the
+// compare buffers (CCB), which TCC0 takes at the next period boundary: no glitch.
 #include "motor_driver.h"
-
-#include <new>
 
 #include "pins.h"
 
@@ -20,23 +19,39 @@ void tcc0_sync()
     while (TCC0->SYNCBUSY.reg != 0) {
     }
 }
+
+struct MotorPins {
+    uint8_t in1, in2;
+};
+constexpr MotorPins kPins[2] = {{pins::kPinTB6612_AIN1, pins::kPinTB6612_AIN2},
+                                {pins::kPinTB6612_BIN1, pins::kPinTB6612_BIN2}};
 }  // namespace
 
 void ArduinoMotorDriver::begin()
 {
     using namespace pins;
-    motor_[0] = new (storage_[0]) Motor(kPinTB6612_AIN1, kPinTB6612_AIN2, kPinTB6612_PWMA, 1, kPinTB6612_STBY);
-    motor_[1] = new (storage_[1]) Motor(kPinTB6612_BIN1, kPinTB6612_BIN2, kPinTB6612_PWMB, 1, kPinTB6612_STBY);
-    // Let the core attach both pins to TCC0 (analogWrite's first call per pin), then re-time TCC0.
-    analogWrite(kPinTB6612_PWMA, 0);
+    pinMode(kPinTB6612_STBY, OUTPUT);
+    digitalWrite(kPinTB6612_STBY, LOW);  // standby first: boot comes up disarmed
+    for (const MotorPins &p : kPins) {
+        pinMode(p.in1, OUTPUT);
+        pinMode(p.in2, OUTPUT);
+        digitalWrite(p.in1, HIGH);  // short brake
+        digitalWrite(p.in2, HIGH);
+    }
+    analogWrite(kPinTB6612_PWMA, 0);  // attach both pins to TCC0, duty 0
     analogWrite(kPinTB6612_PWMB, 0);
     TCC0->CTRLA.bit.ENABLE = 0;
     tcc0_sync();
+    TCC0->COUNT.reg = 0;
+    tcc0_sync();
     TCC0->PER.reg = kTccPeriod;
+    tcc0_sync();
+    TCC0->CC[kTccChannelPWMA].reg = 0;
+    TCC0->CC[kTccChannelPWMB].reg = 0;
     tcc0_sync();
     TCC0->CTRLA.bit.ENABLE = 1;
     tcc0_sync();
-    motor_[0]->standby();
+    begun_ = true;
 }
 
 void ArduinoMotorDriver::write_duty(uint8_t m, float duty)
@@ -49,26 +64,29 @@ void ArduinoMotorDriver::write_duty(uint8_t m, float duty)
 
 void ArduinoMotorDriver::hook_drive(uint8_t m, float cmd)
 {
-    if (motor_[m] == nullptr) return;
-    // direction (and STBY high) through the library, duty at 20 kHz through TCC0
-    motor_[m]->drive(cmd >= 0.0f ? 1 : -1);
-    write_duty(m, cmd >= 0.0f ? cmd : -cmd);
+    if (!begun_ || m > 1) return;
+    bool fwd = cmd >= 0.0f;
+    write_duty(m, fwd ? cmd : -cmd);  // duty first: a direction change never runs at the old duty
+    digitalWrite(kPins[m].in1, fwd ? HIGH : LOW);
+    digitalWrite(kPins[m].in2, fwd ? LOW : HIGH);
+    digitalWrite(pins::kPinTB6612_STBY, HIGH);
 }
 
 void ArduinoMotorDriver::hook_brake(uint8_t m)
 {
-    if (motor_[m] == nullptr) return;
-    motor_[m]->brake();
+    if (!begun_ || m > 1) return;
     write_duty(m, 0.0f);
+    digitalWrite(kPins[m].in1, HIGH);
+    digitalWrite(kPins[m].in2, HIGH);
 }
 
 void ArduinoMotorDriver::hook_standby(bool on)
 {
-    if (motor_[0] == nullptr) return;
+    if (!begun_) return;
     if (on) {
         write_duty(0, 0.0f);
         write_duty(1, 0.0f);
-        motor_[0]->standby();  // STBY low: both outputs off
+        digitalWrite(pins::kPinTB6612_STBY, LOW);  // both outputs off
     } else {
         digitalWrite(pins::kPinTB6612_STBY, HIGH);
     }

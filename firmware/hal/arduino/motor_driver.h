@@ -1,16 +1,23 @@
-// motor_driver.h (Arduino): the TB6612FNG through the SparkFun library, PWM at 20 kHz.
+// motor_driver.h (Arduino): the TB6612FNG, direction pins through digitalWrite, PWM at 20 kHz on
+// TCC0.
+//
+// Hand-written rather than the SparkFun TB6612 library: its Motor::drive() always ends in
+// analogWrite(PWM, speed), and on the SAMD core analogWrite(pin, 1) loads a compare value of
+// 256 (8-bit value scaled to 16 bits), which at our 20 kHz period (2399) is a 10.7 % duty pulse
+// before we could write the real one; it has no frequency setting either. The five pin writes it
+// would do for us are below.
 #pragma once
-#include <Arduino.h>
-#include <SparkFun_TB6612.h>
+#include <stdint.h>
 
+#include "board_libs.h"
 #include "hal_motor.h"
 
 namespace tg {
 
 class ArduinoMotorDriver : public MotorDriver {
 public:
-    // Constructs the library's Motor objects (call from setup(); no heap: placement new into
-    // static storage) and moves the PWM pins' TCC0 to 20 kHz.
+    // Sets the pins (driver in standby, both motors braked at 0 % duty) and moves TCC0, which the
+    // two PWM pins share, to 20 kHz. Call from setup().
     void begin();
 
 protected:
@@ -20,8 +27,7 @@ protected:
 
 private:
     void write_duty(uint8_t m, float duty);
-    Motor *motor_[2] = {nullptr, nullptr};
-    alignas(Motor) unsigned char storage_[2][sizeof(Motor)];
+    bool begun_ = false;
 };
 
 }  // namespace tg

@@ -1,9 +1,7 @@
 // strain_sensor.cpp (Arduino): see strain_sensor.h. Register values from the MPR121 data sheet;
 // charge current 42 uA and charge time 1 us as the robot used them (robot_3bar.json
-// strain_sensors), which the core's counts -> capacitance conversion assumes.
+// strain_sensors); charge() hands the same values to the core's counts -> capacitance conversion.
 #include "strain_sensor.h"
-
-#include <Wire.h>
 
 #include "pins.h"
 
@@ -19,15 +17,18 @@ constexpr uint8_t kRegCdt01 = 0x6C;       // per-electrode charge time (0: use C
 constexpr uint8_t kRegAutoconfig0 = 0x7B;
 constexpr uint8_t kChargeUa = 42;
 constexpr uint8_t kCdt1us = 2;            // CDT code 2 = 1 us
+constexpr float kChargeUs = 1.0f;         // what kCdt1us means
+constexpr float kVdd = 3.3f;              // the Nano 33 IoT's 3.3 V rail feeds the MPR121
 constexpr uint8_t kElectrodes = 4;        // 0..2 strain tendons, 3 reference (robot_3bar.json)
+constexpr uint8_t kBusBusy = 3;           // SERCOM I2CM STATUS.BUSSTATE: another master or a stuck line
 }  // namespace
 
 bool ArduinoStrainSensor::begin()
 {
-    Wire.begin();
-    Wire.setClock(pins::kI2cHz);
     pinMode(pins::kPinMPR121_IRQ, INPUT_PULLUP);
-    if (!mpr_.begin(pins::kMpr121Address, &Wire)) return ok_ = false;
+    bool found = mpr_.begin(pins::kMpr121Address, &Wire);  // runs Wire.begin(): 100 kHz
+    Wire.setClock(pins::kI2cHz);                            // so the clock is set after it
+    if (!found) return ok_ = false;
     mpr_.writeRegister(kRegEcr, 0x00);          // stop mode to configure
     mpr_.writeRegister(kRegAutoconfig0, 0x00);  // autoconfig off: fixed current and time
     mpr_.writeRegister(kRegConfig1, kChargeUa & 0x3F);
@@ -38,9 +39,25 @@ bool ArduinoStrainSensor::begin()
     return ok_ = true;
 }
 
+StrainSensor::Charge ArduinoStrainSensor::hook_charge() const { return Charge{(float)kChargeUa, kChargeUs, kVdd}; }
+
+bool ArduinoStrainSensor::bus_idle()
+{
+    if (SERCOM4->I2CM.STATUS.bit.BUSSTATE != kBusBusy) return true;
+    uint32_t now = millis();
+    if (recoveries_ == 0 || now - last_recover_ms_ >= kRecoverMs) {
+        last_recover_ms_ = now;
+        ++recoveries_;
+        Wire.end();  // re-initialise the SERCOM: the bus state machine starts from idle
+        Wire.begin();
+        Wire.setClock(pins::kI2cHz);
+    }
+    return false;
+}
+
 bool ArduinoStrainSensor::hook_read(uint16_t counts[kChannels])
 {
-    if (!ok_) return false;
+    if (!ok_ || !bus_idle()) return false;
     // One burst: filtered data of electrodes 0..2, 2 bytes each, little-endian, 10 bits.
     Wire.beginTransmission(pins::kMpr121Address);
     Wire.write(kRegFiltData0);

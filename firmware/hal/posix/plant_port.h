@@ -1,5 +1,5 @@
 // plant_port.h (POSIX, SIL only): where strut-sil's motor commands go and its sensor readings
-// come from. Either the built-in motor + tendon model (core/plant_model.h), stepped along with
+// come from. Either the built-in motor + tendon model (hal/posix/plant_model.h), stepped along with
 // the clock, or an external simulator on a UDP port (the line protocol in firmware/README.md,
 // "Plant interface"):
 //   simulator -> strut:  "S <time_us> <counts0> <counts1> <counts2>\n"

@@ -13,6 +13,12 @@ public:
 
 protected:
     bool hook_read(uint16_t counts[kChannels]) override { return !fail_ && plant_->counts(counts); }
+    // what the built-in plant's counts assume (plant_model.h), as the board's MPR121 settings
+    Charge hook_charge() const override
+    {
+        PlantSettings s;
+        return Charge{s.charge_ua, s.charge_us, s.vdd};
+    }
 
 private:
     PlantPort *plant_;

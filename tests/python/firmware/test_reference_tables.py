@@ -47,7 +47,7 @@ def test_wiring_table_matches_robot_json():
 def test_plant_speed_matches_the_motor_facts():
     """The built-in plant's defaults: 220 rpm at a 3.5 mm winch radius (robot_3bar.json motors)."""
     robot = json.loads((REF / "robot_3bar.json").read_text())
-    text = (REPO / "firmware" / "core" / "plant_model.h").read_text()
+    text = (REPO / "firmware" / "hal" / "posix" / "plant_model.h").read_text()
     radius = float(re.search(r"winch_radius_m = ([\d.]+)f", text).group(1))
     rpm = float(re.search(r"no_load_rpm = ([\d.]+)f", text).group(1))
     assert radius == robot["motors"]["winch_radius_m"]
