@@ -79,3 +79,7 @@ target_compile_options(tg-slack-trace PRIVATE ${TG_FW_FLAGS})
 add_test(NAME tg_slack_trace_golden
          COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:tg-slack-trace> -DDIR=${TG_FW_TEST_DIR}/test_core_slack
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_slack_trace.cmake)
+
+# The board layer (hal/arduino) on the host against fakes of the Arduino libraries
+# (tests/firmware/arduino_host): one regression scenario per board bug, run by ctest.
+add_subdirectory(${TG_FW_TEST_DIR}/arduino_host ${CMAKE_CURRENT_BINARY_DIR}/arduino_host)

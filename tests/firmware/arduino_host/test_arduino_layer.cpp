@@ -1,0 +1,290 @@
+// test_arduino_layer.cpp: the board layer (firmware/hal/arduino, sketch entry included) on the
+// host, against our fakes of the Arduino SAMD core and libraries (fakes/, quirks and timings from
+// the real code). One scenario per process (the sketch's objects are static, as on the board):
+// `test_arduino_layer NAME`; ctest runs each NAME as arduino_<NAME>. Each scenario is the
+// regression test of one bug of issue 19 and fails on the board layer of commit 380a47c.
+#include <stdio.h>
+#include <string.h>
+
+#include <string>
+
+#include "config.h"
+#include "fake_world.h"
+#include "motor_driver.h"
+#include "pins.h"
+#include "storage.h"
+#include "strain_sensor.h"
+#include "unity.h"
+
+void setup();
+void loop();
+
+namespace {
+
+const uint8_t kKey[32] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16,
+                          17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32};
+
+// Runs the sketch's loop() for ms of fake time, one pass per step_us (plus what each pass costs).
+void run_ms(uint32_t ms, uint32_t step_us = 500)
+{
+    uint64_t end = fake::now_us + (uint64_t)ms * 1000u;
+    while (fake::now_us < end) {
+        loop();
+        fake::advance_us(step_us);
+    }
+}
+
+// A provisioned strut's record in flash, as an earlier boot's `save` left it.
+void store_config(const char *ssid, const char *pass, uint32_t boot_count = 5)
+{
+    tg::Config c;
+    tg::config_defaults(c);
+    c.strut_id = 1;
+    c.key_set = 1;
+    memcpy(c.key, kKey, sizeof kKey);
+    snprintf(c.wifi_ssid, sizeof c.wifi_ssid, "%s", ssid);
+    snprintf(c.wifi_pass, sizeof c.wifi_pass, "%s", pass);
+    const uint8_t ip[4] = {10, 0, 0, 2};
+    memcpy(c.base_ip, ip, 4);
+    c.base_port = 9750;
+    c.local_port = 9761;
+    for (int i = 0; i < 3; ++i) {
+        c.cal_m[i] = 0.0462f;
+        c.cal_b[i] = 14.854f;
+    }
+    c.boot_count = boot_count;
+    tg::config_seal(c);
+    tg::ArduinoStorage st;
+    TEST_ASSERT_TRUE_MESSAGE(st.save(&c, sizeof c), "could not store the test configuration");
+}
+
+void fresh(const char *ap_ssid = "robolab", const char *ap_pass = "secret-pass")
+{
+    fake::wifi.ap_ssid = ap_ssid;
+    fake::wifi.ap_pass = ap_pass;
+    fake::power_on(true);
+    for (int e = 0; e < 12; ++e) fake::i2c.counts[e] = 300;
+}
+
+// ---------------------------------------------------------------------------------- bug 1
+void test_provisioned_boot_never_trips_the_watchdog(void)
+{
+    fresh();
+    store_config("robolab", "secret-pass");
+    setup();
+    run_ms(3000);
+    TEST_ASSERT_EQUAL_UINT_MESSAGE(0, fake::watchdog.fired, "the watchdog reset the board");
+    TEST_ASSERT_TRUE_MESSAGE(fake::watchdog.enabled, "the watchdog is never armed");
+    TEST_ASSERT_TRUE_MESSAGE(fake::wifi.bound, "the link never came up");
+    TEST_ASSERT_LESS_THAN_MESSAGE(100000, (int)fake::watchdog.longest_gap_us, "a loop pass took 100 ms or more");
+}
+
+void test_ssid_typed_on_the_console_never_trips_the_watchdog(void)
+{
+    fresh();
+    setup();
+    run_ms(200);
+    fake::serial.type("ssid robolab\npass secret-pass\n");
+    run_ms(2000);
+    TEST_ASSERT_EQUAL_UINT_MESSAGE(0, fake::watchdog.fired, "the watchdog reset the board before `save`");
+}
+
+// ---------------------------------------------------------------------------------- bug 2
+void test_long_console_lines_reach_the_host(void)
+{
+    fresh();
+    setup();
+    fake::serial.type("help\n");
+    run_ms(100);
+    const std::string &tx = fake::serial.tx;
+    TEST_ASSERT_TRUE_MESSAGE(tx.find("commands: help | show | id N | ssid NAME | pass PASSWORD | key HEX64 | base A.B.C.D PORT\n") !=
+                                 std::string::npos,
+                             "the 90-character first help row never reached the host");
+    TEST_ASSERT_TRUE_MESSAGE(tx.find("uploading an image erases the saved configuration") != std::string::npos,
+                             "help does not say that an upload erases the configuration");
+}
+
+void test_console_never_blocks_when_the_host_stops_reading(void)
+{
+    fresh();
+    setup();
+    fake::serial.host_reading = false;
+    fake::serial.type("help\nshow\n");
+    run_ms(1000);
+    TEST_ASSERT_EQUAL_UINT(0, fake::watchdog.fired);
+    TEST_ASSERT_LESS_THAN_MESSAGE(100000, (int)fake::watchdog.longest_gap_us, "a loop pass took 100 ms or more");
+}
+
+// ---------------------------------------------------------------------------------- bug 3
+void test_i2c_runs_at_400_khz(void)
+{
+    fresh();
+    tg::ArduinoStrainSensor s;
+    TEST_ASSERT_TRUE(s.begin());
+    TEST_ASSERT_EQUAL_UINT_MESSAGE(400000, fake::i2c.clock_hz, "the MPR121 library's Wire.begin() left 100 kHz");
+    uint16_t c[3] = {};
+    uint64_t before = fake::i2c.busy_us;
+    TEST_ASSERT_TRUE(s.read(c));
+    TEST_ASSERT_EQUAL_UINT(300, c[0]);
+    TEST_ASSERT_LESS_THAN_MESSAGE(400, (int)(fake::i2c.busy_us - before), "one burst took 400 us or more");
+}
+
+// ---------------------------------------------------------------------------------- bug 4
+void test_base_address_change_applies_without_reboot(void)
+{
+    fresh();
+    store_config("robolab", "secret-pass");
+    setup();
+    run_ms(3000);
+    TEST_ASSERT_TRUE_MESSAGE(!fake::wifi.sent.empty(), "nothing sent to the base station");
+    TEST_ASSERT_EQUAL_UINT(2, fake::wifi.sent.back().ip[3]);
+    fake::serial.type("base 10.0.0.7 9800\n");
+    run_ms(500);
+    fake::wifi.sent.clear();
+    run_ms(500);
+    TEST_ASSERT_TRUE(!fake::wifi.sent.empty());
+    TEST_ASSERT_EQUAL_UINT_MESSAGE(7, fake::wifi.sent.back().ip[3], "still sending to the old base address");
+    TEST_ASSERT_EQUAL_UINT_MESSAGE(9800, fake::wifi.sent.back().port, "still sending to the old base port");
+}
+
+// ---------------------------------------------------------------------------------- bug 5
+void test_an_unprovisioned_strut_never_queries_socket_255(void)
+{
+    fresh();
+    setup();
+    run_ms(1000);
+    TEST_ASSERT_EQUAL_UINT_MESSAGE(0, fake::wifi.unbound_socket_calls, "recv asked the module about socket 255");
+    TEST_ASSERT_EQUAL_UINT(0, fake::watchdog.fired);
+}
+
+// ---------------------------------------------------------------------------------- bug 6
+void test_pwm_never_glitches_and_starts_in_period(void)
+{
+    fresh();
+    tg::ArduinoMotorDriver m;
+    m.begin();
+    TEST_ASSERT_EQUAL_UINT(2399, (uint32_t)fake_tcc0.PER.reg);
+    TEST_ASSERT_LESS_OR_EQUAL_MESSAGE(2399, (int)(uint32_t)fake_tcc0.COUNT.reg,
+                                      "TCC0's counter left above the new period: one 65536-count pulse");
+    m.drive(0, 0.05f);
+    m.drive(1, -0.05f);
+    for (int ch = 0; ch < 2; ++ch) {
+        for (uint32_t v : fake::pwm.ccb_log[ch]) {
+            TEST_ASSERT_LESS_OR_EQUAL_MESSAGE(121, (int)v, "a compare value above the commanded 5 % was loaded");
+        }
+    }
+    TEST_ASSERT_EQUAL_UINT(120, (uint32_t)fake_tcc0.CCB[tg::pins::kTccChannelPWMA].reg);
+    TEST_ASSERT_EQUAL_INT(1, fake::pin_level[tg::pins::kPinTB6612_STBY]);
+    TEST_ASSERT_EQUAL_INT(1, fake::pin_level[tg::pins::kPinTB6612_AIN1]);
+    TEST_ASSERT_EQUAL_INT(0, fake::pin_level[tg::pins::kPinTB6612_BIN1]);
+    m.standby();
+    TEST_ASSERT_EQUAL_INT(0, fake::pin_level[tg::pins::kPinTB6612_STBY]);
+}
+
+// ---------------------------------------------------------------------------------- bug 7
+void test_a_failed_flash_write_is_reported(void)
+{
+    fresh();
+    tg::ArduinoStorage st;
+    uint8_t rec[200], back[200];
+    for (int i = 0; i < 200; ++i) rec[i] = (uint8_t)(i * 7);
+    TEST_ASSERT_TRUE(st.save(rec, sizeof rec));
+    TEST_ASSERT_TRUE(st.load(back, sizeof back));
+    TEST_ASSERT_EQUAL_INT(0, memcmp(rec, back, sizeof rec));
+    fake::flash.fail_writes = true;
+    rec[0] ^= 0xFF;
+    TEST_ASSERT_FALSE_MESSAGE(st.save(rec, sizeof rec), "a flash write that did not happen counted as saved");
+}
+
+// ---------------------------------------------------------------------------------- bug 8
+void test_wifi_status_is_polled_at_most_every_100_ms(void)
+{
+    fresh();
+    store_config("robolab", "secret-pass");
+    setup();
+    run_ms(2000);
+    uint32_t before = fake::wifi.status_calls;
+    run_ms(1000);
+    TEST_ASSERT_LESS_OR_EQUAL_MESSAGE(11, (int)(fake::wifi.status_calls - before),
+                                      "WiFi.status() (an SPI round trip) polled more than 11 times a second");
+}
+
+void test_open_network_connects(void)
+{
+    fresh("openlab", "");
+    store_config("openlab", "");
+    setup();
+    run_ms(3000);
+    TEST_ASSERT_TRUE_MESSAGE(fake::wifi.bound, "no link on an open network");
+}
+
+void test_stuck_i2c_bus_never_hangs_a_read(void)
+{
+    fresh();
+    tg::ArduinoStrainSensor s;
+    TEST_ASSERT_TRUE(s.begin());
+    fake::i2c.stuck = true;
+    uint16_t c[3] = {};
+    uint64_t t0 = fake::now_us;
+    for (int i = 0; i < 50; ++i) {
+        TEST_ASSERT_FALSE(s.read(c));
+        fake::advance_us(5000);
+    }
+    TEST_ASSERT_LESS_THAN_MESSAGE(260000, (int)(fake::now_us - t0), "reads on a stuck bus blocked");
+    fake::i2c.stuck = false;
+    fake::advance_us(200000);
+    TEST_ASSERT_TRUE_MESSAGE(s.read(c), "no reading after the bus recovered");
+    TEST_ASSERT_EQUAL_UINT_MESSAGE(400000, fake::i2c.clock_hz, "the bus came back at 100 kHz");
+}
+
+// ---------------------------------------------------------------------------------- bug 10
+void test_unstored_boot_count_keeps_the_link_off(void)
+{
+    fresh();
+    store_config("robolab", "secret-pass", 41);
+    fake::flash.fail_writes = true;
+    setup();
+    run_ms(3000);
+    TEST_ASSERT_EQUAL_UINT_MESSAGE(0, fake::wifi.sent.size(), "frames sent with a boot id a later boot will reuse");
+    TEST_ASSERT_TRUE(fake::serial.tx.find("boot counter not stored") != std::string::npos);
+}
+
+struct Scenario {
+    const char *name;
+    void (*fn)(void);
+};
+const Scenario kScenarios[] = {
+    {"boot_watchdog", test_provisioned_boot_never_trips_the_watchdog},
+    {"console_ssid_watchdog", test_ssid_typed_on_the_console_never_trips_the_watchdog},
+    {"console_long_lines", test_long_console_lines_reach_the_host},
+    {"console_host_gone", test_console_never_blocks_when_the_host_stops_reading},
+    {"i2c_400khz", test_i2c_runs_at_400_khz},
+    {"base_live", test_base_address_change_applies_without_reboot},
+    {"recv_down", test_an_unprovisioned_strut_never_queries_socket_255},
+    {"pwm", test_pwm_never_glitches_and_starts_in_period},
+    {"flash_write_fail", test_a_failed_flash_write_is_reported},
+    {"wifi_poll", test_wifi_status_is_polled_at_most_every_100_ms},
+    {"open_network", test_open_network_connects},
+    {"i2c_stuck", test_stuck_i2c_bus_never_hangs_a_read},
+    {"boot_id_unstored", test_unstored_boot_count_keeps_the_link_off},
+};
+
+}  // namespace
+
+int main(int argc, char **argv)
+{
+    if (argc != 2) {
+        fprintf(stderr, "usage: test_arduino_layer NAME (one scenario per process); NAME is one of:\n");
+        for (const Scenario &s : kScenarios) fprintf(stderr, "  %s\n", s.name);
+        return 2;
+    }
+    for (const Scenario &s : kScenarios) {
+        if (strcmp(argv[1], s.name) == 0) {
+            UNITY_BEGIN();
+            UnityDefaultTestRun(s.fn, s.name, __LINE__);
+            return UNITY_END();
+        }
+    }
+    fprintf(stderr, "test_arduino_layer: unknown scenario '%s' (run without arguments for the list)\n", argv[1]);
+    return 2;
+}
