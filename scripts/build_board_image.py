@@ -15,7 +15,9 @@ What it does, in PlatformIO's order:
   - fails on any compiler or linker diagnostic in our files (firmware/, protocol/); diagnostics in
     third-party files are counted and printed, never fatal;
   - prints flash (text + data) and static RAM (data + bss) and fails over the board_image budget
-    of firmware/budget.json; fails when our objects call double-precision helpers or the heap.
+    of firmware/budget.json; fails when our objects call double-precision helpers or the heap, and
+    when a function of ours has a stack frame over the budget's stack_frame_bytes (gcc
+    -fstack-usage on our objects only; it changes no code).
 Exit 0 when the image builds within budget, 1 when it does not, 2 on bad arguments, 77 (ctest's
 skip code) when the board SDK folder is absent: users with internet build with `pio run`.
 Objects are rebuilt only when a source, a header it includes or the flags changed.
@@ -300,6 +302,8 @@ def build(sdk: Path, out: Path, jobs: int) -> dict:
             else:  # .S: the core's assembler recipe
                 cmd = ["arm-none-eabi-gcc", "-mcpu=cortex-m0plus", "-mthumb", "-x", "assembler-with-cpp"]
             cmd += [*unflag(extra_common, unflags), *DEFINES, *[f"-I{i}" for i in incs]]
+            if g.ours and src.suffix != ".S":
+                cmd.append("-fstack-usage")
             jobs_list.append((g, src, obj, cmd))
             g.objects.append(obj)
 
@@ -339,6 +343,16 @@ def build(sdk: Path, out: Path, jobs: int) -> dict:
     text, data, bss = (int(v) for v in size.stdout.splitlines()[-1].split()[:3])
     nm = subprocess.run(["arm-none-eabi-nm", "-u", *map(str, ours_objs)], capture_output=True, text=True, check=True)
     undefined = {ln.split()[-1] for ln in nm.stdout.splitlines() if ln.strip() and not ln.endswith(":")}
+    frames = []
+    for o in ours_objs:
+        su = o.with_suffix(".su")
+        if su.exists():
+            for line in su.read_text().splitlines():
+                parts = line.split("\t")
+                if len(parts) >= 2 and parts[1].strip().isdigit():
+                    frames.append((int(parts[1]), parts[0].rsplit(":", 1)[-1], parts[2].strip() if len(parts) > 2 else ""))
+    frames.sort(reverse=True)
+    report["deepest_frames"] = [{"bytes": b, "function": f, "kind": k} for b, f, k in frames[:3]]
     report.update(text=text, data=data, bss=bss, flash_bytes=text + data, ram_bytes=data + bss, elf=str(elf),
                   double_helpers=sorted(s for s in undefined if DOUBLE_SYMBOLS.match(s)),
                   heap_symbols=sorted(s for s in undefined if s in HEAP_SYMBOLS),
@@ -387,6 +401,13 @@ def main() -> int:
         problems.append(f"FLASH OVER BUDGET by {report['flash_bytes'] - budget['flash_bytes']} B")
     if report["ram_bytes"] > budget["ram_bytes"]:
         problems.append(f"STATIC RAM OVER BUDGET by {report['ram_bytes'] - budget['ram_bytes']} B")
+    if report["deepest_frames"]:
+        top = report["deepest_frames"][0]
+        print(f"board image: deepest stack frame of ours {top['bytes']} B ({top['function']}), "
+              f"budget {budget['stack_frame_bytes']} B")
+        for fr in report["deepest_frames"]:
+            if fr["bytes"] > budget["stack_frame_bytes"]:
+                problems.append(f"stack frame of {fr['function']} is {fr['bytes']} B, over {budget['stack_frame_bytes']} B")
     if report["double_helpers"]:
         problems.append(f"our code calls double-precision helpers: {', '.join(report['double_helpers'])}")
     if report["heap_symbols"]:
