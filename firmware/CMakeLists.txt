@@ -6,10 +6,12 @@
 set(TG_FW_FLAGS ${TG_WARNINGS} -fno-exceptions -fno-rtti)
 
 add_library(tg_strut_core STATIC
+    core/battery.cpp
     core/clock_sync.cpp
     core/config.cpp
     core/console.cpp
     core/failsafe.cpp
+    core/hal_battery.cpp
     core/hal_datagram.cpp
     core/hal_motor.cpp
     core/hal_storage.cpp
@@ -27,6 +29,7 @@ target_compile_options(tg_strut_core PRIVATE ${TG_FW_FLAGS})
 
 # The POSIX HAL (the same file names as hal/arduino) and the strut-sil process.
 add_library(tg_hal_posix STATIC
+    hal/posix/battery_sense.cpp
     hal/posix/clock.cpp
     hal/posix/console_port.cpp
     hal/posix/datagram_link.cpp
@@ -48,7 +51,7 @@ target_compile_options(strut-sil PRIVATE ${TG_FW_FLAGS})
 # Unity-API tests of the core (tests/firmware/test_core_*), against the offline runner; the same
 # files run under `pio test -e native`.
 set(TG_FW_TEST_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../tests/firmware)
-foreach(t pid sensing sequencer failsafe slack console)
+foreach(t pid sensing sequencer failsafe slack console battery)
   tg_add_unity_test(NAME test_core_${t} SOURCES ${TG_FW_TEST_DIR}/test_core_${t}/test_${t}.cpp LIBS tg_hal_posix)
   target_compile_options(test_core_${t} PRIVATE -fno-exceptions -fno-rtti)
 endforeach()

@@ -125,6 +125,7 @@ uint16_t Strut::faults() const
     if (clamped_) f |= TG_FAULT_LIMIT_CLAMPED;
     if (!config_ready(cfg_, nullptr)) f |= TG_FAULT_CONFIG_INVALID;
     if (!link_was_up_) f |= TG_FAULT_LINK_DOWN;
+    if (battery_.low()) f |= TG_FAULT_BATTERY_LOW;
     return f;
 }
 
@@ -194,6 +195,7 @@ void Strut::tick()
         for (uint8_t m = 0; m < 2; ++m) driven[wiring_->motor_sensor[m]] = cmd_[m] != 0.0f;
     }
     sense_.update(counts, ok, now_ms, driven);
+    battery_.update(hal_.battery, now_ms);
     run_failsafes(now_ms);
 
     if (state_ == TG_STATE_RUNNING && wiring_ != nullptr) {
@@ -319,6 +321,10 @@ void Strut::run_failsafes(uint32_t now_ms)
                 fault_motor(m, lowest_bit(f), to_i16(sense_.length_mm(wiring_->motor_sensor[m]) * 10.0f));
             }
         }
+    }
+    // Low pack (battery.h): both motors brake, FAULT BATTERY_LOW once per low spell.
+    if (armed() && battery_.low() && !(latched_ & TG_FAULT_BATTERY_LOW)) {
+        stop_all(TG_STATE_FAULT, TG_FAULT_BATTERY_LOW_BIT, kNoTendon, (int16_t)(battery_.decivolts() * 10));
     }
     if (standby_pending_ && (uint32_t)(now_ms - brake_ms_) >= HeartbeatWatch::kStandbyAfterMs) {
         hal_.motors->standby();
@@ -465,6 +471,7 @@ void Strut::send_telemetry()
     t.loop_max_us = (uint16_t)(loop_max_us_ > 65535u ? 65535u : loop_max_us_);
     uint32_t mean = loop_n_ ? loop_sum_us_ / loop_n_ : 0;
     t.loop_mean_us = (uint16_t)(mean > 65535u ? 65535u : mean);
+    t.battery_dv = battery_.decivolts();
     loop_max_us_ = loop_sum_us_ = loop_n_ = 0;
     (void)link_.send(&f);
 }
@@ -595,6 +602,11 @@ void Strut::cmd_arm(const tg_header_t &h)
     if (!config_ready(cfg_, nullptr) || wiring_ == nullptr) {
         reply_error_ = TG_NACK_FAULT_ACTIVE;
         reply_detail_ = TG_FAULT_CONFIG_INVALID;
+        return;
+    }
+    if (battery_.low()) {  // arming would only brake again: charge the pack
+        reply_error_ = TG_NACK_FAULT_ACTIVE;
+        reply_detail_ = TG_FAULT_BATTERY_LOW;
         return;
     }
     if (hb_.expired(now_ms) || !link_was_up_) {

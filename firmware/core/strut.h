@@ -16,10 +16,12 @@
 #pragma once
 #include <stdint.h>
 
+#include "battery.h"
 #include "clock_sync.h"
 #include "config.h"
 #include "console.h"
 #include "failsafe.h"
+#include "hal_battery.h"
 #include "hal_clock.h"
 #include "hal_console.h"
 #include "hal_datagram.h"
@@ -50,6 +52,7 @@ struct StrutHal {
     Datagram *net;
     Storage *storage;
     ConsolePort *console;  // may be a no-op port
+    BatterySense *battery = nullptr;  // nullptr: the pack voltage is not measured
 };
 
 class Strut {
@@ -76,6 +79,7 @@ public:
     const Config &config() const { return cfg_; }
     // Events (FAULT, LOG, STEP_REACHED) the full outbox could not take since boot.
     uint32_t outbox_dropped() const { return outbox_dropped_; }
+    const BatteryMonitor &battery() const { return battery_; }
     // false when this boot's count could not be stored: the link stays off (no boot id reuse).
     bool boot_stored() const { return boot_stored_; }
     const Link &link() const { return link_; }
@@ -123,6 +127,7 @@ private:
     const StrutWiring *wiring_ = nullptr;
     Link link_;
     Sensing sense_;
+    BatteryMonitor battery_;
     TendonPid pid_[2];
     TendonGuard guard_[2];  // stall + slack rule per driven tendon
     HeartbeatWatch hb_;

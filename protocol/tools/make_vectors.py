@@ -55,7 +55,7 @@ def valid_frames() -> list[tuple[str, Frame]]:
     cw = published_gait_steps("cw", 0)
     telemetry = {"time_ms": 123456, "state": 3, "primitive_id": 2, "step": 1, "length_dmm": [1500, 1623, 2987],
                  "raw_counts": [612, 598, 701], "motor_cmd": [-700, 455], "error_dmm": [-12, 37],
-                 "fault_flags": 0, "loop_max_us": 912, "loop_mean_us": 401}
+                 "fault_flags": 0, "loop_max_us": 912, "loop_mean_us": 401, "battery_dv": 78}
     return [
         ("HELLO from strut 1", Frame(h("HELLO", 2, 0, 1, 1), {
             "strut_id": 1, "fw_major": 0, "fw_minor": 3, "fw_patch": 1, "proto_version": 1,
@@ -65,7 +65,7 @@ def valid_frames() -> list[tuple[str, Frame]]:
         ("TELEMETRY with ACK_VALID and extreme values", Frame(h("TELEMETRY", 3, 0, 65535, 4294967295, ACK_VALID, 513), {
             "time_ms": 4294967295, "state": 5, "primitive_id": 255, "step": 255, "length_dmm": [0, 65535, 1],
             "raw_counts": [0, 1023, 65535], "motor_cmd": [-32768, 32767], "error_dmm": [32767, -32768],
-            "fault_flags": 0x1FFF, "loop_max_us": 65535, "loop_mean_us": 0})),
+            "fault_flags": 0x3FFF, "loop_max_us": 65535, "loop_mean_us": 0, "battery_dv": 255})),
         ("ARM with ACK_REQ", Frame(h("ARM", 0, 1, 10, 20, ACK_REQ), {})),
         ("ARM retry (same seq, RETRY, new counter)", Frame(h("ARM", 0, 1, 10, 21, ACK_REQ | RETRY), {})),
         ("DISARM broadcast", Frame(h("DISARM", 0, 15, 11, 22, ACK_REQ), {})),

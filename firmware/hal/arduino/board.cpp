@@ -5,7 +5,7 @@
 
 namespace tg {
 
-Board::Board() : strut_(StrutHal{&clock_, &motors_, &strain_, &net_, &storage_, &console_}) {}
+Board::Board() : strut_(StrutHal{&clock_, &motors_, &strain_, &net_, &storage_, &console_, &battery_}) {}
 
 void Board::setup()
 {
@@ -14,6 +14,7 @@ void Board::setup()
     Serial.begin(115200);  // USB CDC: the baud rate is nominal; never wait for a host
     motors_.begin();       // driver in standby first: boot comes up disarmed
     (void)strain_.begin();  // a missing MPR121 shows as SENSOR_I2C; the strut will not arm
+    battery_.begin();
     strut_.begin();
     net_.begin(&strut_.config());  // the NINA module's first call (about 760 ms) happens here
     Watchdog.enable(kWatchdogMs);  // armed only after every blocking call

@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "battery_sense.h"
 #include "clock.h"
 #include "console_port.h"
 #include "datagram_link.h"
@@ -47,6 +48,9 @@ const char kUsage[] =
     "  --plant-noise        built-in plant: +-1 count sensor noise\n"
     "  --plant-speed F      built-in plant: motor speed x F (default 1; the SIL demo runs faster)\n"
     "  --plant-polarity A,B built-in plant: motor wiring polarity, +1 or -1 each (1,1)\n"
+    "  --battery PROFILE    pack voltage: V, or steps V@T_S,... (volts from T_S seconds after start,\n"
+    "                       e.g. 7.8,6.2@5); below 6.6 V for 1 s the strut brakes, FAULT BATTERY_LOW\n"
+    "                       (default: not measured, TELEMETRY battery_dv 0)\n"
     "  --loss P             drop each datagram with probability P (both directions, default 0)\n"
     "  --delay-ms D         add D ms one-way delay (both directions, default 0)\n"
     "  --jitter-ms J        add a uniform 0..J ms to the delay (default 0)\n"
@@ -118,13 +122,16 @@ int main(int argc, char **argv)
         {"jitter-ms", required_argument, nullptr, 'j'}, {"seed", required_argument, nullptr, 'S'},
         {"console", no_argument, nullptr, 'C'},        {"duration-s", required_argument, nullptr, 'D'},
         {"status-file", required_argument, nullptr, 'F'}, {"plant-speed", required_argument, nullptr, 'V'}, {"help", no_argument, nullptr, 'h'},
+        {"battery", required_argument, nullptr, 'B'},
         {nullptr, 0, nullptr, 0}};
     float plant_speed = 1.0f;  // built-in plant motor speed multiplier (--plant-speed)
+    const char *battery_profile = nullptr;  // --battery
     int o;
     while ((o = getopt_long(argc, argv, "h", opts, nullptr)) != -1) {
         uint32_t u = 0;
         float f = 0.0f;
         switch (o) {
+        case 'B': battery_profile = optarg; break;
         case 'V':
             if (!tg::parse_float(optarg, &f) || f <= 0.0f || f > 20.0f) return fail("--plant-speed must be in (0, 20], got", optarg);
             plant_speed = f;
@@ -233,7 +240,15 @@ int main(int argc, char **argv)
         return fail("cannot open the UDP socket (port in use, or bad --base host)", nullptr);
     tg::PosixStorage storage(state_dir);
     tg::PosixConsolePort con(console);
-    static tg::Strut strut(tg::StrutHal{&clock, &motors, &strain, &net, &storage, &con});
+    tg::PosixBattery battery(&clock);
+    if (battery_profile != nullptr) {
+        const char *why = "";
+        if (!battery.set_profile(battery_profile, clock.now_ms(), &why)) {
+            fprintf(stderr, "strut-sil: --battery '%s': %s (want V or V@T_S,V@T_S..., e.g. 7.8,6.2@5)\n", battery_profile, why);
+            return 2;
+        }
+    }
+    static tg::Strut strut(tg::StrutHal{&clock, &motors, &strain, &net, &storage, &con, &battery});
     strut.begin();
     strut.provision((uint8_t)strut_id, key);
     memset(key, 0, sizeof key);

@@ -22,7 +22,7 @@ PlantSettings plant_for(uint8_t id)
 
 SilRig::SilRig(uint8_t strut_id, const uint8_t key[32], float l0_mm, float l1_mm, uint32_t local_start_ms)
     : clock(PosixClock::kStepped), motors(&plant), strain(&plant), storage(nullptr), console(false),
-      strut(StrutHal{&clock, &motors, &strain, &net, &storage, &console}), id(strut_id)
+      battery(&clock), strut(StrutHal{&clock, &motors, &strain, &net, &storage, &console, &battery}), id(strut_id)
 {
     clock.set_us((uint64_t)local_start_ms * 1000u);
     const StrutWiring *w = wiring_for(strut_id);

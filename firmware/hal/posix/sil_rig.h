@@ -5,6 +5,7 @@
 #pragma once
 #include <stdint.h>
 
+#include "battery_sense.h"
 #include "clock.h"
 #include "console_port.h"
 #include "datagram_link.h"
@@ -36,6 +37,7 @@ public:
     MemoryDatagram net;
     PosixStorage storage;
     PosixConsolePort console;
+    PosixBattery battery;  // not measured until a test sets it
     Strut strut;
     uint8_t id;
 };

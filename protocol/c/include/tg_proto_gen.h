@@ -10,8 +10,8 @@ extern "C" {
 #endif
 
 /* SPEC section 3: BLAKE2s-256 of messages.json's canonical doc-less JSON, first 4 bytes LE. */
-#define TG_TABLE_HASH 0x3608c7deu
-#define TG_TABLE_TAG 0xc7deu
+#define TG_TABLE_HASH 0x9954fe0eu
+#define TG_TABLE_TAG 0xfe0eu
 #define TG_MAGIC 0x4754u
 #define TG_PROTOCOL_VERSION 1u
 #define TG_HEADER_BYTES 22u
@@ -135,6 +135,8 @@ typedef enum tg_msg_type {
 #define TG_FAULT_CONFIG_INVALID (1u << 11u)
 #define TG_FAULT_SENSOR_I2C_BIT 12u
 #define TG_FAULT_SENSOR_I2C (1u << 12u)
+#define TG_FAULT_BATTERY_LOW_BIT 13u
+#define TG_FAULT_BATTERY_LOW (1u << 13u)
 
 /* one struct per message, fields in table order; a struct / bytes field is its u8 count
  * (<name>_count / <name>_len) and a fixed array of its max */
@@ -162,7 +164,7 @@ typedef struct tg_msg_heartbeat {
 #define TG_HEARTBEAT_MAX_FRAME_BYTES 34u
 
 /* TELEMETRY (id 3, from strut, stream)
- * payload 33..33 B, frame at most 63 B */
+ * payload 34..34 B, frame at most 64 B */
 typedef struct tg_msg_telemetry {
     uint32_t time_ms; /* strut's estimate of the base station clock */
     uint8_t state; /* strut_states */
@@ -175,13 +177,14 @@ typedef struct tg_msg_telemetry {
     uint16_t fault_flags; /* fault_bits */
     uint16_t loop_max_us; /* worst control-loop duration since the last telemetry */
     uint16_t loop_mean_us;
+    uint8_t battery_dv; /* pack voltage in 0.1 V (VBAT_SENSE divider, filtered), 0 when not measured */
 } tg_msg_telemetry_t;
 #define TG_TELEMETRY_LENGTH_DMM_COUNT 3u
 #define TG_TELEMETRY_RAW_COUNTS_COUNT 3u
 #define TG_TELEMETRY_MOTOR_CMD_COUNT 2u
 #define TG_TELEMETRY_ERROR_DMM_COUNT 2u
-#define TG_TELEMETRY_MAX_PAYLOAD_BYTES 33u
-#define TG_TELEMETRY_MAX_FRAME_BYTES 63u
+#define TG_TELEMETRY_MAX_PAYLOAD_BYTES 34u
+#define TG_TELEMETRY_MAX_FRAME_BYTES 64u
 
 /* ARM (id 4, from base, command)
  * payload 0..0 B, frame at most 30 B */

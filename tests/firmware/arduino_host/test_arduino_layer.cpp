@@ -14,6 +14,7 @@
 #include "pins.h"
 #include "storage.h"
 #include "strain_sensor.h"
+#include "tg_proto.h"
 #include "unity.h"
 
 void setup();
@@ -249,6 +250,56 @@ void test_unstored_boot_count_keeps_the_link_off(void)
     TEST_ASSERT_TRUE(fake::serial.tx.find("boot counter not stored") != std::string::npos);
 }
 
+// ---------------------------------------------------------------------------------- battery
+// The newest TELEMETRY the strut sent (decoded with the robot key); false when none.
+bool last_telemetry(tg_msg_telemetry_t *out)
+{
+    for (size_t i = fake::wifi.sent.size(); i-- > 0;) {
+        const fake::Datagram &d = fake::wifi.sent[i];
+        tg_frame_t f;
+        if (tg_decode_frame(d.bytes.data(), d.bytes.size(), kKey, TG_TABLE_HASH, &f) == TG_OK &&
+            f.header.type == TG_MSG_TELEMETRY) {
+            *out = f.msg.telemetry;
+            return true;
+        }
+    }
+    return false;
+}
+
+// ADC counts on A7 for a pack voltage (100 k / 47 k divider, 12 bits of 3.3 V).
+int adc_for(float pack_v) { return (int)(pack_v * 47.0f / 147.0f / 3.3f * 4095.0f + 0.5f); }
+
+void test_pack_voltage_reaches_telemetry_and_a_low_pack_is_flagged(void)
+{
+    fresh();
+    store_config("robolab", "secret-pass");
+    fake::analog_value[tg::pins::kPinVBAT_SENSE] = adc_for(7.8f);
+    setup();
+    run_ms(3000);
+    tg_msg_telemetry_t t{};
+    TEST_ASSERT_TRUE_MESSAGE(last_telemetry(&t), "no TELEMETRY sent");
+    TEST_ASSERT_UINT_WITHIN(1, 78, t.battery_dv);
+    TEST_ASSERT_EQUAL_UINT(0, t.fault_flags & TG_FAULT_BATTERY_LOW);
+    fake::analog_value[tg::pins::kPinVBAT_SENSE] = adc_for(6.3f);
+    run_ms(2500);
+    TEST_ASSERT_TRUE(last_telemetry(&t));
+    TEST_ASSERT_UINT_WITHIN(1, 63, t.battery_dv);
+    TEST_ASSERT_TRUE_MESSAGE(t.fault_flags & TG_FAULT_BATTERY_LOW, "a 6.3 V pack is not flagged");
+    fake::analog_value[tg::pins::kPinVBAT_SENSE] = adc_for(6.8f);  // inside the hysteresis band
+    run_ms(2500);
+    TEST_ASSERT_TRUE(last_telemetry(&t));
+    TEST_ASSERT_TRUE_MESSAGE(t.fault_flags & TG_FAULT_BATTERY_LOW, "released inside the hysteresis band");
+    fake::analog_value[tg::pins::kPinVBAT_SENSE] = adc_for(7.3f);
+    run_ms(2500);
+    TEST_ASSERT_TRUE(last_telemetry(&t));
+    TEST_ASSERT_EQUAL_UINT(0, t.fault_flags & TG_FAULT_BATTERY_LOW);
+    fake::analog_value[tg::pins::kPinVBAT_SENSE] = 0;  // USB power only, no pack: not measured
+    run_ms(1000);
+    TEST_ASSERT_TRUE(last_telemetry(&t));
+    TEST_ASSERT_EQUAL_UINT(0, t.battery_dv);
+    TEST_ASSERT_EQUAL_UINT(0, fake::watchdog.fired);
+}
+
 struct Scenario {
     const char *name;
     void (*fn)(void);
@@ -267,6 +318,7 @@ const Scenario kScenarios[] = {
     {"open_network", test_open_network_connects},
     {"i2c_stuck", test_stuck_i2c_bus_never_hangs_a_read},
     {"boot_id_unstored", test_unstored_boot_count_keeps_the_link_off},
+    {"battery", test_pack_voltage_reaches_telemetry_and_a_low_pack_is_flagged},
 };
 
 }  // namespace

@@ -112,6 +112,7 @@ static void test_telemetry_wire_layout(void)
     f.msg.telemetry.length_dmm[2] = 0x1234u;
     f.msg.telemetry.motor_cmd[0] = -2;
     f.msg.telemetry.loop_mean_us = 0xBEEFu;
+    f.msg.telemetry.battery_dv = 78u;
     TEST_ASSERT_EQUAL_INT(TG_OK, tg_encode_frame(&f, key, TG_TABLE_HASH, buf, sizeof buf, &len));
     TEST_ASSERT_EQUAL_UINT(TG_TELEMETRY_MAX_FRAME_BYTES, len);
     TEST_ASSERT_EQUAL_HEX8(0x54, buf[0]);
@@ -120,7 +121,7 @@ static void test_telemetry_wire_layout(void)
     TEST_ASSERT_EQUAL_HEX8(TG_NODE_STRUT1, buf[4]);
     TEST_ASSERT_EQUAL_HEX8(TG_TABLE_TAG & 0xFFu, buf[6]);
     TEST_ASSERT_EQUAL_HEX8(TG_TABLE_TAG >> 8, buf[7]);
-    TEST_ASSERT_EQUAL_HEX8(33, buf[13]);
+    TEST_ASSERT_EQUAL_HEX8(34, buf[13]);
     TEST_ASSERT_EQUAL_HEX8(0x04, buf[18]);
     TEST_ASSERT_EQUAL_HEX8(0x01, buf[21]);
     TEST_ASSERT_EQUAL_HEX8(0xD4, buf[22]);
@@ -131,6 +132,7 @@ static void test_telemetry_wire_layout(void)
     TEST_ASSERT_EQUAL_HEX8(0xFF, buf[22 + 7 + 13]);
     TEST_ASSERT_EQUAL_HEX8(0xEF, buf[22 + 31]);
     TEST_ASSERT_EQUAL_HEX8(0xBE, buf[22 + 32]);
+    TEST_ASSERT_EQUAL_HEX8(78, buf[22 + 33]);
 }
 
 /* A datagram cut after each byte in turn (in an exact-size heap copy, so ASan sees any

@@ -116,7 +116,7 @@ def test_keygen_writes_an_owner_only_key_and_refuses_to_overwrite(tmp_path):
 def test_sizes_lists_every_message():
     r = run("sizes", "--json")
     rows = {row["type"]: row for row in json.loads(r.stdout)["messages"]}
-    assert rows["TELEMETRY"]["frame_bytes"] == 63
+    assert rows["TELEMETRY"]["frame_bytes"] == 64
     assert len(rows) == len({v["frame"]["header"]["type"] for v in VECTORS["valid"]})
 
 
