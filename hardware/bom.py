@@ -2,7 +2,7 @@
 """Bill of materials: check hardware/bom.yaml and print what one robot costs.
 
 The BOM is data (hardware/bom.yaml); this script validates every part (all fields present, sane
-quantities and costs, a known scope) and prints a table with the computed line totals, the cost of
+quantities and costs, a known scope, a supplier search term or link on every line) and prints a table with the computed line totals, the cost of
 one strut, of one robot (struts_per_robot struts plus the robot-level parts) and, separately, of
 the lab equipment a bench needs once. Costs are estimates, and the output says so.
 
@@ -28,7 +28,7 @@ HERE = Path(__file__).resolve().parent
 DEFAULT_BOM = HERE / "bom.yaml"
 SUPPORTED_VERSIONS = {1}
 SCOPES = ("strut", "robot", "lab")
-REQUIRED_FIELDS = ("id", "name", "spec", "supplier", "part_number", "scope", "qty", "unit_cost")
+REQUIRED_FIELDS = ("id", "name", "spec", "supplier", "part_number", "search", "scope", "qty", "unit_cost")
 
 
 class BomError(ValueError):
@@ -44,6 +44,7 @@ class Part:
     spec: str
     supplier: str
     part_number: str | None
+    search: str  # a supplier search term or a product link (how to order it)
     scope: str
     qty: int
     unit_cost: float
@@ -110,7 +111,7 @@ def load_bom(path: Path = DEFAULT_BOM) -> Bom:
         if "id" in item:
             where = f"parts[{i}] (id '{item['id']}')"
         values = {name: _field(path, where, item, name) for name in REQUIRED_FIELDS}
-        for name in ("id", "name", "spec", "supplier"):
+        for name in ("id", "name", "spec", "supplier", "search"):
             if not isinstance(values[name], str) or not values[name].strip():
                 raise BomError(f"{path}: {where}: field '{name}' must be non-empty text, got {values[name]!r}")
         pn = values["part_number"]
@@ -156,11 +157,11 @@ def render_table(bom: Bom, robots: int) -> str:
 def render_csv(bom: Bom, robots: int) -> str:
     out = io.StringIO()
     w = csv.writer(out)
-    w.writerow(["id", "name", "spec", "supplier", "part_number", "scope", "qty", "qty_total",
+    w.writerow(["id", "name", "spec", "supplier", "part_number", "search", "scope", "qty", "qty_total",
                 "unit_cost", "line_total", "currency"])
     for p in bom.parts:
         n = bom.qty_per_robot(p) * robots if p.scope != "lab" else p.qty
-        w.writerow([p.id, p.name, p.spec, p.supplier, p.part_number or "", p.scope, p.qty, n,
+        w.writerow([p.id, p.name, p.spec, p.supplier, p.part_number or "", p.search, p.scope, p.qty, n,
                     f"{p.unit_cost:.2f}", f"{n * p.unit_cost:.2f}", bom.currency])
     return out.getvalue()
 

@@ -4,7 +4,8 @@
 # COSTS ARE ESTIMATES: single-unit list prices in US dollars as seen at the named suppliers,
 # rounded; they drift, and shipping, tax and bulk discounts are not included. Check before ordering.
 # part_number: an example supplier part number where one is known, otherwise null (buy any part
-# that meets `spec`). scope: strut = quantity per strut (x struts_per_robot), robot = per robot,
+# that meets `spec`). search: a supplier search term (quoted) or a product link, for every line;
+# where it names manufacturer part numbers they are examples that meet `spec`. scope: strut = quantity per strut (x struts_per_robot), robot = per robot,
 # lab = one-off bench equipment shared by many robots (printed separately, not in the robot cost).
 version: 1
 currency: USD
@@ -17,6 +18,7 @@ parts:
     spec: SAMD21G18A Cortex-M0+ 48 MHz, 256 KB flash, 32 KB RAM, u-blox NINA-W102 WiFi, 3.3 V logic, VIN 5-21 V
     supplier: Arduino
     part_number: ABX00027
+    search: "https://store.arduino.cc/products/arduino-nano-33-iot (ABX00027)"
     scope: strut
     qty: 1
     unit_cost: 25.70
@@ -25,6 +27,7 @@ parts:
     spec: TB6612FNG, VM 4.5-13.5 V, 1.2 A continuous / 3.2 A peak per channel, logic 2.7-5.5 V
     supplier: SparkFun
     part_number: ROB-14451
+    search: "https://www.sparkfun.com/products/14451 (ROB-14451)"
     scope: strut
     qty: 1
     unit_cost: 11.50
@@ -33,30 +36,25 @@ parts:
     spec: MPR121, I2C at 0x5A (ADDR to GND), 3.3 V, electrodes 0-2 used for three tendon strain sensors
     supplier: Adafruit
     part_number: "1982"
+    search: "https://www.adafruit.com/product/1982"
     scope: strut
     qty: 1
     unit_cost: 7.95
   - id: gearmotor
-    name: 150:1 micro metal gearmotor, 6 V high-power, extended motor shaft
-    spec: Pololu-style 10x12 mm micro metal gearmotor, 150:1, ~220 rpm output, ~1.6 A stall at 6 V, extended rear shaft for the encoder
+    name: 150:1 micro metal gearmotor, 6 V high-power
+    spec: Pololu-style 10x12 mm micro metal gearmotor, 150:1, ~220 rpm output, ~1.6 A stall at 6 V (no encoder, see the notes of hardware/pin_map.json)
     supplier: Pololu
     part_number: null
+    search: "Pololu: '150:1 Micro Metal Gearmotor HP 6V' (pololu.com, micro metal gearmotors, HP 6V, 150:1)"
     scope: strut
     qty: 2
     unit_cost: 21.95
-  - id: encoder
-    name: Magnetic Encoder Pair Kit for Micro Metal Gearmotors, 12 CPR
-    spec: 12 counts per motor revolution (quadrature), 2.7-18 V; one kit = two encoders = one strut (optional, ENC0_A/ENC1_A)
-    supplier: Pololu
-    part_number: "3081"
-    scope: strut
-    qty: 1
-    unit_cost: 8.95
   - id: battery
     name: 2S LiPo pack 450 mAh
     spec: 7.4 V nominal (8.4 V full, 6.4 V empty cut-off), 450 mAh, >= 20C, about 28 g, XT30 discharge lead + JST-XH balance lead
     supplier: any hobby RC supplier
     part_number: null
+    search: "'2S 450mAh LiPo XT30' (e.g. hobby RC shops; 7.4 V, >= 20C, about 28 g)"
     scope: strut
     qty: 1
     unit_cost: 9.00
@@ -65,6 +63,7 @@ parts:
     spec: SPST, >= 3 A at 12 V DC, 6 mm panel hole
     supplier: any
     part_number: null
+    search: "'SPST miniature toggle switch 6mm panel 3A 12VDC'"
     scope: strut
     qty: 1
     unit_cost: 2.50
@@ -73,6 +72,7 @@ parts:
     spec: Amass XT30U male/female pair, 15 A; one mates the battery, one is the panel charge port
     supplier: Amass (via any RC supplier)
     part_number: XT30U-M/F
+    search: "'Amass XT30U male female pair'"
     scope: strut
     qty: 2
     unit_cost: 0.80
@@ -81,6 +81,7 @@ parts:
     spec: brings the pack's balance lead to the enclosure wall for charging without opening it
     supplier: any
     part_number: null
+    search: "'2S JST-XH balance lead extension 10cm'"
     scope: strut
     qty: 1
     unit_cost: 1.20
@@ -89,22 +90,25 @@ parts:
     spec: 50 x 70 mm double-sided 2.54 mm perfboard with female headers for the three breakouts
     supplier: any
     part_number: null
+    search: "'50x70mm double sided perfboard 2.54mm'"
     scope: strut
     qty: 1
     unit_cost: 2.00
   - id: headers_connectors
     name: Headers and JST-XH connectors
-    spec: 2 x 15-pin female header (Nano), 2 x 8-pin female (TB6612), 1 x 12-pin female (MPR121), 2 x JST-XH 6-pin (motors), 1 x JST-XH 4-pin (strain sensors)
+    spec: 2 x 15-pin female header (Nano), 2 x 8-pin female (TB6612), 1 x 12-pin female (MPR121), 2 x JST-XH 2-pin (motors), 1 x JST-XH 4-pin (strain sensors)
     supplier: any
     part_number: null
+    search: "'2.54mm female header 15 pin' + 'JST XH 2 pin' + 'JST XH 4 pin' (headers: Sullins PPTC151LFBN-RC / PPTC081LFBN-RC / PPTC121LFBN-RC; JST B2B-XH-A, B4B-XH-A with XHP-2, XHP-4)"
     scope: strut
     qty: 1
     unit_cost: 4.00
   - id: passives
     name: Passive components
-    spec: R1 100 kohm + R2 47 kohm 1 % (battery divider), R3 330 ohm (LED), C1 100 uF 16 V electrolytic (VM bulk), C2 100 nF ceramic, D1 3 mm LED
+    spec: R1 100 kohm + R2 47 kohm 1 % (battery divider on A7, needed by the low-battery cut-off), R3 330 ohm (LED), C1 100 uF 16 V electrolytic (VM bulk), C2 100 nF ceramic, D1 3 mm LED
     supplier: any
     part_number: null
+    search: "Yageo MFR-25FBF52-100K, MFR-25FBF52-47K, MFR-25FBF52-330R; Panasonic EEU-FR1C101; KEMET C322C104K5R5TA; any 3 mm LED"
     scope: strut
     qty: 1
     unit_cost: 1.00
@@ -113,6 +117,7 @@ parts:
     spec: 26 AWG silicone wire (power, motors), 30 AWG shielded single core (strain sensor leads, shield to GND)
     supplier: any
     part_number: null
+    search: "'26 AWG silicone wire' + '30 AWG shielded single core cable'"
     scope: strut
     qty: 1
     unit_cost: 3.00
@@ -122,6 +127,7 @@ parts:
     spec: aluminium 6061 rod (or carbon-fibre rod), 3.2 mm diameter (bare_rod_radius_m 0.0016), cut to 0.295 m between end-cap centres
     supplier: any metal stockist
     part_number: null
+    search: "'3.2 mm 6061 aluminium rod' (or '3 mm carbon fibre rod')"
     scope: strut
     qty: 1
     unit_cost: 3.00
@@ -130,6 +136,7 @@ parts:
     spec: PETG, 35 mm sphere (end_caps.sphere_radius_m 0.0175), 3 tendon eyelets, painted or taped in the rod colour
     supplier: printed in house
     part_number: null
+    search: "printed: build/cad/end_cap.stl (python hardware/cad/render_cad.py)"
     scope: strut
     qty: 2
     unit_cost: 0.40
@@ -138,6 +145,7 @@ parts:
     spec: PETG, clamps one gearmotor onto the rod with the winch outside
     supplier: printed in house
     part_number: null
+    search: "printed: build/cad/motor_enclosure.stl (python hardware/cad/render_cad.py)"
     scope: strut
     qty: 2
     unit_cost: 0.50
@@ -146,6 +154,7 @@ parts:
     spec: PETG or PLA, 7 mm core diameter (motors.winch_radius_m 0.0035), D-shaft bore 3 mm
     supplier: printed in house
     part_number: null
+    search: "printed: build/cad/winch.stl (python hardware/cad/render_cad.py)"
     scope: strut
     qty: 2
     unit_cost: 0.10
@@ -154,6 +163,7 @@ parts:
     spec: PETG, 143 mm long (rod_mass_parts_kg.electronics_housing_length_m), holds carrier board and battery, lid with switch, LED and charge ports
     supplier: printed in house
     part_number: null
+    search: "printed: build/cad/electronics_enclosure.stl and electronics_lid.stl (python hardware/cad/render_cad.py)"
     scope: strut
     qty: 1
     unit_cost: 1.80
@@ -162,6 +172,7 @@ parts:
     spec: M2 x 6 mm screws (8), M2 brass heat-set inserts (8), M1.6 x 3 mm screws (4, motor mounting, max 1.3 mm into the gearbox)
     supplier: any
     part_number: null
+    search: "'M2x6 socket head screw' + 'M2 brass heat set insert' + 'M1.6x3 screw'"
     scope: strut
     qty: 1
     unit_cost: 2.50
@@ -171,6 +182,7 @@ parts:
     spec: braided PE (Dyneema/Spectra), 50 lb (~0.35 mm), for the six actuated tendons; low stretch, ties well
     supplier: any angling shop
     part_number: null
+    search: "'50 lb braided PE fishing line 0.35 mm'"
     scope: robot
     qty: 1
     unit_cost: 12.00
@@ -179,6 +191,7 @@ parts:
     spec: 2 mm round silicone or latex elastic cord, 1 m (three passive tendons, rest length 0.140 m each)
     supplier: any
     part_number: null
+    search: "'2 mm round elastic cord silicone'"
     scope: robot
     qty: 1
     unit_cost: 4.00
@@ -187,6 +200,7 @@ parts:
     spec: stretchy silver-plated knit fabric, 20 x 20 cm; two electrode layers per sensor, nine sensors
     supplier: any e-textile supplier
     part_number: null
+    search: "'silver plated stretch conductive fabric' (e.g. a knit e-textile fabric sold by the 20 cm square)"
     scope: robot
     qty: 1
     unit_cost: 10.00
@@ -195,6 +209,7 @@ parts:
     spec: platinum-cure silicone, Shore 00-30 (e.g. Smooth-On Ecoflex 00-30 trial size)
     supplier: Smooth-On (via any craft supplier)
     part_number: null
+    search: "https://www.smooth-on.com/products/ecoflex-00-30/ (Ecoflex 00-30 trial size)"
     scope: robot
     qty: 1
     unit_cost: 30.00
@@ -203,6 +218,7 @@ parts:
     spec: PETG 1.75 mm, about 250 g per robot (priced here as a share of a 1 kg spool)
     supplier: any
     part_number: null
+    search: "'PETG filament 1.75 mm 1 kg'"
     scope: robot
     qty: 1
     unit_cost: 6.00
@@ -211,6 +227,7 @@ parts:
     spec: matte red, green and blue paint or vinyl tape for the end caps (camera colour thresholds)
     supplier: any
     part_number: null
+    search: "'red green blue vinyl tape' (or acrylic paint)"
     scope: robot
     qty: 1
     unit_cost: 5.00
@@ -220,6 +237,7 @@ parts:
     spec: balance charger for 2S packs, XT30 lead, 1 A charge (1C for 450 mAh)
     supplier: any hobby RC supplier
     part_number: null
+    search: "'2S LiPo balance charger XT30' (e.g. ISDT or SkyRC hobby chargers)"
     scope: lab
     qty: 1
     unit_cost: 30.00
@@ -228,6 +246,7 @@ parts:
     spec: Intel RealSense L515 (indoors) or D435 (outdoors), 640 x 480 colour + aligned depth at 30 Hz, mounted ~2.4 m above the floor
     supplier: Intel (via distributors)
     part_number: null
+    search: "'Intel RealSense D435' (distributors)"
     scope: lab
     qty: 1
     unit_cost: 350.00
@@ -236,6 +255,7 @@ parts:
     spec: rigid mount holding the camera ~2.4 m above the floor, looking straight down
     supplier: any
     part_number: null
+    search: "'camera ceiling mount 1/4-20' or a boom arm"
     scope: lab
     qty: 1
     unit_cost: 40.00
@@ -244,6 +264,7 @@ parts:
     spec: tag36h11, 0.172 m black square, printed on rigid board (camera.apriltag in robot_3bar.json)
     supplier: printed in house
     part_number: null
+    search: "printed: AprilTag tag36h11 board (docs/calibration.md)"
     scope: lab
     qty: 1
     unit_cost: 5.00
@@ -252,6 +273,7 @@ parts:
     spec: 2.4 GHz 802.11n access point (the NINA-W102 is 2.4 GHz only) on a private lab network with the base station
     supplier: any
     part_number: null
+    search: "'2.4 GHz WiFi access point WPA2'"
     scope: lab
     qty: 1
     unit_cost: 30.00

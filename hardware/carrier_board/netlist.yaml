@@ -25,14 +25,14 @@ parts:
 connectors:
   J1: {part: "XT30 male, battery lead", pins: ["+", "-"]}
   J2: {part: "XT30 female in the lid, charge port (before the switch)", pins: ["+", "-"]}
-  J3: {part: "JST-XH 6-pin, motor 0 + encoder (Pololu 3081 order)", pins: [M1, M2, VCC, GND, OUTA, OUTB]}
-  J4: {part: "JST-XH 6-pin, motor 1 + encoder (Pololu 3081 order)", pins: [M1, M2, VCC, GND, OUTA, OUTB]}
+  J3: {part: "JST-XH 2-pin, motor 0", pins: [M1, M2]}
+  J4: {part: "JST-XH 2-pin, motor 1", pins: [M1, M2]}
   J5: {part: "JST-XH 4-pin, strain sensors (electrodes 0-2 + shield/ground plate)", pins: [E0, E1, E2, SHIELD]}
 nets:
   VBAT_RAW: [J1.+, J2.+, SW1.1]
   VBAT: [SW1.2, U1.VIN, U2.VM, C1.+, R1.1]
-  GND: [J1.-, J2.-, U1.GND, U2.GND, U3.GND, U3.ADDR, C1.-, C2.2, R2.2, D1.K, J3.GND, J4.GND, J5.SHIELD]
-  "3V3": [U1.3V3, U2.VCC, U3.VIN, C2.1, J3.VCC, J4.VCC]
+  GND: [J1.-, J2.-, U1.GND, U2.GND, U3.GND, U3.ADDR, C1.-, C2.2, R2.2, D1.K, J5.SHIELD]
+  "3V3": [U1.3V3, U2.VCC, U3.VIN, C2.1]
   VBAT_SENSE: [R1.2, R2.1, U1.A7]
   TB6612_PWMA: [U1.D5, U2.PWMA]
   TB6612_AIN1: [U1.D7, U2.AI1]
@@ -45,8 +45,6 @@ nets:
   MOTOR0_N: [U2.A02, J3.M2]
   MOTOR1_P: [U2.B01, J4.M1]
   MOTOR1_N: [U2.B02, J4.M2]
-  ENC0_A: [U1.D3, J3.OUTA]
-  ENC1_A: [U1.A1, J4.OUTA]
   I2C_SDA: [U1.A4, U3.SDA]
   I2C_SCL: [U1.A5, U3.SCL]
   MPR121_IRQ: [U1.D2, U3.IRQ]
@@ -56,7 +54,7 @@ nets:
   ELECTRODE_1: [U3.E1, J5.E1]
   ELECTRODE_2: [U3.E2, J5.E2]
 # Pins deliberately left open. GND2/GND3 are extra ground pads of the same breakout (tied on the
-# breakout itself); the encoder B channels are kept for a future quadrature decoder.
-no_connect: [U1.D11, U1.D12, U1.A0, U1.A2, U1.A3, U1.A6, U1.RX, U1.TX, U1.+5V, U1.GND2, U1.AREF,
+# breakout itself). D3 and A1 are free for a later motor encoder (pin_map.json notes).
+no_connect: [U1.D3, U1.D11, U1.D12, U1.A0, U1.A1, U1.A2, U1.A3, U1.A6, U1.RX, U1.TX, U1.+5V, U1.GND2, U1.AREF,
              U1.RESET, U1.RESET2, U2.GND2, U2.GND3, U3.3Vo, U3.E3, U3.E4, U3.E5, U3.E6, U3.E7, U3.E8,
-             U3.E9, U3.E10, U3.E11, J3.OUTB, J4.OUTB]
+             U3.E9, U3.E10, U3.E11]

@@ -33,5 +33,4 @@ electronics:                # steady currents at the 3.3 V rail (the Nano's buck
     nano33iot_wifi_connected: 0.110  # estimate: SAMD21 at 48 MHz (~7 mA) + NINA-W102 WiFi station (~100 mA average)
     mpr121: 0.001                    # MPR121 datasheet: well under 1 mA in run mode
     tb6612_logic: 0.002              # TB6612FNG datasheet: VCC supply current, max
-    encoders_pair: 0.010             # estimate for two Hall encoder boards
     status_led: 0.004                # (3.3 V - 2.0 V) / 330 ohm

@@ -18,8 +18,7 @@ constexpr uint8_t kPinI2C_SDA = 18;      // A4, PB08 (Wire)
 constexpr uint8_t kPinI2C_SCL = 19;      // A5, PB09 (Wire)
 constexpr uint8_t kPinMPR121_IRQ = 2;    // D2, PB10, active low
 constexpr uint8_t kPinSTATUS_LED = 13;   // D13, PA17 (LED_BUILTIN)
-constexpr uint8_t kPinENC0_A = 3;        // D3, PB11 (optional encoder, not used yet)
-constexpr uint8_t kPinENC1_A = 15;       // A1, PB02 (optional encoder, not used yet)
+// No encoder inputs: the motor encoders were dropped (hardware/pin_map.json notes say why).
 constexpr uint8_t kPinVBAT_SENSE = 21;   // A7, PB03, AIN[11]: pack voltage, 100k/47k divider (battery_sense.h)
 
 // TCC0 compare channels of the two PWM pins (WO[n] -> CC[n % 4]).

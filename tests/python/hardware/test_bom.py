@@ -40,7 +40,8 @@ def test_quantities_match_the_robot_file(bom, robot):
     for pid in ("mcu", "motor_driver", "cap_sensor_adc", "battery", "power_switch"):
         assert bom.qty_per_robot(_part(bom, pid)) == n_rods, pid
     assert f"{robot['motors']['gear_ratio']}:1" in _part(bom, "gearmotor").spec
-    assert f"{robot['motors']['encoder_counts_per_motor_rev']} CPR" in _part(bom, "encoder").name
+    # the robot file's motors carry encoders; ours were dropped (hardware/pin_map.json notes)
+    assert not [p for p in bom.parts if "encoder" in p.id]
 
 
 def test_robot_cost_is_the_sum_of_line_totals(bom):
@@ -93,6 +94,8 @@ def test_bad_values_and_versions_are_rejected(tmp_path, bom_mod):
         (lambda raw: raw["parts"][0].update(qty=0), "'qty'"),
         (lambda raw: raw["parts"][0].update(unit_cost=-1), "'unit_cost'"),
         (lambda raw: raw["parts"][0].update(scope="galaxy"), "'scope'"),
+        (lambda raw: raw["parts"][0].update(search="  "), "'search'"),
+        (lambda raw: raw["parts"][0].pop("search"), "'search'"),
         (lambda raw: raw.update(version=7), "'version'"),
         (lambda raw: raw["parts"][1].update(id=raw["parts"][0]["id"]), "repeats"),
     ]

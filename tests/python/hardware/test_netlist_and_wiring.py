@@ -36,7 +36,8 @@ def test_no_net_is_single_ended_and_no_pin_is_forgotten(netlist_mod):
 def test_power_reaches_every_board(netlist_mod):
     nl = netlist_mod.load_netlist(NETLIST)
     assert {"U1.VIN", "U2.VM"} <= set(nl.nets["VBAT"]), "battery (after the switch) feeds the Nano and the motors"
-    assert {"U2.VCC", "U3.VIN", "J3.VCC", "J4.VCC"} <= set(nl.nets["3V3"]), "3.3 V logic from the Nano"
+    assert {"U2.VCC", "U3.VIN"} <= set(nl.nets["3V3"]), "3.3 V logic from the Nano"
+    assert "U1.A7" in nl.nets["VBAT_SENSE"] and "R1.2" in nl.nets["VBAT_SENSE"], "the low-battery divider reaches A7"
     assert {"U1.GND", "U2.GND", "U3.GND", "J1.-"} <= set(nl.nets["GND"])
     assert "U3.ADDR" in nl.nets["GND"], "ADDR to GND puts the MPR121 at 0x5A (robot_3bar.json)"
     assert nl.net_of("J2.+") == "VBAT_RAW", "the charge port must bypass the switch"

@@ -20,10 +20,10 @@ NANO33IOT = {
 CONTRACT = {  # signal -> header pin, from the pin-map contract shared with the firmware
     "TB6612_PWMA": "D5", "TB6612_AIN1": "D7", "TB6612_AIN2": "D8", "TB6612_PWMB": "D6",
     "TB6612_BIN1": "D9", "TB6612_BIN2": "D10", "TB6612_STBY": "D4", "I2C_SDA": "A4", "I2C_SCL": "A5",
-    "MPR121_IRQ": "D2", "STATUS_LED": "D13",
+    "MPR121_IRQ": "D2", "STATUS_LED": "D13", "VBAT_SENSE": "A7",
 }
-OPTIONAL = {"ENC0_A", "ENC1_A", "VBAT_SENSE"}
-INTERRUPT_SIGNALS = {"MPR121_IRQ", "ENC0_A", "ENC1_A"}
+OPTIONAL: set[str] = set()  # the motor encoders were dropped (pin_map.json notes); VBAT_SENSE is required
+INTERRUPT_SIGNALS = {"MPR121_IRQ"}
 
 
 def test_header_and_fields(pin_map):
