@@ -6,7 +6,7 @@ a build folder, run `openscad -o PART.stl PART.scad` for each part, and check ea
 status 0, no OpenSCAD WARNING (an undefined variable renders silently wrong), a non-empty STL
 with facets. Prints one line per part with its facet count and bounding box in millimetres.
 
-    python hardware/cad/render_cad.py                        # STLs into hardware/cad/stl/
+    python hardware/cad/render_cad.py                        # STLs into build/cad/ (not committed)
     python hardware/cad/render_cad.py --out /tmp/stl --fn 24  # coarser and faster
     python hardware/cad/render_cad.py --robot my_robot.json  # another robot's dimensions
     python hardware/cad/render_cad.py --preview parts.png    # and a picture of every part
@@ -123,7 +123,8 @@ def render_all(out: Path, robot: Path | None = None, fn: int | None = None, open
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=HERE / "stl", help="output folder for the STLs (default: hardware/cad/stl/)")
+    ap.add_argument("--out", type=Path, default=HERE.parents[1] / "build" / "cad",
+                    help="output folder for the STLs (default: build/cad/ of the repository)")
     ap.add_argument("--robot", type=Path, default=None, help="robot file (default: shared/reference/robot_3bar.json)")
     ap.add_argument("--fn", type=int, default=None, help="override OpenSCAD's $fn (facets per circle) for every part")
     ap.add_argument("--part", action="append", choices=PARTS, help="render only this part (repeatable)")

@@ -16,8 +16,10 @@ def cad(load_script):
 
 
 @pytest.fixture(scope="module")
-def rendered(cad, tmp_path_factory):
-    out = tmp_path_factory.mktemp("stl")
+def rendered(cad):
+    # into build/ (CI keeps them there, never committed): what a lab prints, checked closed below
+    out = CAD.parents[1] / "build" / "cad" / f"fn{FN}"
+    out.mkdir(parents=True, exist_ok=True)
     return out, cad.render_all(out, fn=FN, progress=False)
 
 
