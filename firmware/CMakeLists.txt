@@ -51,7 +51,7 @@ target_compile_options(strut-sil PRIVATE ${TG_FW_FLAGS})
 # Unity-API tests of the core (tests/firmware/test_core_*), against the offline runner; the same
 # files run under `pio test -e native`.
 set(TG_FW_TEST_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../tests/firmware)
-foreach(t pid sensing sequencer failsafe slack console battery)
+foreach(t pid sensing sequencer failsafe slack console battery outbox)
   tg_add_unity_test(NAME test_core_${t} SOURCES ${TG_FW_TEST_DIR}/test_core_${t}/test_${t}.cpp LIBS tg_hal_posix)
   target_compile_options(test_core_${t} PRIVATE -fno-exceptions -fno-rtti)
 endforeach()
