@@ -251,6 +251,9 @@ void test_unstored_boot_count_keeps_the_link_off(void)
 }
 
 // ---------------------------------------------------------------------------------- battery
+// (the protocol's battery fields came with this fix: a build against an older protocol leaves
+// the scenario out, and `test_arduino_layer battery` then fails as an unknown scenario)
+#ifdef TG_FAULT_BATTERY_LOW
 // The newest TELEMETRY the strut sent (decoded with the robot key); false when none.
 bool last_telemetry(tg_msg_telemetry_t *out)
 {
@@ -299,6 +302,7 @@ void test_pack_voltage_reaches_telemetry_and_a_low_pack_is_flagged(void)
     TEST_ASSERT_EQUAL_UINT(0, t.battery_dv);
     TEST_ASSERT_EQUAL_UINT(0, fake::watchdog.fired);
 }
+#endif
 
 struct Scenario {
     const char *name;
@@ -318,7 +322,9 @@ const Scenario kScenarios[] = {
     {"open_network", test_open_network_connects},
     {"i2c_stuck", test_stuck_i2c_bus_never_hangs_a_read},
     {"boot_id_unstored", test_unstored_boot_count_keeps_the_link_off},
+#ifdef TG_FAULT_BATTERY_LOW
     {"battery", test_pack_voltage_reaches_telemetry_and_a_low_pack_is_flagged},
+#endif
 };
 
 }  // namespace
