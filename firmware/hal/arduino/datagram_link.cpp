@@ -41,9 +41,10 @@ void ArduinoDatagram::hook_service(uint32_t now_ms)
         return;
     }
     uint32_t h = settings_hash();
-    if (h != creds_hash_) {  // new credentials: associate again
+    if (h != creds_hash_) {  // new credentials: leave the old network (one SPI command), associate again
         creds_hash_ = h;
         drop_link();
+        (void)WiFi.disconnect();
         trying_ = false;
         polled_ = false;
     }

@@ -210,6 +210,19 @@ void test_wifi_status_is_polled_at_most_every_100_ms(void)
                                       "WiFi.status() (an SPI round trip) polled more than 11 times a second");
 }
 
+void test_new_credentials_apply_without_reboot(void)
+{
+    fresh();
+    store_config("robolab", "wrong-pass");
+    setup();
+    run_ms(3000);
+    TEST_ASSERT_FALSE(fake::wifi.bound);
+    fake::serial.type("pass secret-pass\n");
+    run_ms(3000);
+    TEST_ASSERT_TRUE_MESSAGE(fake::wifi.bound, "the corrected password did not apply without a reboot");
+    TEST_ASSERT_EQUAL_UINT(0, fake::watchdog.fired);
+}
+
 void test_open_network_connects(void)
 {
     fresh("openlab", "");
@@ -320,6 +333,7 @@ const Scenario kScenarios[] = {
     {"flash_write_fail", test_a_failed_flash_write_is_reported},
     {"wifi_poll", test_wifi_status_is_polled_at_most_every_100_ms},
     {"open_network", test_open_network_connects},
+    {"wifi_new_credentials", test_new_credentials_apply_without_reboot},
     {"i2c_stuck", test_stuck_i2c_bus_never_hangs_a_read},
     {"boot_id_unstored", test_unstored_boot_count_keeps_the_link_off},
 #ifdef TG_FAULT_BATTERY_LOW

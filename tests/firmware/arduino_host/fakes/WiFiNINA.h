@@ -16,6 +16,6 @@ enum wl_status_t : uint8_t {
 class WiFiClass {
 public:
     uint8_t status();  // WiFiDrv::getConnectionStatus: one SPI round trip (the first: SpiDrv::begin)
-    void disconnect();
+    int disconnect();  // WiFiDrv::disconnect: one SPI command
 };
 extern WiFiClass WiFi;

@@ -334,10 +334,12 @@ uint8_t WiFiClass::status()
     if (fake::wifi.connected) return WL_CONNECTED;
     return fake::wifi.joining ? WL_IDLE_STATUS : (fake::wifi.given_ssid.empty() ? WL_IDLE_STATUS : WL_CONNECT_FAILED);
 }
-void WiFiClass::disconnect()
+int WiFiClass::disconnect()
 {
     fake::spi_command();
     fake::wifi.connected = false;
+    fake::wifi.joining = false;
+    return 1;
 }
 
 int8_t WiFiDrv::wifiSetNetwork(const char *ssid, uint8_t ssid_len)
