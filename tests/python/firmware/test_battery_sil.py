@@ -1,5 +1,5 @@
 """Low battery end to end in SIL (issue 19): one strut-sil process whose pack (--battery) falls
-from 7.8 V to 6.2 V while armed and holding: its TELEMETRY carries the pack voltage (battery_dv,
+from 7.8 V to 6.2 V (8 s after start) while armed and holding: its TELEMETRY carries the pack voltage (battery_dv,
 0.1 V), it brakes, sends FAULT BATTERY_LOW, sits in FAULT, and refuses ARM while the pack is low."""
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ def one_strut(sil_base, strut_sil, tmp_path):
     key_file.write_text(key.hex() + "\n")
     base = sil_base.SilBase(key, struts=(1,))
     procs = sil_base.launch_struts(strut_sil, key_file, base.port, tmp_path, n=1,
-                                   extra=["--battery", "7.8,6.2@4"])
+                                   extra=["--battery", "7.8,6.2@8"])
     try:
         yield base, sil_base
     finally:
@@ -34,10 +34,10 @@ def test_low_pack_brakes_faults_and_refuses_arm(one_strut):
     assert base.command(1, "CONFIG", {"op": 0, "entries": sil.calibration_entries(0)}).result == "ACK"
     assert base.command(1, "ARM", {}).result == "ACK"
     base.wait_for(lambda: (base.latest_telemetry(1) or {}).get("battery_dv", 0) >= 77, 3.0, "telemetry at 7.8 V")
-    assert time.monotonic() - t0 < 4.0, "the machine is too slow for this test's 4 s profile step"
+    assert time.monotonic() - t0 < 7.0, "armed too late for the 8 s profile step (a very loaded machine)"
     # hold the current lengths (a SET_TARGETS of "leave unchanged" servoes both tendons)
     assert base.command(1, "SET_TARGETS", {"targets_dmm": [0xFFFF] * 6}).result == "ACK"
-    fault = base.wait_for(lambda: [e for e in base.of("FAULT", 1) if e.msg["cause"] == BATTERY_LOW_BIT], 10.0,
+    fault = base.wait_for(lambda: [e for e in base.of("FAULT", 1) if e.msg["cause"] == BATTERY_LOW_BIT], 12.0,
                           "FAULT BATTERY_LOW")[0]
     assert 58 <= fault.msg["value"] // 10 <= 66, fault.msg  # value: pack voltage, 0.01 V
     base.pump(0.3)
