@@ -8,9 +8,6 @@
 namespace tg {
 
 namespace {
-constexpr float kChargeUa = 42.0f;  // MPR121 charge current and time as the robot used them
-constexpr float kChargeUs = 1.0f;
-constexpr float kVdd = 3.3f;
 constexpr float kLengthTauS = 0.01f;  // length low-pass (16 Hz corner)
 constexpr uint32_t kHelloSilenceMs = 3000;
 
@@ -44,20 +41,24 @@ void Strut::begin()
     if (!(hal_.storage->load(&c, sizeof c) && config_intact(c))) config_defaults(c);
     c.boot_count++;
     cfg_ = c;
-    (void)save_config();  // persists the boot count: boot ids strictly increase across restarts
+    // Boot ids strictly increase across restarts only if the count is stored: when the write
+    // fails, a later boot would reuse this id and the base station would reject the strut as a
+    // replay, so the link stays off for this boot (the strut cannot arm; the console says why).
+    boot_stored_ = save_config();
+    if (!boot_stored_) hal_.console->write("error: storage write failed: boot counter not stored, link off\n");
     wiring_ = wiring_for(cfg_.strut_id);
     configure_from(cfg_);
     seq_.clear();
     hal_.motors->standby();
     state_ = TG_STATE_DISARMED;
-    if (wiring_ != nullptr && cfg_.key_set) {
+    if (wiring_ != nullptr && cfg_.key_set && boot_stored_) {
         link_.begin(hal_.net, cfg_.key, (uint8_t)(TG_NODE_STRUT0 + cfg_.strut_id), cfg_.boot_count);
     }
 }
 
 void Strut::provision(uint8_t strut_id, const uint8_t key[kKeyBytes])
 {
-    if (armed() || strut_id > 2 || key == nullptr) return;
+    if (armed() || strut_id > 2 || key == nullptr || !boot_stored_) return;
     cfg_.strut_id = strut_id;
     memcpy(cfg_.key, key, kKeyBytes);
     cfg_.key_set = 1;
@@ -83,9 +84,10 @@ void Strut::configure_from(const Config &c)
         ss.min_mm[i] = c.sensor_min_mm[i];
         ss.max_mm[i] = c.sensor_max_mm[i];
     }
-    ss.charge_ua = kChargeUa;
-    ss.charge_us = kChargeUs;
-    ss.vdd = kVdd;
+    StrainSensor::Charge q = hal_.strain->charge();  // what the board wrote into the front end
+    ss.charge_ua = q.current_ua;
+    ss.charge_us = q.time_us;
+    ss.vdd = q.vdd;
     ss.lpf_tau_s = kLengthTauS;
     sense_.configure(ss, dt);
     hb_.configure((uint32_t)c.heartbeat_timeout_ms);
@@ -98,7 +100,7 @@ bool Strut::apply_config(const Config &c)
     configure_from(cfg_);
     // The wiring and node id are fixed for a boot once the link runs; a new strut id takes effect
     // at the next boot. A first provisioning (no link yet) starts the link now.
-    if (!link_.ready() && cfg_.key_set && cfg_.strut_id <= 2) {
+    if (!link_.ready() && cfg_.key_set && cfg_.strut_id <= 2 && boot_stored_) {
         wiring_ = wiring_for(cfg_.strut_id);
         link_.begin(hal_.net, cfg_.key, (uint8_t)(TG_NODE_STRUT0 + cfg_.strut_id), cfg_.boot_count);
     }
@@ -123,6 +125,7 @@ uint16_t Strut::faults() const
     if (clamped_) f |= TG_FAULT_LIMIT_CLAMPED;
     if (!config_ready(cfg_, nullptr)) f |= TG_FAULT_CONFIG_INVALID;
     if (!link_was_up_) f |= TG_FAULT_LINK_DOWN;
+    if (battery_.low()) f |= TG_FAULT_BATTERY_LOW;
     return f;
 }
 
@@ -192,6 +195,7 @@ void Strut::tick()
         for (uint8_t m = 0; m < 2; ++m) driven[wiring_->motor_sensor[m]] = cmd_[m] != 0.0f;
     }
     sense_.update(counts, ok, now_ms, driven);
+    battery_.update(hal_.battery, now_ms);
     run_failsafes(now_ms);
 
     if (state_ == TG_STATE_RUNNING && wiring_ != nullptr) {
@@ -318,6 +322,10 @@ void Strut::run_failsafes(uint32_t now_ms)
             }
         }
     }
+    // Low pack (battery.h): both motors brake, FAULT BATTERY_LOW once per low spell.
+    if (armed() && battery_.low() && !(latched_ & TG_FAULT_BATTERY_LOW)) {
+        stop_all(TG_STATE_FAULT, TG_FAULT_BATTERY_LOW_BIT, kNoTendon, (int16_t)(battery_.decivolts() * 10));
+    }
     if (standby_pending_ && (uint32_t)(now_ms - brake_ms_) >= HeartbeatWatch::kStandbyAfterMs) {
         hal_.motors->standby();
         standby_pending_ = false;
@@ -383,7 +391,19 @@ void Strut::post(const tg_frame_t &f, bool command)
     // The control tick never encodes or MACs a frame itself: events wait here and poll() sends
     // one per pass, so a tick's duration is the control work alone.
     if (outbox_n_ >= kOutbox) {
-        ++outbox_dropped_;  // cannot happen at these rates; FAULT state is in telemetry anyway
+        // Full (a burst of events while the link stalls). A FAULT is never dropped for a LOG: it
+        // takes the newest queued LOG's slot; anything else is dropped. Either way the drop is
+        // counted (outbox_dropped()) and reported by a LOG once there is room (flush_one).
+        ++outbox_dropped_;
+        if (f.header.type != TG_MSG_FAULT) return;
+        uint8_t victim = kOutbox;
+        for (uint8_t k = 0; k < kOutbox; ++k) {
+            uint8_t j = (uint8_t)((outbox_head_ + k) % kOutbox);
+            if (outbox_[j].header.type == TG_MSG_LOG) victim = j;
+        }
+        if (victim == kOutbox) return;  // four FAULTs queued: the newest is dropped
+        outbox_[victim] = f;
+        outbox_cmd_[victim] = command;
         return;
     }
     uint8_t i = (uint8_t)((outbox_head_ + outbox_n_) % kOutbox);
@@ -400,6 +420,13 @@ bool Strut::flush_one(uint32_t now_ms)
     else (void)link_.send(&f);
     outbox_head_ = (uint8_t)((outbox_head_ + 1) % kOutbox);
     --outbox_n_;
+    if (outbox_dropped_ != outbox_reported_ && outbox_n_ == 0) {
+        char text[40];
+        TextBuf t(text, sizeof text);
+        t.str("outbox_overflow dropped=").u32(outbox_dropped_);
+        outbox_reported_ = outbox_dropped_;
+        send_log(2, kLogOutboxOverflow, text);
+    }
     return true;
 }
 
@@ -444,6 +471,7 @@ void Strut::send_telemetry()
     t.loop_max_us = (uint16_t)(loop_max_us_ > 65535u ? 65535u : loop_max_us_);
     uint32_t mean = loop_n_ ? loop_sum_us_ / loop_n_ : 0;
     t.loop_mean_us = (uint16_t)(mean > 65535u ? 65535u : mean);
+    t.battery_dv = battery_.decivolts();
     loop_max_us_ = loop_sum_us_ = loop_n_ = 0;
     (void)link_.send(&f);
 }
@@ -574,6 +602,11 @@ void Strut::cmd_arm(const tg_header_t &h)
     if (!config_ready(cfg_, nullptr) || wiring_ == nullptr) {
         reply_error_ = TG_NACK_FAULT_ACTIVE;
         reply_detail_ = TG_FAULT_CONFIG_INVALID;
+        return;
+    }
+    if (battery_.low()) {  // arming would only brake again: charge the pack
+        reply_error_ = TG_NACK_FAULT_ACTIVE;
+        reply_detail_ = TG_FAULT_BATTERY_LOW;
         return;
     }
     if (hb_.expired(now_ms) || !link_was_up_) {

@@ -16,10 +16,12 @@
 #pragma once
 #include <stdint.h>
 
+#include "battery.h"
 #include "clock_sync.h"
 #include "config.h"
 #include "console.h"
 #include "failsafe.h"
+#include "hal_battery.h"
 #include "hal_clock.h"
 #include "hal_console.h"
 #include "hal_datagram.h"
@@ -38,6 +40,7 @@ constexpr uint8_t kFwMajor = 1, kFwMinor = 0, kFwPatch = 0;
 constexpr uint16_t kLogStepStart = 100;      // LOG code: "step_start exec=E prim=P step=S t_ms=T"
 constexpr uint16_t kLogPrimitiveDone = 101;  // LOG code: "primitive_done exec=E prim=P t_ms=T"
 constexpr uint16_t kLogSlack = 102;          // LOG code: "slack tendon=T len_mm=L target_mm=X"
+constexpr uint16_t kLogOutboxOverflow = 110; // LOG code (warning): "outbox_overflow dropped=N" (total)
 constexpr uint32_t kTelemetryIdleMs = 50;    // 20 Hz while not running a primitive (SPEC section 6)
 constexpr uint32_t kTelemetryRunMs = 50;     // 20 Hz while running
 constexpr uint32_t kHelloMs = 1000;
@@ -49,6 +52,7 @@ struct StrutHal {
     Datagram *net;
     Storage *storage;
     ConsolePort *console;  // may be a no-op port
+    BatterySense *battery = nullptr;  // nullptr: the pack voltage is not measured
 };
 
 class Strut {
@@ -73,6 +77,11 @@ public:
     uint8_t state() const { return state_; }
     uint16_t faults() const;
     const Config &config() const { return cfg_; }
+    // Events (FAULT, LOG, STEP_REACHED) the full outbox could not take since boot.
+    uint32_t outbox_dropped() const { return outbox_dropped_; }
+    const BatteryMonitor &battery() const { return battery_; }
+    // false when this boot's count could not be stored: the link stays off (no boot id reuse).
+    bool boot_stored() const { return boot_stored_; }
     const Link &link() const { return link_; }
     const Sequencer &sequencer() const { return seq_; }
     const ClockSync &clock_sync() const { return sync_; }
@@ -118,6 +127,7 @@ private:
     const StrutWiring *wiring_ = nullptr;
     Link link_;
     Sensing sense_;
+    BatteryMonitor battery_;
     TendonPid pid_[2];
     TendonGuard guard_[2];  // stall + slack rule per driven tendon
     HeartbeatWatch hb_;
@@ -154,7 +164,9 @@ private:
     tg_frame_t outbox_[kOutbox];
     bool outbox_cmd_[kOutbox] = {};
     uint8_t outbox_head_ = 0, outbox_n_ = 0;
-    uint32_t outbox_dropped_ = 0;
+    uint32_t outbox_dropped_ = 0;    // events the full outbox could not take
+    uint32_t outbox_reported_ = 0;   // outbox_dropped_ as of the last outbox_overflow LOG
+    bool boot_stored_ = true;        // this boot's count reached storage (else: no link)
     bool base_boot_seen_ = false;
     uint32_t base_boot_ = 0;
     uint16_t reported_faults_ = 0;
