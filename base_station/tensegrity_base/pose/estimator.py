@@ -13,6 +13,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from tensegrity_base.camera.model import CameraModel
@@ -20,9 +21,9 @@ from tensegrity_base.pose.assign import choose_pair, label_caps
 from tensegrity_base.pose.config import TrackerConfig
 from tensegrity_base.pose.geometry import RobotGeometry, default_geometry
 from tensegrity_base.pose.joint import initial_guess, solve
-from tensegrity_base.pose.register import fit_sphere
+from tensegrity_base.pose.register import CapFit, fit_sphere
 from tensegrity_base.pose.se2 import ground_face, pose_from_endcaps
-from tensegrity_base.pose.segment import find_candidates
+from tensegrity_base.pose.segment import find_candidates, floor_height, widened
 
 MAX_CAP_HEIGHT_M = 0.6
 
@@ -78,10 +79,14 @@ class PoseEstimator:
     def estimate(self, rgb: np.ndarray, depth: np.ndarray, strain_mm: np.ndarray | None = None,
                  frame: int = 0, timestamp_s: float | None = None) -> PoseEstimate:
         """Estimate the pose in one frame: rgb (H, W, 3) uint8 RGB, depth (H, W) uint16 camera
-        units, strain_mm (9,) tendon lengths in mm (NaN = missing) or None."""
+        units, strain_mm (9,) tendon lengths in mm (NaN = missing) or None. timestamp_s: the
+        capture time; without one the frame is independent of the ones before (no motion prior),
+        because an invented stamp would let the last estimate pick the labelling of an unrelated
+        frame."""
         t0 = time.perf_counter()
         stamp = float(frame) / 30.0 if timestamp_s is None else float(timestamp_s)
-        if self._last is not None and not 0.0 <= stamp - self._last_stamp <= self.config.track_max_gap_s:
+        if timestamp_s is None or (self._last is not None
+                                   and not 0.0 <= stamp - self._last_stamp <= self.config.track_max_gap_s):
             self._last = None
         out = self._estimate(rgb, depth, strain_mm, frame, stamp)
         out.time_ms = (time.perf_counter() - t0) * 1000.0
@@ -95,6 +100,50 @@ class PoseEstimator:
 
     def _invalid(self, frame: int, stamp: float, reason: str, conf: np.ndarray | None = None) -> PoseEstimate:
         return PoseEstimate(frame, stamp, False, reason, confidence=np.zeros(6) if conf is None else conf)
+
+    def _fits(self, candidates: dict) -> dict[str, list[CapFit]]:
+        cam, g, cfg = self.camera, self.geometry, self.config
+        return {colour: [f for f in (fit_sphere(c.points, g.sphere_radius_m, cam.position_world, cam.fx)
+                                     for c in candidates.get(colour, []) if len(c.points))
+                         if f.confidence >= cfg.min_confidence]
+                for colour in g.colour_of_rod}
+
+    def _detect(self, depth: np.ndarray, hsv: np.ndarray, floor_z: float) -> tuple[list[list[CapFit]], list[str]]:
+        """Cap fits per rod. A colour with fewer than two confident caps is searched again with its
+        range widened within the config's limits (re-detection when the lighting or paint drifts);
+        the wider search is kept only when it finds more confident caps. Returns the fits per rod
+        and the colours re-detected."""
+        cam, g, cfg = self.camera, self.geometry, self.config
+        fits = self._fits(find_candidates(None, depth, cam, cfg, floor_z, hsv))
+        redetected = []
+        if cfg.widen_hue or cfg.widen_sat or cfg.widen_val:
+            def good(fs: list[CapFit]) -> int:
+                return min(2, sum(f.confidence >= cfg.low_confidence for f in choose_pair(fs, g.rod_length_m)))
+
+            weak = [c for c in g.colour_of_rod if good(fits[c]) < 2]
+            if weak:
+                wide = {c: widened(cfg.hsv[c], cfg.widen_hue, cfg.widen_sat, cfg.widen_val) for c in weak}
+                again = self._fits(find_candidates(None, depth, cam, cfg, floor_z, hsv, wide))
+                for c in weak:
+                    if good(again[c]) > good(fits[c]):
+                        fits[c] = again[c]
+                        redetected.append(c)
+        return [choose_pair(fits[c], g.rod_length_m) for c in g.colour_of_rod], redetected
+
+    def _unseen_reason(self, fits: tuple, strain_m: np.ndarray | None, conf: np.ndarray) -> str:
+        """Why caps that are missing (or too faint to count) stop the frame, in words."""
+        g, cfg = self.geometry, self.config
+        parts = []
+        for i, f in enumerate(fits):
+            colour = g.colour_of_rod[g.rod_of_cap[i]]
+            if f is None:
+                parts.append(f"cap {i} ({colour}) not seen")
+            elif f.confidence < cfg.low_confidence:
+                parts.append(f"cap {i} ({colour}) seen only faintly (confidence {f.confidence:.2f})")
+        problem = self._placeable(tuple(None if conf[i] < cfg.low_confidence else f for i, f in enumerate(fits)),
+                                  strain_m)
+        return (f"{'; '.join(parts)}: hidden, outside the view, motion-blurred, or its colour range misses it "
+                f"(run calibrate-colours); {problem}")
 
     def _estimate(self, rgb: np.ndarray, depth: np.ndarray, strain_mm: np.ndarray | None, frame: int,
                   stamp: float) -> PoseEstimate:
@@ -112,21 +161,33 @@ class PoseEstimator:
                 raise ValueError(f"strain_mm must hold 9 tendon lengths, got {strain_m.size}")
             if not np.any(np.isfinite(strain_m)):
                 strain_m = None
-        candidates = find_candidates(rgb, depth, cam, cfg)
-        per_rod = []
-        for colour in g.colour_of_rod:
-            fits = [fit_sphere(c.points, g.sphere_radius_m, cam.position_world, cam.fx)
-                    for c in candidates.get(colour, []) if len(c.points)]
-            fits = [f for f in fits if f.confidence >= cfg.min_confidence]
-            per_rod.append(choose_pair(fits, g.rod_length_m))
+        floor_z = floor_height(depth, cam)
+        if not math.isfinite(floor_z):
+            return self._invalid(frame, stamp, "too few depth readings to see the floor (depth camera covered?)")
+        if abs(floor_z) > cfg.max_floor_offset_m:
+            return self._invalid(frame, stamp, f"the floor is at z = {floor_z * 100:+.1f} cm in camera.json's world, "
+                                 "not 0: the camera pose is wrong (camera moved, or re-run calibrate-camera)")
+        hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
+        per_rod, _ = self._detect(depth, hsv, floor_z)
         if not any(per_rod):
-            return self._invalid(frame, stamp, "robot not seen (no end-cap colour blobs with depth)")
-        labelling = label_caps(per_rod, g, strain_m, cfg.strain_sigma_m, self._last, cfg.motion_sigma_m)
-        fits = labelling.fits
-        conf = np.array([0.0 if f is None else f.confidence for f in fits])
-        problem = self._placeable(fits, strain_m)
-        if problem:
-            return self._invalid(frame, stamp, problem, conf)
+            return self._invalid(frame, stamp, "robot not seen (no end-cap colour blobs with depth standing above "
+                                 "the floor): out of view, or the colour ranges miss its caps (run calibrate-colours)")
+        labelling = label_caps(per_rod, g, strain_m, cfg.strain_label_sigma_m, self._last,
+                               strain_gate_sigma=cfg.strain_gate_sigma + 1.0, tendon_range_m=cfg.tendon_range_m)
+        if labelling is None:
+            what = "strain lengths" if strain_m is not None else "tendon lengths the robot can have"
+            return self._invalid(frame, stamp, f"no labelling of the seen caps fits the rods and the {what}: a stray "
+                                 "blob taken for a cap, a wrong camera pose, or strain lengths from another moment")
+        conf = np.array([0.0 if f is None else f.confidence for f in labelling.fits])
+        if labelling.ambiguous and self._placeable(labelling.fits, strain_m):
+            return self._invalid(frame, stamp, self._unseen_reason(labelling.fits, strain_m, conf), conf)
+        if labelling.ambiguous:
+            return self._invalid(frame, stamp, labelling.ambiguous, conf)
+        # A faint cap (blurred, mostly hidden) is used for nothing but the labelling: the frame must
+        # be placeable without it, from the rods and tendons.
+        fits = tuple(None if conf[i] < cfg.low_confidence else f for i, f in enumerate(labelling.fits))
+        if self._placeable(fits, strain_m):
+            return self._invalid(frame, stamp, self._unseen_reason(labelling.fits, strain_m, conf), conf)
         result = solve(fits, strain_m, g, cfg, self._last)
         if not result.ok and np.max(result.cap_shift_m) > cfg.max_cap_shift_m and np.isfinite(result.rod_error_m):
             # One cap disagrees with the rest (a mis-fit or a stray blob): drop it and try once more.
@@ -144,7 +205,8 @@ class PoseEstimator:
             return self._invalid(frame, stamp, ambiguous, conf)
         caps = result.caps
         if np.min(caps[:, 2]) < g.sphere_radius_m - 0.01 or np.max(caps[:, 2]) > MAX_CAP_HEIGHT_M:
-            return self._invalid(frame, stamp, "end caps are not resting on the floor (check T_world_camera)", conf)
+            return self._invalid(frame, stamp, "end caps are not resting on the floor: the camera pose is wrong "
+                                 "(re-run calibrate-camera) or a cap is mislabelled", conf)
         x, y, heading = pose_from_endcaps(caps)
         if not all(math.isfinite(v) for v in (x, y, heading)):
             return self._invalid(frame, stamp, "pose is not finite", conf)

@@ -167,9 +167,15 @@ def solve(fits: tuple[CapFit | None, ...], strain_m: np.ndarray | None, geometry
         shift[i] = float(np.linalg.norm(caps[i] - problem.targets[k]))
     reason = ""
     if rod_err > config.max_rod_error_m:
-        reason = f"rod length off by {rod_err * 1000:.1f} mm after optimisation"
-    elif strain_rms > config.max_strain_rms_m:
-        reason = f"caps disagree with the strain lengths (rms {strain_rms * 1000:.1f} mm)"
+        reason = (f"rod length off by {rod_err * 1000:.1f} mm after the fit: a cap mis-fitted, or the camera's "
+                  "intrinsics or depth scale are wrong (camera.json)")
+    elif strain_rms > config.strain_gate_m:
+        reason = (f"caps disagree with the strain lengths (rms {strain_rms * 1000:.1f} mm, gate "
+                  f"{config.strain_gate_m * 1000:.1f} mm = {config.strain_gate_sigma:g} x the sensors' calibration "
+                  "residual): a cap hidden or mislabelled, or the strain calibration is off")
     elif np.max(shift) > config.max_cap_shift_m:
-        reason = f"cap {int(np.argmax(shift))} moved {np.max(shift) * 1000:.0f} mm from its image fit"
+        worst = int(np.argmax(shift))
+        colour = geometry.colour_of_rod[geometry.rod_of_cap[worst]]
+        reason = (f"cap {worst} ({colour}) seen {np.max(shift) * 1000:.0f} mm from where the rods and tendons put "
+                  "it: a stray blob of its colour, a partly hidden cap, or a wrong camera pose")
     return JointResult(caps, reason == "", reason, rod_err, strain_rms, shift)

@@ -18,6 +18,8 @@ class NoiseModel:
     colour_sigma: Gaussian colour noise in 8-bit levels. light_gain: range of a global brightness
     factor drawn per frame; light_tilt_rad: largest tilt of the light from straight down.
     blur_sigma_px: optical blur of the colour image (mixes colours at edges).
+    motion_blur_px: length of a straight motion-blur streak in the colour image, in a random
+    direction per frame (0 = none; the depth image is left sharp, as a short-exposure depth camera).
     """
 
     depth_sigma_m: float = 0.0015
@@ -28,6 +30,7 @@ class NoiseModel:
     light_gain: tuple[float, float] = (0.8, 1.2)
     light_tilt_rad: float = 0.35
     blur_sigma_px: float = 0.6
+    motion_blur_px: float = 0.0
 
     @classmethod
     def none(cls) -> NoiseModel:

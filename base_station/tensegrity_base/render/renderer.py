@@ -241,6 +241,8 @@ def _shade_and_sense(buf: _Buffers, camera: CameraModel, noise: NoiseModel,
     colour = buf.rgb * ((AMBIENT + (1.0 - AMBIENT) * diffuse) * gain)[..., None]
     if noise.blur_sigma_px > 0:
         colour = cv2.GaussianBlur(colour.astype(np.float32), (0, 0), noise.blur_sigma_px)
+    if noise.motion_blur_px >= 2:
+        colour = _motion_blur(colour.astype(np.float32), noise.motion_blur_px, rng.uniform(0.0, math.pi))
     if noise.colour_sigma > 0:
         colour = colour + rng.normal(0.0, noise.colour_sigma, colour.shape)
     valid = np.isfinite(buf.t)
@@ -267,3 +269,13 @@ def _shade_and_sense(buf: _Buffers, camera: CameraModel, noise: NoiseModel,
         drop |= rng.random(z.shape) < noise.random_dropout
     units[drop] = 0
     return colour_u8, units.astype(np.uint16)
+
+
+def _motion_blur(colour: np.ndarray, length_px: float, angle_rad: float) -> np.ndarray:
+    """Average along a straight streak of `length_px` pixels at `angle_rad` (a moving robot or camera)."""
+    n = int(math.ceil(length_px)) | 1
+    kernel = np.zeros((n, n), np.float32)
+    c, s, mid = math.cos(angle_rad), math.sin(angle_rad), n // 2
+    for t in np.linspace(-0.5 * length_px, 0.5 * length_px, 4 * n):
+        kernel[int(round(mid + t * s)), int(round(mid + t * c))] = 1.0
+    return cv2.filter2D(colour, -1, kernel / kernel.sum(), borderType=cv2.BORDER_REPLICATE)
