@@ -57,9 +57,10 @@ def _sequence(rng, camera, kind, paint, n):
     return out
 
 
-def _row(est, caps, kind, mode, strain, cpu_ms):
+def _row(est, v, mode, strain, cpu_ms):
+    caps, kind = v.caps, v.kind
     row = {"kind": kind, "mode": mode, "strain": strain, "valid": bool(est.valid), "cpu_ms": cpu_ms,
-           "reason": est.reason}
+           "reason": est.reason, "fully_visible": v.fully_visible}
     if est.valid:
         err = np.linalg.norm(est.endcaps_m - caps, axis=1)
         row.update(cap_err_m=float(np.median(err)), max_err_m=float(err.max()),
@@ -116,7 +117,7 @@ def main(argv=None) -> int:
                         t0 = time.process_time()
                         est = trackers[use].estimate(rgb, depth, strain if use else None, frame=k, timestamp_s=stamp)
                         cpu = (time.process_time() - t0) * 1000
-                        rows.append(_row(est, v.caps, kind, mode, use, cpu))
+                        rows.append(_row(est, v, mode, use, cpu))
         print(f"robot {robot + 1}/{args.robots} done, {len(rows)} estimates", flush=True)
     groups = {}
     for kind in KINDS:
@@ -124,10 +125,15 @@ def main(argv=None) -> int:
             sel = [r for r in rows if r["kind"] == kind and r["strain"] == use]
             groups[f"{kind}, {'strain' if use else 'no strain'}"] = _summary(sel)
     for use in (True, False):
-        groups[f"ALL, {'strain' if use else 'no strain'}"] = _summary([r for r in rows if r["strain"] == use])
+        label = "strain" if use else "no strain"
+        groups[f"ALL, {label}"] = _summary([r for r in rows if r["strain"] == use])
+        groups[f"fully visible, {label}"] = _summary([r for r in rows if r["strain"] == use and r["fully_visible"]])
+        groups[f"fully visible, no motion blur, {label}"] = _summary(
+            [r for r in rows if r["strain"] == use and r["fully_visible"] and r["kind"] != "motion_blur"])
     for mode in ("independent", "sequence"):
         groups[f"ALL {mode}"] = _summary([r for r in rows if r["mode"] == mode])
     reasons = Counter(r["reason"].split(":")[0][:70] for r in rows if not r["valid"])
+    visible_reasons = Counter(r["reason"].split(":")[0][:70] for r in rows if not r["valid"] and r["fully_visible"])
     frames = len(rows) // 2
     lines = [f"Robustness benchmark (issue 18): {args.robots} robots painted within +-20 deg of nominal hue, colours "
              f"from calibrate_colours on 6 clean frames each; {frames} rendered 640x480 frames, each estimated with "
@@ -141,6 +147,8 @@ def main(argv=None) -> int:
     lines += ["", f"Colour calibration failed for {sum('error' in c for c in calib)} of {len(calib)} robots.", "",
               "Most common reasons for invalid frames:", ""]
     lines += [f"- {n} x {reason}" for reason, n in reasons.most_common(8)]
+    lines += ["", "... of which on fully visible frames (every cap shows at least half a sphere's pixels):", ""]
+    lines += [f"- {n} x {reason}" for reason, n in visible_reasons.most_common(8)]
     table = "\n".join(lines)
     print(table)
     if args.out:

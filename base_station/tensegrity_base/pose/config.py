@@ -75,7 +75,7 @@ class TrackerConfig:
     max_rod_error_m: float = 0.005
     max_cap_shift_m: float = 0.02
     min_confidence: float = 0.05
-    low_confidence: float = 0.3
+    low_confidence: float = 0.2
     widen_hue: int = 8
     widen_sat: int = 40
     widen_val: int = 40

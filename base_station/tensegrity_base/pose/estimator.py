@@ -130,6 +130,27 @@ class PoseEstimator:
                         redetected.append(c)
         return [choose_pair(fits[c], g.rod_length_m) for c in g.colour_of_rod], redetected
 
+    def _label(self, per_rod: list[list[CapFit]], strain_m: np.ndarray | None):
+        """The labelling of the fits (assign.label_caps). With strain lengths, when no labelling fits
+        with every blob, one blob at a time is set aside (a cap mis-fitted because it is partly hidden,
+        or a stray blob of a cap's colour): the rest must then fit, and the frame is judged without it."""
+        g, cfg = self.geometry, self.config
+
+        def label(rods):
+            return label_caps(rods, g, strain_m, cfg.strain_label_sigma_m, self._last,
+                              strain_gate_sigma=cfg.strain_gate_sigma + 1.0, tendon_range_m=cfg.tendon_range_m)
+
+        best = label(per_rod)
+        if best is not None or strain_m is None:
+            return best
+        for rod, fits in enumerate(per_rod):
+            for k in range(len(fits)):
+                fewer = [f if r != rod else f[:k] + f[k + 1:] for r, f in enumerate(per_rod)]
+                found = label(fewer)
+                if found is not None and not found.ambiguous and (best is None or found.cost < best.cost):
+                    best = found
+        return best
+
     def _unseen_reason(self, fits: tuple, strain_m: np.ndarray | None, conf: np.ndarray) -> str:
         """Why caps that are missing (or too faint to count) stop the frame, in words."""
         g, cfg = self.geometry, self.config
@@ -172,8 +193,7 @@ class PoseEstimator:
         if not any(per_rod):
             return self._invalid(frame, stamp, "robot not seen (no end-cap colour blobs with depth standing above "
                                  "the floor): out of view, or the colour ranges miss its caps (run calibrate-colours)")
-        labelling = label_caps(per_rod, g, strain_m, cfg.strain_label_sigma_m, self._last,
-                               strain_gate_sigma=cfg.strain_gate_sigma + 1.0, tendon_range_m=cfg.tendon_range_m)
+        labelling = self._label(per_rod, strain_m)
         if labelling is None:
             what = "strain lengths" if strain_m is not None else "tendon lengths the robot can have"
             return self._invalid(frame, stamp, f"no labelling of the seen caps fits the rods and the {what}: a stray "

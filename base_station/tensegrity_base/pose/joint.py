@@ -1,4 +1,4 @@
-"""Joint optimisation of the six end caps (scipy.optimize.least_squares).
+"""Joint optimisation of the six end caps (Levenberg-Marquardt, `lm.py`).
 
 Unknowns: the six centres (18 numbers, world metres). Residuals, each divided by its standard
 deviation: every seen cap against its sphere fit (weighted by the cap's confidence), each rod's
@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
+from tensegrity_base.pose.lm import least_squares
 
 from tensegrity_base.pose.config import TrackerConfig
 from tensegrity_base.pose.geometry import RobotGeometry

@@ -45,15 +45,31 @@ def fit_sphere(points: np.ndarray, radius: float, camera_pos: np.ndarray, fx: fl
     expected_px = math.pi * (fx * radius / max(dist, 1e-3)) ** 2
     if n < MIN_POINTS:
         return CapFit(c, float("nan"), n, 0.2 * min(1.0, n / expected_px))
+    # Depth noise moves a point along its pixel's ray, so the residual is measured along the ray: the
+    # observed distance from the camera minus the distance at which the ray meets the sphere. (The
+    # radial residual |p - c| - r is biased by that noise: about 3 mm towards the camera at 5 mm of
+    # depth noise.) A ray that misses the sphere uses the radial residual.
+    ray = pts - camera_pos
+    t_obs = np.linalg.norm(ray, axis=1)
+    u = ray / np.maximum(t_obs, 1e-9)[:, None]
     for _ in range(iterations):
-        diff = pts - c
-        d = np.linalg.norm(diff, axis=1)
-        d = np.maximum(d, 1e-9)
-        res = d - radius
-        w = np.where(np.abs(res) <= HUBER_M, 1.0, HUBER_M / np.abs(res))
-        J = -diff / d[:, None]
-        H = (J * w[:, None]).T @ J + 1e-9 * np.eye(3)
-        g = (J * w[:, None]).T @ res
+        w = c - camera_pos
+        b = u @ w
+        disc = b * b - (float(w @ w) - radius * radius)
+        hit = disc > 0
+        s = np.sqrt(np.where(hit, disc, 0.0))
+        res = np.where(hit, t_obs - (b - s), 0.0)
+        J = np.zeros((n, 3))
+        s_safe = np.maximum(s, 0.3 * radius)[:, None]
+        J[hit] = -(u[hit] - (b[hit, None] * u[hit] - w) / s_safe[hit])
+        if np.any(~hit):
+            diff = pts[~hit] - c
+            d = np.maximum(np.linalg.norm(diff, axis=1), 1e-9)
+            res[~hit] = d - radius
+            J[~hit] = -diff / d[:, None]
+        w_h = np.where(np.abs(res) <= HUBER_M, 1.0, HUBER_M / np.maximum(np.abs(res), 1e-12))
+        H = (J * w_h[:, None]).T @ J + 1e-9 * np.eye(3)
+        g = (J * w_h[:, None]).T @ res
         step = np.linalg.solve(H, -g)
         c = c + step
         if np.linalg.norm(step) < 1e-6:

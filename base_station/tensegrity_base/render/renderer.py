@@ -81,6 +81,7 @@ class _Buffers:
         self.t = np.full((h, w), np.inf)
         self.n = np.zeros((h, w, 3))
         self.rgb = np.zeros((h, w, 3))
+        self.owner = np.full((h, w), -1, np.int8)  # which end cap a pixel shows (-1: something else)
 
     def window(self, points: np.ndarray, pad_m: float) -> tuple[slice, slice] | None:
         corners = (points[:, None, :] + pad_m * np.array(
@@ -96,18 +97,20 @@ class _Buffers:
             return None
         return slice(v0, v1), slice(u0, u1)
 
-    def write(self, win: tuple[slice, slice], t: np.ndarray, n: np.ndarray, rgb: tuple[int, int, int]) -> None:
+    def write(self, win: tuple[slice, slice], t: np.ndarray, n: np.ndarray, rgb: tuple[int, int, int],
+              owner: int = -1) -> None:
         cur = self.t[win]
         closer = t < cur
         cur[closer] = t[closer]
+        self.owner[win][closer] = owner
         self.n[win][closer] = n[closer]
         self.rgb[win][closer] = rgb
 
-    def sphere(self, c: np.ndarray, r: float, rgb: tuple[int, int, int]) -> None:
+    def sphere(self, c: np.ndarray, r: float, rgb: tuple[int, int, int], owner: int = -1) -> None:
         win = self.window(c[None], r)
         if win is not None:
             t, n = raycast.sphere(self.o, self.d[win], c, r)
-            self.write(win, t, n, rgb)
+            self.write(win, t, n, rgb, owner)
 
     def cylinder(self, p0: np.ndarray, p1: np.ndarray, r: float, rgb: tuple[int, int, int],
                  closed: bool = False) -> None:
@@ -169,8 +172,8 @@ def _robot(buf: _Buffers, caps: np.ndarray, geometry: RobotGeometry, body: RodBo
     r = geometry.sphere_radius_m
     for rod, (a, b) in enumerate(geometry.rod_caps):
         colour = cap_rgb[geometry.colour_of_rod[rod]]
-        buf.sphere(caps[a], r, colour)
-        buf.sphere(caps[b], r, colour)
+        buf.sphere(caps[a], r, colour, owner=a)
+        buf.sphere(caps[b], r, colour, owner=b)
         mid = 0.5 * (caps[a] + caps[b])
         axis = caps[b] - caps[a]
         axis = axis / max(np.linalg.norm(axis), 1e-9)
@@ -200,6 +203,18 @@ def render_frame(camera: CameraModel, endcaps_m: np.ndarray | None, obstacles: l
     drawn at all (as if covered), for occlusion tests.
     Returns (colour (H, W, 3) uint8 in RGB order, depth (H, W) uint16 in camera depth units, 0 = none).
     """
+    rgb, depth, _ = render_frame_visibility(camera, endcaps_m, obstacles, noise, rng, scene, geometry, cap_rgb,
+                                            hidden_caps)
+    return rgb, depth
+
+
+def render_frame_visibility(camera: CameraModel, endcaps_m: np.ndarray | None, obstacles=(),
+                            noise: NoiseModel | None = None, rng: np.random.Generator | None = None,
+                            scene: Scene | None = None, geometry: RobotGeometry | None = None,
+                            cap_rgb: dict[str, tuple[int, int, int]] | None = None,
+                            hidden_caps: tuple[int, ...] = ()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """render_frame plus the visible share (6,) of each end cap: its pixels in the image over the
+    pixels a whole, unhidden sphere at its distance would cover (0 = hidden or out of view)."""
     noise = NoiseModel() if noise is None else noise
     rng = np.random.default_rng(0) if rng is None else rng
     scene = Scene() if scene is None else scene
@@ -217,7 +232,13 @@ def render_frame(camera: CameraModel, endcaps_m: np.ndarray | None, obstacles: l
             _robot_hidden(buf, caps, geometry, colours, hidden_caps)
         else:
             _robot(buf, caps, geometry, RodBody.from_reference(), colours)
-    return _shade_and_sense(buf, camera, noise, rng)
+    visible = np.zeros(6)
+    if endcaps_m is not None:
+        counts = np.bincount(buf.owner[buf.owner >= 0].ravel(), minlength=6)[:6]
+        dist = np.linalg.norm(caps - camera.position_world, axis=1)
+        visible = counts / (math.pi * (camera.fx * geometry.sphere_radius_m / dist) ** 2)
+    rgb, depth = _shade_and_sense(buf, camera, noise, rng)
+    return rgb, depth, visible
 
 
 def _robot_hidden(buf: _Buffers, caps: np.ndarray, geometry: RobotGeometry,
@@ -225,7 +246,7 @@ def _robot_hidden(buf: _Buffers, caps: np.ndarray, geometry: RobotGeometry,
     # Draw the robot, then paint the hidden caps' pixels as a floor-coloured cover lying on them.
     _robot(buf, caps, geometry, RodBody.from_reference(), colours)
     for cap in hidden:
-        buf.sphere(caps[cap], geometry.sphere_radius_m * 1.35, (120, 120, 120))
+        buf.sphere(caps[cap], geometry.sphere_radius_m * 1.35, (120, 120, 120), owner=-1)
 
 
 def _shade_and_sense(buf: _Buffers, camera: CameraModel, noise: NoiseModel,

@@ -16,7 +16,7 @@ import numpy as np
 from tensegrity_base.camera.model import CameraModel
 from tensegrity_base.render.dataset import floor_extent, random_endcaps
 from tensegrity_base.render.noise import NoiseModel
-from tensegrity_base.render.renderer import render_frame
+from tensegrity_base.render.renderer import render_frame_visibility
 from tensegrity_base.render.resting import place, reference_shapes
 from tensegrity_base.render.scene import FloorDecal, Scene
 
@@ -58,6 +58,12 @@ class Variation:
     kind: str
     scene: Scene = field(default_factory=Scene)
     hidden: tuple[int, ...] = ()
+    visible: np.ndarray = field(default_factory=lambda: np.zeros(6))
+
+    @property
+    def fully_visible(self) -> bool:
+        """Every cap shows at least half of a whole sphere's pixels (rendered truth)."""
+        return bool(np.all(self.visible >= 0.5))
 
 
 def _edge_caps(rng: np.random.Generator, camera: CameraModel) -> np.ndarray:
@@ -94,6 +100,7 @@ def random_variation(rng: np.random.Generator, camera: CameraModel, kind: str,
 
 
 def render_variation(camera: CameraModel, v: Variation, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """(rgb, depth) of a varied scene."""
-    return render_frame(camera, v.caps, noise=v.noise, rng=rng, scene=v.scene, cap_rgb=v.cap_rgb,
-                        hidden_caps=v.hidden)
+    """(rgb, depth) of a varied scene; the caps' visible shares go to v.visible."""
+    rgb, depth, v.visible = render_frame_visibility(camera, v.caps, noise=v.noise, rng=rng, scene=v.scene,
+                                                    cap_rgb=v.cap_rgb, hidden_caps=v.hidden)
+    return rgb, depth
