@@ -30,7 +30,8 @@ DEPTH_SCALE_TOLERANCE = 0.25
 @dataclass
 class Frame:
     """One frame: index, timestamp (s), rgb (H, W, 3) uint8, depth (H, W) uint16, strain_mm (9,) or
-    None, truth_endcaps_m (6, 3) or None."""
+    None, truth_endcaps_m (6, 3) or None. stamped is False when timestamp_s is only index / 30
+    (no capture stamp recorded): such frames are independent of each other."""
 
     index: int
     timestamp_s: float
@@ -38,6 +39,7 @@ class Frame:
     depth: np.ndarray
     strain_mm: np.ndarray | None = None
     truth_endcaps_m: np.ndarray | None = None
+    stamped: bool = True  # False: the folder gave no capture time and timestamp_s is index / 30
 
 
 def _read_json(path: Path) -> dict:
@@ -67,6 +69,14 @@ def _nine_lengths(values: object, path: Path, field_name: str) -> np.ndarray:
     except (TypeError, ValueError) as exc:
         raise InputError(f"{path}: field '{field_name}' must hold numbers") from exc
     return arr
+
+
+def _stamp(data: dict, stamp: float, stamped: bool) -> tuple[float, bool]:
+    """A side file's capture stamp ('timestamp_s', or the authors' 'time'), if it has one."""
+    value = data.get("timestamp_s", data.get("time"))
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+        return float(value), True
+    return stamp, stamped
 
 
 class FramesFolder:
@@ -124,7 +134,7 @@ class FramesFolder:
         if not self._scale_checked:
             check_depth_scale(cam, depth, dpath)
             self._scale_checked = True
-        stamp = index / NOMINAL_RATE_HZ
+        stamp, stamped = index / NOMINAL_RATE_HZ, False
         strain = None
         spath = self._side("data" if self.authors_layout else "strain", index)
         if spath is not None:
@@ -133,8 +143,7 @@ class FramesFolder:
             if key not in data:
                 raise InputError(f"{spath}: missing field '{key}'")
             strain = _nine_lengths(data[key], spath, key)
-            if isinstance(data.get("timestamp_s", data.get("time")), (int, float)):
-                stamp = float(data.get("timestamp_s", data.get("time")))
+            stamp, stamped = _stamp(data, stamp, stamped)
         truth = None
         tpath = self._side("truth", index)
         if tpath is not None:
@@ -142,7 +151,9 @@ class FramesFolder:
             truth = np.asarray(data.get("endcaps_m"), dtype=float)
             if truth.shape != (6, 3):
                 raise InputError(f"{tpath}: field 'endcaps_m' must be 6 x 3")
-        return Frame(index, stamp, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), depth, strain, truth)
+            if not stamped:
+                stamp, stamped = _stamp(data, stamp, stamped)
+        return Frame(index, stamp, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), depth, strain, truth, stamped)
 
     def __iter__(self) -> Iterator[Frame]:
         for i in self.indices:
@@ -185,18 +196,19 @@ class FramesWriter:
 
     def write(self, index: int, rgb: np.ndarray, depth: np.ndarray, strain_mm: np.ndarray | None = None,
               truth_endcaps_m: np.ndarray | None = None, timestamp_s: float | None = None, **truth_extra) -> None:
-        """Write frame `index` (rgb uint8 RGB order, depth uint16)."""
+        """Write frame `index` (rgb uint8 RGB order, depth uint16). timestamp_s: the capture time,
+        written to the side files; leave it None for frames that are not a sequence (a reader then
+        treats them as independent)."""
         name = f"{index:06d}"
         if depth.dtype != np.uint16 or rgb.dtype != np.uint8:
             raise ValueError("FramesWriter.write: rgb must be uint8 and depth uint16")
         cv2.imwrite(str(self.folder / "color" / f"{name}.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
         cv2.imwrite(str(self.folder / "depth" / f"{name}.png"), depth)
-        stamp = index / NOMINAL_RATE_HZ if timestamp_s is None else float(timestamp_s)
+        stamp = {} if timestamp_s is None else {"timestamp_s": float(timestamp_s)}
         if strain_mm is not None:
-            doc = {"version": SIDE_FILE_VERSION, "lengths_mm": [round(float(v), 3) for v in strain_mm],
-                   "timestamp_s": stamp}
+            doc = {"version": SIDE_FILE_VERSION, "lengths_mm": [round(float(v), 3) for v in strain_mm], **stamp}
             (self.folder / "strain" / f"{name}.json").write_text(json.dumps(doc) + "\n")
         if truth_endcaps_m is not None:
             doc = {"version": SIDE_FILE_VERSION, "endcaps_m": np.asarray(truth_endcaps_m).round(6).tolist(),
-                   "timestamp_s": stamp, **truth_extra}
+                   **stamp, **truth_extra}
             (self.folder / "truth" / f"{name}.json").write_text(json.dumps(doc) + "\n")

@@ -49,19 +49,24 @@ def strain_from_endcaps(endcaps_m: np.ndarray, rng: np.random.Generator | None =
 
 def write_synthetic_folder(folder: Path | str, camera: CameraModel, scenes: Iterable[np.ndarray | None],
                            noise: NoiseModel | None = None, rng: np.random.Generator | None = None,
-                           strain_sigma_mm: float = 2.0, obstacles=(), progress: bool = False) -> int:
+                           strain_sigma_mm: float = 2.0, obstacles=(), progress: bool = False,
+                           cap_rgb: dict[str, tuple[int, int, int]] | None = None,
+                           rate_hz: float | None = None) -> int:
     """Render every scene (end caps (6, 3), or None for an empty floor) into a frames folder with
-    truth/ and strain/; returns the number of frames written."""
+    truth/ and strain/; returns the number of frames written. cap_rgb paints the caps (default
+    ours). rate_hz: stamp frame k at k / rate_hz (a sequence); None writes no stamps (independent
+    scenes, as random poses are)."""
     rng = np.random.default_rng(0) if rng is None else rng
     writer = FramesWriter(folder, camera)
     count = 0
     for index, caps in enumerate(tqdm(list(scenes), desc="render", disable=not progress)):
-        rgb, depth = render_frame(camera, caps, obstacles, noise, rng)
+        rgb, depth = render_frame(camera, caps, obstacles, noise, rng, cap_rgb=cap_rgb)
+        stamp = None if rate_hz is None else index / rate_hz
         if caps is None:
-            writer.write(index, rgb, depth)
+            writer.write(index, rgb, depth, timestamp_s=stamp)
         else:
             x, y, h = pose_from_endcaps(caps)
-            writer.write(index, rgb, depth, strain_from_endcaps(caps, rng, strain_sigma_mm), caps,
+            writer.write(index, rgb, depth, strain_from_endcaps(caps, rng, strain_sigma_mm), caps, timestamp_s=stamp,
                          pose=[x, y, h], ground_face=list(ground_face(caps)))
         count += 1
     return count
