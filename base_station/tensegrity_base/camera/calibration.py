@@ -41,16 +41,32 @@ class TagDetection:
 
 @dataclass(frozen=True)
 class Calibration:
-    """The calibrated camera, the tag used and the RMS reprojection error of its corners (pixels)."""
+    """The calibrated camera, the tag used and how far to trust it.
+
+    reprojection_rms_px: RMS reprojection error of the tag corners (pixels; small even when the
+    pose is poorly determined). floor_rms_mm: the same corners' pixel rays cut with the floor under
+    the solution, against their world positions (mm). expected_floor_error_mm: for a colour-only
+    solution, how far points on the floor at the image edges move when the corners are re-detected
+    with 0.25 px of noise (a measure of conditioning; None with depth). measured_tag_size_m: the
+    tag's side measured on the depth image's floor plane (None without depth). warnings: plain
+    sentences for the user.
+    """
 
     camera: CameraModel
     tag_id: int
     reprojection_rms_px: float
     camera_height_m: float
     used_depth: bool = False
+    floor_rms_mm: float = float("nan")
+    expected_floor_error_mm: float | None = None
+    measured_tag_size_m: float | None = None
+    warnings: tuple[str, ...] = ()
 
 
 DETECTORS = ("opencv", "pupil")
+CORNER_NOISE_PX = 0.25  # corner re-detection noise used to judge a colour-only solution
+ILL_CONDITIONED_MM = 5.0  # expected floor error above which a colour-only solution is flagged
+TAG_SIZE_TOLERANCE = 0.05
 
 
 def detect_tags(gray: np.ndarray, detector: str = "opencv") -> list[TagDetection]:
@@ -199,4 +215,59 @@ def calibrate_from_image(rgb: np.ndarray, intrinsics: CameraModel, tag_size_m: f
     rms = float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - tag.corners_px) ** 2, axis=1))))
     if T_wc[2, 3] <= 0:
         raise InputError(f"{image_name}: the solution puts the camera below the floor; is the tag upside down?")
-    return Calibration(intrinsics.with_extrinsic(T_wc), tag.tag_id, rms, float(T_wc[2, 3]), depth is not None)
+    camera = intrinsics.with_extrinsic(T_wc)
+    floor_rms = float(np.sqrt(np.mean(np.sum((floor_points(camera, tag.corners_px) - obj[:, :2]) ** 2, axis=1)))) * 1000
+    warnings: list[str] = []
+    expected = measured = None
+    if depth is None:
+        expected = _colour_only_spread(obj, tag.corners_px, intrinsics, T_wc)
+        if expected > ILL_CONDITIONED_MM:
+            warnings.append(f"the colour-only solution is ill-conditioned (a {tag_size_m:g} m tag seen from "
+                            f"{T_wc[2, 3]:.1f} m, camera looking nearly straight down): expect floor errors of about "
+                            f"{expected:.0f} mm at the image edges although the corners reproject to {rms:.2f} px; "
+                            "give the depth image (--depth) for a trustworthy pose")
+    else:
+        measured = float(np.mean(np.linalg.norm(corners_cam - np.roll(corners_cam, -1, axis=0), axis=1)))
+        if abs(measured / tag_size_m - 1.0) > TAG_SIZE_TOLERANCE:
+            warnings.append(f"the tag measures {measured:.3f} m on the depth image but --tag-size says "
+                            f"{tag_size_m:g} m ({abs(measured / tag_size_m - 1.0):.0%} apart): check --tag-size "
+                            "(the side of the black square) and the depth scale; positions scale with the tag size")
+    return Calibration(camera, tag.tag_id, rms, float(T_wc[2, 3]), depth is not None, floor_rms, expected, measured,
+                       tuple(warnings))
+
+
+def floor_points(camera: CameraModel, pixels: np.ndarray) -> np.ndarray:
+    """World (x, y) (N, 2) where the rays of pixels (N, 2) meet the floor z = 0."""
+    px = np.asarray(pixels, float).reshape(-1, 2)
+    rays = np.stack([(px[:, 0] - camera.cx) / camera.fx, (px[:, 1] - camera.cy) / camera.fy, np.ones(len(px))], 1)
+    T = np.asarray(camera.T_world_camera)
+    d = rays @ T[:3, :3].T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = -T[2, 3] / d[:, 2]
+    return (T[:3, 3] + t[:, None] * d)[:, :2]
+
+
+def _colour_only_spread(obj: np.ndarray, corners_px: np.ndarray, intrinsics: CameraModel, T_wc: np.ndarray,
+                        samples: int = 40) -> float:
+    """RMS movement (mm) of floor points at the image's corners and edge midpoints when the tag
+    corners are re-detected with CORNER_NOISE_PX of noise and PnP is solved again."""
+    rng = np.random.default_rng(0)
+    w, h = intrinsics.width, intrinsics.height
+    probe = np.array([[0, 0], [w, 0], [w, h], [0, h], [w / 2, 0], [w, h / 2], [w / 2, h], [0, h / 2]], float)
+    ref = floor_points(intrinsics.with_extrinsic(T_wc), probe)
+    K, dist = intrinsics.K, np.zeros(5)
+    moved = []
+    for _ in range(samples):
+        noisy = (corners_px + rng.normal(0.0, CORNER_NOISE_PX, corners_px.shape)).reshape(-1, 1, 2)
+        ok, rvec, tvec = cv2.solvePnP(obj, noisy, K, dist, flags=cv2.SOLVEPNP_IPPE)
+        if not ok:
+            continue
+        rvec, tvec = cv2.solvePnPRefineLM(obj, noisy, K, dist, rvec, tvec)
+        R, _ = cv2.Rodrigues(rvec)
+        T_cw = np.eye(4)
+        T_cw[:3, :3], T_cw[:3, 3] = R, tvec.ravel()
+        pts = floor_points(intrinsics.with_extrinsic(np.linalg.inv(T_cw)), probe)
+        moved.append(np.linalg.norm(pts - ref, axis=1))
+    if not moved:
+        return float("inf")
+    return float(np.sqrt(np.mean(np.square(moved)))) * 1000

@@ -110,3 +110,38 @@ def test_pupil_apriltags_detector_agrees_with_the_default():
     assert _floor_error(cal.camera, truth) < 0.02
     with pytest.raises(InputError, match="unknown tag detector"):
         calibrate_from_image(rgb, truth, TAG_SIZE, detector="bogus")
+
+
+def test_straight_down_colour_only_is_flagged_and_depth_is_used_by_default(tmp_path):
+    from tensegrity_base.camera.frames import FramesWriter
+
+    truth = default_overhead_camera((0.0, 0.0), height_m=2.4, tilt_rad=0.0)
+    rgb, depth = render_frame(truth, None, scene=Scene(decals=[tag_decal(0, TAG_SIZE, (0.1, -0.1), 0.5)]),
+                              rng=np.random.default_rng(2))
+    colour_only = calibrate_from_image(rgb, truth, TAG_SIZE, (0.1, -0.1), 0.5)
+    assert colour_only.expected_floor_error_mm > 5.0
+    assert any("ill-conditioned" in w and "mm" in w for w in colour_only.warnings)
+    with_depth = calibrate_from_image(rgb, truth, TAG_SIZE, (0.1, -0.1), 0.5, depth=depth)
+    assert not with_depth.warnings and with_depth.floor_rms_mm < 3.0
+    assert abs(with_depth.measured_tag_size_m - TAG_SIZE) < 0.05 * TAG_SIZE
+    # A frames folder: the command finds the depth image itself.
+    folder = tmp_path / "frames"
+    FramesWriter(folder, truth).write(0, rgb, depth)
+    out = tmp_path / "camera.json"
+    cmd = [sys.executable, "-m", "tensegrity_base.cli", "calibrate-camera", str(folder), "--out", str(out),
+           "--tag-x", "0.1", "--tag-y", "-0.1", "--tag-yaw-deg", str(math.degrees(0.5))]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "floor plane from depth" in r.stdout and "warning" not in r.stdout, r.stdout + r.stderr
+    assert _floor_error(load_camera(out), truth) < 0.005
+    r = subprocess.run(cmd + ["--no-depth"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "colour only" in r.stdout and "warning: the colour-only solution is ill-conditioned" \
+        in r.stdout
+
+
+def test_a_wrong_tag_size_is_caught_against_depth():
+    truth = default_overhead_camera((0.0, 0.0), height_m=2.4, tilt_rad=0.05)
+    rgb, depth = render_frame(truth, None, scene=Scene(decals=[tag_decal(0, 0.10, (0.0, 0.0), 0.0)]),
+                              rng=np.random.default_rng(3))
+    cal = calibrate_from_image(rgb, truth, 0.172, depth=depth)  # a 0.10 m tag entered as 0.172 m
+    assert abs(cal.measured_tag_size_m - 0.10) < 0.005
+    assert any("tag measures 0.10" in w and "--tag-size" in w for w in cal.warnings)
