@@ -18,7 +18,7 @@ def register(subparsers) -> None:
     p.add_argument("source", metavar="FRAMES_OR_CAMERA",
                    help="a frames folder (color/, depth/, camera.json) or 'realsense' for live frames")
     p.add_argument("--camera", metavar="CAMERA.json", default=None,
-                   help="camera file (default: FRAMES/camera.json; needed with 'realsense' for its pose)")
+                   help="camera file (default: FRAMES/camera.json). Only its intrinsics and depth scale are used, so an uncalibrated camera file will do")
     p.add_argument("--out", metavar="TRACKER.json", default="tracker.json",
                    help="tracker settings file to write (default: tracker.json); other settings keep defaults")
     p.add_argument("--frames", type=int, default=30, metavar="N",
@@ -28,14 +28,16 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _frames(args, camera_file):
-    from tensegrity_base.camera.sources import open_source
+def _source(args):
+    from tensegrity_base.camera.sources import RealSenseSource, open_source
 
     if args.source == "realsense":
-        source = open_source("realsense", camera_file)
-    else:
-        source = open_source("replay", camera_file, frames_dir=args.source)
-    return source
+        if args.camera is None:
+            import numpy as np
+
+            return RealSenseSource(np.eye(4))  # intrinsics come from the device; no pose is needed
+        return open_source("realsense", args.camera)
+    return open_source("replay", args.camera, frames_dir=args.source)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -49,10 +51,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.frames < 1:
         raise InputError(f"--frames must be at least 1, got {args.frames}")
-    if args.source == "realsense" and args.camera is None:
-        raise InputError("'realsense' needs --camera CAMERA.json (from calibrate-camera) for the camera's pose")
     geometry = default_geometry() if args.robot_file is None else load_geometry(Path(args.robot_file))
-    source = _frames(args, args.camera)
+    source = _source(args)
     try:
         pairs = ((f.rgb, f.depth) for f in itertools.islice(source.frames(), args.frames))
         result = calibrate_colours(pairs, source.camera, geometry)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from tensegrity_base.camera.calibration import fit_floor_plane
 from tensegrity_base.camera.model import CameraModel
 from tensegrity_base.errors import InputError
 from tensegrity_base.pose.geometry import RobotGeometry
@@ -45,7 +46,7 @@ def circular_mean(h: np.ndarray) -> float:
 
 @dataclass
 class CapBlob:
-    """A sphere-like saturated blob: centre estimate (3,) world m, its pixels' H, S, V values."""
+    """A sphere-like saturated blob: centre estimate (3,) in camera coordinates (m), its pixels' H, S, V values."""
 
     centre: np.ndarray
     hue: float
@@ -54,14 +55,18 @@ class CapBlob:
 
 def find_cap_blobs(rgb: np.ndarray, depth: np.ndarray, camera: CameraModel, geometry: RobotGeometry,
                    min_px: int = 6) -> list[CapBlob]:
-    """Saturated blobs standing above the floor whose size and roundness match a cap sphere."""
+    """Saturated blobs standing above the floor whose size and roundness match a cap sphere (only the
+    camera's intrinsics and depth scale are used). Raises InputError when the depth image is too
+    sparse to fit the floor."""
     hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
     vs, us = np.nonzero(depth)
     z = depth[vs, us].astype(float) / camera.depth_scale
-    world = camera.backproject(us, vs, z)
+    # Camera frame throughout, with the floor plane fitted to this depth image: only the intrinsics
+    # are needed, so colours can be calibrated before (or without) calibrate-camera.
+    world = np.stack([(us - camera.cx) / camera.fx * z, (vs - camera.cy) / camera.fy * z, z], 1)
+    normal, offset = fit_floor_plane(depth, camera)
     height = np.full(depth.shape, np.nan)
-    floor = float(np.median(world[::16, 2])) if len(world) else 0.0
-    height[vs, us] = world[:, 2] - floor
+    height[vs, us] = world @ normal + offset
     with np.errstate(invalid="ignore"):
         mask = ((hsv[..., 1] >= MIN_SATURATION) & (hsv[..., 2] >= MIN_VALUE)
                 & (height > MIN_HEIGHT_M) & (height < 0.6)).astype(np.uint8)
@@ -70,7 +75,7 @@ def find_cap_blobs(rgb: np.ndarray, depth: np.ndarray, camera: CameraModel, geom
     world_img = np.full(depth.shape + (3,), np.nan)
     world_img[vs, us] = world
     out = []
-    cam_pos = camera.position_world
+    cam_pos = np.zeros(3)
     for k in range(1, n):
         area = int(stats[k, cv2.CC_STAT_AREA])
         if area < min_px:

@@ -77,3 +77,40 @@ def test_joint_jacobian_matches_finite_differences():
     numeric = np.array([approx_fprime(x, lambda v, k=k: problem.residuals(v)[k], 1e-7)
                         for k in range(len(problem.residuals(x)))])
     assert np.allclose(problem.jacobian(x), numeric, rtol=1e-4, atol=1e-2)
+
+
+@pytest.mark.parametrize("key,value,message", [
+    ("min_blob_px", "four", "field 'min_blob_px' must be a whole number, got 'four'"),
+    ("min_blob_px", 2.5, "field 'min_blob_px' must be a whole number"),
+    ("strain_residual_mm", -1, "field 'strain_residual_mm' is -1, outside"),
+    ("low_confidence", True, "field 'low_confidence' must be a number"),
+    ("tendon_range_m", [0.3, 0.1], "field 'tendon_range_m' must be"),
+    ("hsv", {"green": [[70, 90, 30], [99, 300, 255]]}, "'hsv.green': s must be a whole number 0..255, got 300"),
+    ("hsv", "green", "field 'hsv' must map colour names"),
+])
+def test_bad_values_are_refused_with_the_key_named(tmp_path, key, value, message):
+    bad = tmp_path / "tracker.json"
+    bad.write_text(json.dumps({"version": 1, key: value}))
+    with pytest.raises(InputError, match=message.replace("[", r"\[").replace("(", r"\(")):
+        load_tracker_config(bad)
+
+
+def test_a_corrupt_first_frame_is_reported_like_any_other(tmp_path, camera):
+    import subprocess
+    import sys
+
+    import cv2
+    from tensegrity_base.render.dataset import write_synthetic_folder
+
+    folder = tmp_path / "frames"
+    write_synthetic_folder(folder, camera, [endcaps_at_pose(0, 0, 0.4 * k) for k in range(3)],
+                           rng=np.random.default_rng(1))
+    (folder / "color" / "000000.png").write_bytes(b"not a png")
+    r = subprocess.run([sys.executable, "-m", "tensegrity_base.cli", "pose", str(folder), "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    docs = [json.loads(line) for line in r.stdout.splitlines()]
+    assert [d["valid"] for d in docs] == [False, True, True]
+    assert "000000.png" in docs[0]["reason"]
+    assert all(d["timestamp_s"] is None for d in docs[1:])  # no stamps in the folder: independent frames
+    assert cv2.imread(str(folder / "color" / "000001.png")) is not None
