@@ -76,7 +76,8 @@ def _summary(rows):
             "median_cap_err_mm": float(np.median(cap)), "p95_cap_err_mm": float(np.percentile(cap, 95)),
             "median_heading_err_deg": float(np.median(head)),
             "valid_far_off": int(sum(r["max_err_m"] > FAR_M for r in valid)),
-            "median_cpu_ms": float(np.median([r["cpu_ms"] for r in rows]))}
+            "median_cpu_ms": float(np.median([r["cpu_ms"] for r in rows])),
+            "p95_cpu_ms": float(np.percentile([r["cpu_ms"] for r in rows], 95))}
 
 
 def main(argv=None) -> int:
@@ -139,11 +140,11 @@ def main(argv=None) -> int:
              f"from calibrate_colours on 6 clean frames each; {frames} rendered 640x480 frames, each estimated with "
              f"and without strain; seed {args.seed}; one core, CPU time.", "",
              "| scenes | frames | valid | cap err median / p95 (mm) | heading err median (deg) | valid but a cap > 3 cm off "
-             "| CPU ms median |", "| --- | --- | --- | --- | --- | --- | --- |"]
+             "| CPU ms median / p95 |", "| --- | --- | --- | --- | --- | --- | --- |"]
     for name, s in groups.items():
         lines.append(f"| {name} | {s['frames']} | {s['valid_rate']:.1%} | {s['median_cap_err_mm']:.2f} / "
                      f"{s['p95_cap_err_mm']:.2f} | {s['median_heading_err_deg']:.2f} | {s['valid_far_off']} | "
-                     f"{s['median_cpu_ms']:.1f} |")
+                     f"{s['median_cpu_ms']:.1f} / {s['p95_cpu_ms']:.1f} |")
     lines += ["", f"Colour calibration failed for {sum('error' in c for c in calib)} of {len(calib)} robots.", "",
               "Most common reasons for invalid frames:", ""]
     lines += [f"- {n} x {reason}" for reason, n in reasons.most_common(8)]
