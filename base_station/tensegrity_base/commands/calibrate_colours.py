@@ -28,16 +28,30 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _source(args):
+def _realsense(args):
     from tensegrity_base.camera.sources import RealSenseSource, open_source
 
-    if args.source == "realsense":
-        if args.camera is None:
-            import numpy as np
+    if args.camera is None:
+        import numpy as np
 
-            return RealSenseSource(np.eye(4))  # intrinsics come from the device; no pose is needed
-        return open_source("realsense", args.camera)
-    return open_source("replay", args.camera, frames_dir=args.source)
+        return RealSenseSource(np.eye(4))  # intrinsics come from the device; no pose is needed
+    return open_source("realsense", args.camera)
+
+
+def _folder_frames(folder, limit):
+    """(rgb, depth) of a frames folder's first `limit` readable frames; a damaged frame is skipped
+    with a message naming its file."""
+    import sys
+
+    from tensegrity_base.errors import InputError
+
+    for index in folder.indices[:limit]:
+        try:
+            frame = folder.read(index)
+        except InputError as exc:
+            print(f"tensegrity-base calibrate-colours: skipping a frame: {exc}", file=sys.stderr)
+            continue
+        yield frame.rgb, frame.depth
 
 
 def run(args: argparse.Namespace) -> int:
@@ -52,12 +66,18 @@ def run(args: argparse.Namespace) -> int:
     if args.frames < 1:
         raise InputError(f"--frames must be at least 1, got {args.frames}")
     geometry = default_geometry() if args.robot_file is None else load_geometry(Path(args.robot_file))
-    source = _source(args)
-    try:
-        pairs = ((f.rgb, f.depth) for f in itertools.islice(source.frames(), args.frames))
-        result = calibrate_colours(pairs, source.camera, geometry)
-    finally:
-        source.close()
+    if args.source == "realsense":
+        source = _realsense(args)
+        try:
+            pairs = ((f.rgb, f.depth) for f in itertools.islice(source.frames(), args.frames))
+            result = calibrate_colours(pairs, source.camera, geometry)
+        finally:
+            source.close()
+    else:
+        from tensegrity_base.camera.frames import FramesFolder
+
+        folder = FramesFolder(args.source, args.camera)
+        result = calibrate_colours(_folder_frames(folder, args.frames), folder.camera, geometry)
     doc = {"version": CONFIG_VERSION,
            "notes": f"calibrate-colours on {args.source}: {result.frames_used} of {result.frames_seen} frames showed "
                     "all six caps",
