@@ -132,7 +132,7 @@ def main(argv=None) -> int:
         groups[f"fully visible, no motion blur, {label}"] = _summary(
             [r for r in rows if r["strain"] == use and r["fully_visible"] and r["kind"] != "motion_blur"])
     for mode in ("independent", "sequence"):
-        groups[f"ALL {mode}"] = _summary([r for r in rows if r["mode"] == mode])
+        groups[f"ALL {mode}, with and without strain (estimates)"] = _summary([r for r in rows if r["mode"] == mode])
     reasons = Counter(r["reason"].split(":")[0][:70] for r in rows if not r["valid"])
     visible_reasons = Counter(r["reason"].split(":")[0][:70] for r in rows if not r["valid"] and r["fully_visible"])
     frames = len(rows) // 2

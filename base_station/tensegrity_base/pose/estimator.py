@@ -1,9 +1,12 @@
 """The pose estimator: one RGB-D frame (+ optional strain lengths) -> six end caps and SE(2) pose.
 
-Pipeline per frame: HSV segmentation (red across hue 0) -> depth back-projection -> points per
-cap -> sphere fit per cap -> automatic labelling by tendon topology / strain lengths (and the last
-valid estimate while tracking) -> joint optimisation under rod-length and strain residuals ->
-validity checks. A frame that does not show the robot (or shows too little of it) gives
+Pipeline per frame: floor check (the depth image's floor must lie at z = 0) -> HSV segmentation
+(red across hue 0; blobs flat on the floor dropped; a colour that goes missing is searched again
+with a widened range) -> depth back-projection -> sphere fit per cap -> labelling that must fit
+the rods and tendons (strain lengths within the sensor model's gate, or the physical tendon range),
+the last valid estimate of a stamped sequence only breaking ties -> faint caps set aside unless
+the constraints pin them -> joint optimisation under rod-length and strain residuals -> validity
+checks whose reasons name the likely cause (camera pose, colours, occlusion). A frame that does not show the robot (or shows too little of it) gives
 `valid: False` with a reason, never a guess. After `lost_after_frames` invalid frames the tracker
 forgets its last estimate and re-initialises from the image alone.
 """

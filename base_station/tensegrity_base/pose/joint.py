@@ -11,10 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from tensegrity_base.pose.lm import least_squares
 
 from tensegrity_base.pose.config import TrackerConfig
 from tensegrity_base.pose.geometry import RobotGeometry
+from tensegrity_base.pose.lm import least_squares
 from tensegrity_base.pose.register import CapFit
 
 

@@ -78,10 +78,10 @@ def test_a_faint_cap_cannot_make_a_frame_valid_without_strain():
     conf = np.array([f.confidence for f in fits])
     reason = est._unseen_reason(fits, None, conf)
     assert "cap 3 (green) seen only faintly" in reason and "colour" in reason
-    assert est._placeable(tuple(None if c < est.config.low_confidence else f for f, c in zip(fits, conf)), None)
+    assert est._placeable(tuple(None if c < est.config.low_confidence else f for f, c in zip(fits, conf, strict=True)), None)
     # With strain lengths the rods and tendons pin it: placeable.
     strain = g.tendon_lengths(caps)
-    assert not est._placeable(tuple(None if c < 0.2 else f for f, c in zip(fits, conf)), strain)
+    assert not est._placeable(tuple(None if c < 0.2 else f for f, c in zip(fits, conf, strict=True)), strain)
 
 
 def test_motion_blurred_frame_is_valid_and_close_or_invalid(camera):
