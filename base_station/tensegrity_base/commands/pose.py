@@ -31,6 +31,9 @@ def register(subparsers) -> None:
     p.add_argument("--strain-residual-mm", type=float, default=None, metavar="MM",
                    help="the strain sensors' calibration residual (one sigma, mm, as calibrate-strain prints); "
                         "the strain gate is 3 x this (default: the tracker file's, else 2 mm)")
+    p.add_argument("--strain-calibration", metavar="FILE", default=None,
+                   help="robot or calibration file written by calibrate-strain: its recorded residuals set "
+                        "--strain-residual-mm (the largest tendon's)")
     p.add_argument("--independent", action="store_true",
                    help="estimate every frame on its own even when the folder has capture stamps")
     p.add_argument("--limit", type=int, default=None, metavar="N", help="process at most N frames")
@@ -47,13 +50,17 @@ def run(args: argparse.Namespace) -> int:
 
     from tensegrity_base.camera.frames import FramesFolder
     from tensegrity_base.errors import InputError
-    from tensegrity_base.pose.config import load_tracker_config
+    from tensegrity_base.pose.config import load_tracker_config, strain_residual_from_calibration
     from tensegrity_base.pose.estimator import PoseEstimator
 
     if args.limit is not None and args.limit < 1:
         raise InputError(f"--limit must be at least 1, got {args.limit}")
     folder = FramesFolder(args.frames_dir, args.camera)
     config = load_tracker_config(args.config)
+    if args.strain_calibration is not None:
+        if args.strain_residual_mm is not None:
+            raise InputError("--strain-calibration and --strain-residual-mm both set the strain residual; give one")
+        args.strain_residual_mm = strain_residual_from_calibration(args.strain_calibration)
     if args.strain_residual_mm is not None:
         if not 0.05 <= args.strain_residual_mm <= 50:
             raise InputError(f"--strain-residual-mm must be between 0.05 and 50 mm, got {args.strain_residual_mm}")

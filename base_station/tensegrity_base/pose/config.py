@@ -198,3 +198,30 @@ def load_tracker_config(path: Path | str | None) -> TrackerConfig:
             raise InputError(f"{path}: cannot parse ({exc})") from exc
         raise
     return tracker_config_from_dict(data, path)
+
+
+def strain_residual_from_calibration(path: Path | str) -> float:
+    """The strain sensors' calibration residual (mm) recorded by `calibrate-strain`: the largest
+    `max_residual_mm` over the tendons' fits in a robot file's `strain_calibration.fits` (or a
+    calibration file's `fits`). The largest point-to-line distance of a 5-point fit is used as one
+    sigma, which errs towards a looser gate. Raises InputError when the file records no fits."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: strain calibration file not found")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not valid JSON ({exc})") from exc
+    cal = data.get("strain_calibration", data) if isinstance(data, dict) else None
+    fits = cal.get("fits") if isinstance(cal, dict) else None
+    if not isinstance(fits, dict) or not fits:
+        raise InputError(f"{path}: no 'strain_calibration.fits' with residuals (run calibrate-strain, which records "
+                         "them), or give the residual with --strain-residual-mm")
+    values = []
+    for tendon, fit in fits.items():
+        value = fit.get("max_residual_mm") if isinstance(fit, dict) else None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < 100:
+            raise InputError(f"{path}: field 'strain_calibration.fits.{tendon}.max_residual_mm' must be a number "
+                             f"of mm, got {value!r}")
+        values.append(float(value))
+    return max(0.5, max(values))

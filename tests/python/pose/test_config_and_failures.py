@@ -114,3 +114,19 @@ def test_a_corrupt_first_frame_is_reported_like_any_other(tmp_path, camera):
     assert "000000.png" in docs[0]["reason"]
     assert all(d["timestamp_s"] is None for d in docs[1:])  # no stamps in the folder: independent frames
     assert cv2.imread(str(folder / "color" / "000001.png")) is not None
+
+
+def test_strain_residual_comes_from_the_recorded_calibration(tmp_path):
+    from tensegrity_base.pose.config import strain_residual_from_calibration
+
+    robot = tmp_path / "robot.json"
+    robot.write_text(json.dumps({"version": 1, "strain_calibration": {"m": [0.04] * 9, "b": [14.0] * 9, "fits": {
+        "0": {"r2": 0.999, "max_residual_mm": 1.2, "points": 5}, "4": {"r2": 0.998, "max_residual_mm": 3.4}}}}))
+    assert strain_residual_from_calibration(robot) == pytest.approx(3.4)
+    bare = tmp_path / "bare.json"
+    bare.write_text(json.dumps({"m": [0.04] * 9, "b": [14.0] * 9}))
+    with pytest.raises(InputError, match="no 'strain_calibration.fits'"):
+        strain_residual_from_calibration(bare)
+    robot.write_text(json.dumps({"strain_calibration": {"fits": {"2": {"max_residual_mm": "big"}}}}))
+    with pytest.raises(InputError, match="fits.2.max_residual_mm' must be a number"):
+        strain_residual_from_calibration(robot)
