@@ -60,3 +60,14 @@ def test_blob_points_drop_the_floor_seen_at_a_caps_rim(camera):
     assert len(mine) == 1
     z = mine[0].points[:, 2]
     assert z.min() > caps[top, 2] - 0.03
+
+
+def test_widened_ranges_wrap_across_hue_0_and_keep_grey_out():
+    from tensegrity_base.pose.segment import widened
+
+    assert widened(((75, 100, 30), (95, 255, 255)), 8, 40, 40) == ((67, 60, 25), (103, 255, 255))
+    lo, hi = widened(((2, 100, 30), (12, 255, 255)), 8, 40, 40)  # now wraps: 174 .. 20
+    assert (lo[0], hi[0]) == (174, 20)
+    lo, hi = widened(((170, 90, 30), (5, 255, 255)), 8, 80, 40)  # already wrapping
+    assert (lo[0], hi[0]) == (162, 13) and lo[1] == 45  # saturation floor never below 45
+    assert widened(((0, 100, 30), (175, 255, 255)), 8, 0, 0) == ((0, 100, 30), (175, 255, 255))  # all hues
