@@ -128,8 +128,13 @@ class PoseEstimator:
                 wide = {c: widened(cfg.hsv[c], cfg.widen_hue, cfg.widen_sat, cfg.widen_val) for c in weak}
                 again = self._fits(find_candidates(None, depth, cam, cfg, floor_z, hsv, wide))
                 for c in weak:
-                    if good(again[c]) > good(fits[c]):
-                        fits[c] = again[c]
+                    # A widened range may reach a neighbouring colour: a blob that another colour
+                    # already owns is not this colour's cap.
+                    owned = [f.centre for other in g.colour_of_rod if other != c for f in fits[other]]
+                    mine = [f for f in again[c] if all(np.linalg.norm(f.centre - o) > cfg.merge_radius_m
+                                                       for o in owned)]
+                    if good(mine) > good(fits[c]):
+                        fits[c] = mine
                         redetected.append(c)
         return [choose_pair(fits[c], g.rod_length_m) for c in g.colour_of_rod], redetected
 
