@@ -148,6 +148,9 @@ def tracker_config_from_dict(data: object, path: Path | str = "tracker config") 
     for key, value in data.items():
         if key in ("version", "notes"):
             continue
+        if key == "max_strain_rms_m":
+            raise InputError(f"{path}: field 'max_strain_rms_m' is gone: the strain gate is now "
+                             "strain_gate_sigma x strain_residual_mm (the sensors' calibration residual); set those")
         if key not in names:
             raise InputError(f"{path}: unknown field '{key}'")
         if key == "hsv":

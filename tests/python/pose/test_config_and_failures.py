@@ -87,6 +87,7 @@ def test_joint_jacobian_matches_finite_differences():
     ("tendon_range_m", [0.3, 0.1], "field 'tendon_range_m' must be"),
     ("hsv", {"green": [[70, 90, 30], [99, 300, 255]]}, "'hsv.green': s must be a whole number 0..255, got 300"),
     ("hsv", "green", "field 'hsv' must map colour names"),
+    ("max_strain_rms_m", 0.02, "field 'max_strain_rms_m' is gone: the strain gate is now"),
 ])
 def test_bad_values_are_refused_with_the_key_named(tmp_path, key, value, message):
     bad = tmp_path / "tracker.json"
