@@ -12,6 +12,7 @@ case "${1:-}" in -h|--help) sed -n '2,8p' "$0"; exit 0 ;; esac
 bash scripts/setup.sh
 if [ ! -x build/host/firmware/strut-sil ] || [ -n "$(find firmware protocol/c -newer build/host/firmware/strut-sil -name '*.[ch]*' 2>/dev/null | head -1)" ]; then
   echo "demo: building strut-sil (build/host)"
+  mkdir -p build
   cmake -S . -B build/host -G Ninja -DCMAKE_BUILD_TYPE=Debug >build/demo-cmake.log 2>&1 \
     || { tail -30 build/demo-cmake.log; exit 1; }
   cmake --build build/host -j2 --target strut-sil >>build/demo-cmake.log 2>&1 \
