@@ -29,8 +29,8 @@ HEARTBEAT_PERIOD_S = 0.02  # 50 Hz, as SPEC section 6 recommends
 
 
 def reference_dir() -> Path:
-    """shared/reference beside the repository (CI clones the repo next to a copy of shared/)."""
-    return (REPO / ".." / "shared" / "reference").resolve()
+    """The authors' published facts as the base station packages them (its data/reference/)."""
+    return REPO / "base_station" / "tensegrity_base" / "data" / "reference"
 
 
 def strut_sil_binary() -> Path:

@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-DEFAULT_ROBOT = (HERE.parents[1] / ".." / "shared" / "reference" / "robot_3bar.json").resolve()
+DEFAULT_ROBOT = HERE.parents[1] / "base_station" / "tensegrity_base" / "data" / "reference" / "robot_3bar.json"
 
 # (scad name, JSON path in robot_3bar.json, metres -> mm)
 FROM_ROBOT = [
@@ -82,7 +82,7 @@ def write_params(out: Path, robot_path: Path = DEFAULT_ROBOT) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--robot", type=Path, default=DEFAULT_ROBOT, help="robot file (default: shared/reference/robot_3bar.json)")
+    ap.add_argument("--robot", type=Path, default=DEFAULT_ROBOT, help="robot file (default: the base station's packaged reference/robot_3bar.json)")
     ap.add_argument("--out", type=Path, default=HERE / "params.scad", help="output .scad (default: hardware/cad/params.scad)")
     args = ap.parse_args(argv)
     try:

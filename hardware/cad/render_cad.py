@@ -124,7 +124,7 @@ def render_all(out: Path, robot: Path | None = None, fn: int | None = None, open
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=HERE / "stl", help="output folder for the STLs (default: hardware/cad/stl/)")
-    ap.add_argument("--robot", type=Path, default=None, help="robot file (default: shared/reference/robot_3bar.json)")
+    ap.add_argument("--robot", type=Path, default=None, help="robot file (default: the base station's packaged reference/robot_3bar.json)")
     ap.add_argument("--fn", type=int, default=None, help="override OpenSCAD's $fn (facets per circle) for every part")
     ap.add_argument("--part", action="append", choices=PARTS, help="render only this part (repeatable)")
     ap.add_argument("--openscad", default="openscad", help="OpenSCAD executable (default: openscad on PATH)")

@@ -2,7 +2,7 @@
 """Power budget of one strut: motor currents against the TB6612's limits, battery run time.
 
 Inputs: hardware/power/power_budget.yaml (battery, driver, motor datasheet figures and stated
-assumptions) and shared/reference/robot_3bar.json (gear ratio, no-load output speed, winch radius).
+assumptions) and the packaged robot_3bar.json (base_station/tensegrity_base/data/reference/; gear ratio, no-load output speed, winch radius).
 Model: a brushed DC motor with winding resistance R = V_rated / I_stall and torque constant
 Kt = (V_rated - I_0 R) / omega_0 (omega_0 = no-load motor speed); the TB6612 chops the battery
 voltage, so the average motor voltage is duty * V_battery and the battery supplies duty * I_motor.
@@ -27,7 +27,7 @@ import yaml
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 DEFAULT_INPUTS = HERE / "power_budget.yaml"
-DEFAULT_ROBOT = (REPO / ".." / "shared" / "reference" / "robot_3bar.json").resolve()
+DEFAULT_ROBOT = REPO / "base_station" / "tensegrity_base" / "data" / "reference" / "robot_3bar.json"
 MOTORS_PER_STRUT = 2
 
 
@@ -140,7 +140,7 @@ def render(b: dict) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--inputs", type=Path, default=DEFAULT_INPUTS, help="budget inputs YAML (default: beside this script)")
-    ap.add_argument("--robot", type=Path, default=DEFAULT_ROBOT, help="robot file (default: shared/reference/robot_3bar.json)")
+    ap.add_argument("--robot", type=Path, default=DEFAULT_ROBOT, help="robot file (default: the base station's packaged reference/robot_3bar.json)")
     ap.add_argument("--json", action="store_true", help="print the figures as one JSON object instead of a table")
     args = ap.parse_args(argv)
     try:

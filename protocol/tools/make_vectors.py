@@ -4,7 +4,7 @@
 The valid frames are encoded by the Python codec from fixed values (fixed boot ids, counters and
 field values, so the output is byte-for-byte repeatable); the invalid ones are valid frames with
 one defect each, and name the error a receiver must report (SPEC section 2). The LOAD_PRIMITIVE
-vectors carry the published `cw` gait of shared/reference/robot_3bar.json (4 steps, the longest
+vectors carry the published `cw` gait of base_station/tensegrity_base/data/reference/robot_3bar.json (4 steps, the longest
 published gait) converted to this strut's tendon targets in 0.1 mm.
 
     python protocol/tools/make_vectors.py            # rewrite the file
@@ -25,7 +25,7 @@ from tensegrity_protocol.table import HEADER_BYTES, default_table
 
 REPO = Path(__file__).resolve().parents[2]
 OUT = REPO / "protocol" / "vectors" / "vectors.json"
-REFERENCE = (REPO / ".." / "shared" / "reference").resolve()
+REFERENCE = REPO / "base_station" / "tensegrity_base" / "data" / "reference"
 KEY = bytes(range(32))
 OTHER_KEY = bytes(range(0xFF, 0xDF, -1))
 ACK_REQ, RETRY, ACK_VALID = 1, 2, 4

@@ -26,7 +26,7 @@ from tensegrity_base.gaits import face_from_cap_heights, primitive_info
 from tensegrity_base.planner.library import import_published
 from tensegrity_sim.states import se2_delta, se2_pose
 
-REF = (Path(__file__).resolve().parents[2] / ".." / "shared" / "reference").resolve()
+REF = Path(__file__).resolve().parents[2] / "base_station" / "tensegrity_base" / "data" / "reference"
 READINGS = {"documented": (0, 0, 0, 1, 1, 1), "alternating": (0, 1, 0, 1, 0, 1)}
 
 

@@ -2,7 +2,8 @@
 
 A description holds the facts of one build (geometry, mass parts, tendon topology and springs,
 winch and motor, tendon-PID settings, strain-sensor calibration, default contact parameters).
-The three published builds are three files in `tensegrity_sim/data/`; code never hard-codes them.
+The three published builds are three files in the base station's package data
+(`tensegrity_base/data/robots/`, fields explained in docs/robot_file.md); code never hard-codes them.
 Units are SI (m, kg, s, N) unless a field name says `_mm` or `_rpm`.
 """
 from __future__ import annotations
@@ -12,9 +13,10 @@ import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from tensegrity_base.data_files import robots_dir
 from tensegrity_base.errors import InputError
 
-DATA_DIR = Path(__file__).resolve().parent / "data"
+DATA_DIR = robots_dir()  # one copy of each robot file, shipped with the base station
 SUPPORTED_VERSIONS = (1,)
 KIND = "tensegrity-robot"
 
@@ -251,7 +253,7 @@ def with_attachment(desc: RobotDescription, attachment: str) -> RobotDescription
 
 
 def load_robot(name_or_path: str | Path = "open_source_platform") -> RobotDescription:
-    """Load a robot file by platform name (a file in tensegrity_sim/data/) or by path."""
+    """Load a robot file by platform name (a file in DATA_DIR) or by path."""
     p = Path(name_or_path)
     if not p.suffix:
         p = DATA_DIR / f"{name_or_path}.json"

@@ -16,12 +16,11 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from tensegrity_base.data_files import PACKAGE_DATA
 from tensegrity_base.errors import InputError
 from tensegrity_base.planner.library import PrimitiveLibrary, import_published
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-REFERENCE_DIR = (REPO_ROOT / ".." / "shared" / "reference").resolve()
-PUBLISHED_TABLES = REFERENCE_DIR / "primitive_tables.json"
+PUBLISHED_TABLES = PACKAGE_DATA / "reference" / "primitive_tables.json"  # the base station's copy
 FORWARD_TOLERANCE = 0.25
 HEADING_TOLERANCE_DEG = 6.0
 
@@ -67,7 +66,7 @@ def summary(rows: list[Comparison]) -> str:
 
 def load_published(platform: str, path: Path = PUBLISHED_TABLES) -> PrimitiveLibrary:
     if not path.is_file():
-        raise InputError(f"published tables {path} not found (expected shared/reference beside the repo)")
+        raise InputError(f"published tables {path} not found")
     return import_published(json.loads(path.read_text()), platform, str(path))
 
 

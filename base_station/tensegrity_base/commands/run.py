@@ -13,8 +13,16 @@ from tensegrity_base.errors import InputError
 DEFAULT_COURSE = Path(__file__).resolve().parents[1] / "data" / "default_course.yaml"
 
 
-def default_library() -> Path:
-    return (Path(__file__).resolve().parents[3] / ".." / "shared" / "reference" / "primitive_tables.json").resolve()
+def default_library(platform: str | None = None) -> Path:
+    """The packaged published primitive table of ``platform`` (data/libraries/published_PLATFORM.json)."""
+    from tensegrity_base.data_files import DEFAULT_PLATFORM, published_library
+
+    return published_library(platform or DEFAULT_PLATFORM)
+
+
+def library_path(args: argparse.Namespace) -> str:
+    """--library, else the packaged published table of --platform."""
+    return str(args.library) if args.library else str(default_library(args.platform))
 
 
 def _fraction(text: str) -> float:
@@ -54,11 +62,14 @@ def add_link_options(p: argparse.ArgumentParser, default_robot: str) -> None:
 
 def add_common_options(p: argparse.ArgumentParser) -> None:
     """Options shared by `run` and the SIL benchmark."""
-    p.add_argument("--course", default=str(DEFAULT_COURSE), help="course file (YAML or JSON, shared/DESIGN.md); "
+    p.add_argument("--course", default=str(DEFAULT_COURSE), help="course file (YAML or JSON, docs/file_formats.md); "
                    "default: the package's default_course.yaml")
-    p.add_argument("--library", default=str(default_library()),
-                   help="primitive library (ours, or shared/reference/primitive_tables.json)")
-    p.add_argument("--platform", default=None, help="platform inside primitive_tables.json (default open_source_platform)")
+    p.add_argument("--library", default=None,
+                   help="primitive library: ours, or the authors' primitive_tables.json (default: the packaged "
+                        "published table of --platform)")
+    p.add_argument("--platform", default=None,
+                   help="robot build (default open_source_platform): picks the default library and the table "
+                        "imported from primitive_tables.json")
     p.add_argument("--mode", choices=["closed", "open"], default="closed",
                    help="closed: re-plan after every primitive (default); open: plan once, execute it all")
     p.add_argument("--noise", default="flat", choices=["flat", "drop", "incline", "granular", "none"],
@@ -137,7 +148,7 @@ def build_spec(args: argparse.Namespace, run_dir: Path, robot: str = "sil") -> o
     from tensegrity_base.sil.robot import SilOptions
 
     course = load_course(args.course)
-    library = load_library(args.library, args.platform)
+    library = load_library(library_path(args), args.platform)
     if args.reboot_wait_s <= 0 or args.max_reboots < 0:
         raise InputError(f"--reboot-wait-s {args.reboot_wait_s} / --max-reboots {args.max_reboots}: "
                          "the wait must be positive and the count zero or more")
@@ -155,7 +166,7 @@ def build_spec(args: argparse.Namespace, run_dir: Path, robot: str = "sil") -> o
 
     calibration = Path(args.calibration) if getattr(args, "calibration", None) else (
         default_calibration_path() if robot == "sil" else None)
-    return RunSpec(calibration=calibration, course=course, course_path=str(args.course), library=library, library_path=str(args.library),
+    return RunSpec(calibration=calibration, course=course, course_path=str(args.course), library=library, library_path=library_path(args),
                    run_dir=run_dir, robot=robot, loop=loop, plan_margin_m=args.plan_margin_m, sil=sil, loss=args.loss, heartbeat_hz=args.heartbeat_hz,
                    key_file=Path(args.key_file) if getattr(args, "key_file", None) else None,
                    bind=getattr(args, "bind", ("127.0.0.1", 0)))
@@ -207,7 +218,7 @@ def run(args: argparse.Namespace) -> int:
         from tensegrity_base.planner.library import load_library
 
         load_course(args.course)  # bad course or library files stop the run before the camera starts
-        load_library(args.library, args.platform)
+        load_library(library_path(args), args.platform)
         from tensegrity_base.daemon.robot_camera import open_robot_camera
 
         camera = open_robot_camera(args.camera, args.camera_config, args.frames, args.tracker_config,

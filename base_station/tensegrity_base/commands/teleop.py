@@ -22,11 +22,12 @@ KEYS = "1234567890-"
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("teleop", help="drive the robot from the keyboard (SIL twin or robot)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    from tensegrity_base.commands.run import DEFAULT_COURSE, add_link_options, default_library
+    from tensegrity_base.commands.run import DEFAULT_COURSE, add_link_options
 
     add_link_options(p, "sil")
-    p.add_argument("--library", default=str(default_library()), help="primitive library (key order = library order)")
-    p.add_argument("--platform", default=None, help="platform inside primitive_tables.json")
+    p.add_argument("--library", default=None, help="primitive library (key order = library order; default: the "
+                   "packaged published table of --platform)")
+    p.add_argument("--platform", default=None, help="robot build (default open_source_platform)")
     p.add_argument("--course", default=str(DEFAULT_COURSE), help="SIL: course whose start pose the twin begins at")
     p.add_argument("--face", default="0,2,5", help="ground face the robot rests on at the start (re-maps gaits)")
     p.add_argument("--strut-sil", default=None, help="SIL: path of the strut-sil binary")
@@ -83,7 +84,7 @@ def parse_targets(text: str) -> list[int]:
 
 
 def teleop(args: argparse.Namespace) -> int:
-    from tensegrity_base.commands.run import robot_bind
+    from tensegrity_base.commands.run import library_path, robot_bind
     from tensegrity_base.course import load_course
     from tensegrity_base.daemon.robot_session import RobotSession
     from tensegrity_base.dispatch.execute import drain_events, execute
@@ -92,7 +93,7 @@ def teleop(args: argparse.Namespace) -> int:
     from tensegrity_base.link.link import LinkError
     from tensegrity_base.planner.library import load_library
 
-    library = load_library(args.library, args.platform)
+    library = load_library(library_path(args), args.platform)
     names = library.names[: len(KEYS)]
     course = load_course(args.course) if args.robot == "sil" else None
     face = canonical_face(args.face)

@@ -1,7 +1,7 @@
 """LOAD_PRIMITIVE messages: each strut gets its two driven tendons' targets for every step of a
 primitive, re-mapped for the ground face the robot rests on.
 
-Which strut drives which actuated tendon comes from `shared/reference/robot_3bar.json`
+Which strut drives which actuated tendon comes from the packaged `reference/robot_3bar.json`
 (motors.strut_of_motor: strut 0 drives tendons 2 and 4, strut 1 drives 1 and 3, strut 2 drives 0
 and 5); the record's two targets are in that order. Lengths on the wire are 0.1 mm (`_dmm`).
 """
@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from tensegrity_base.data_files import reference_file
 from tensegrity_base.errors import InputError
 from tensegrity_base.gaits import gait_targets_mm, step_tolerances_mm
 from tensegrity_base.gaits.tables import CANONICAL_FACE
@@ -20,19 +21,10 @@ MAX_STEPS = 16
 STRUTS = (0, 1, 2)
 
 
-def repo_root() -> Path:
-    return Path(__file__).resolve().parents[3]
-
-
-def reference_dir() -> Path:
-    """shared/reference beside the repository root."""
-    return (repo_root() / ".." / "shared" / "reference").resolve()
-
-
 @functools.lru_cache(maxsize=4)
 def load_robot(path: str | None = None) -> dict[str, Any]:
-    """robot_3bar.json (or another robot file with the same layout)."""
-    p = Path(path) if path else reference_dir() / "robot_3bar.json"
+    """robot_3bar.json (the packaged one, or another robot file with the same layout)."""
+    p = Path(path) if path else reference_file("robot_3bar.json")
     try:
         return json.loads(p.read_text())
     except FileNotFoundError:

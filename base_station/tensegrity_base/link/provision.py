@@ -1,7 +1,7 @@
 """Configuration the base station pushes to the struts over CONFIG before arming.
 
 Strain calibration: one line per tendon sensor, C[pF] = m * L[mm] + b (robot_3bar.json
-strain_sensors.model), as in `shared/reference/strain_calibration_open_source_platform.json`
+strain_sensors.model), as in the packaged `reference/strain_calibration_open_source_platform.json`
 ({"m": [9], "b": [9]}, tendon order 0..8). Each strut holds the lines of the three sensors it
 reads (motors.sensors_read_by_strut), CONFIG index = position in that list.
 """
@@ -11,7 +11,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from tensegrity_base.dispatch.load import load_robot, reference_dir
+from tensegrity_base.data_files import reference_file
+from tensegrity_base.dispatch.load import load_robot
 from tensegrity_base.errors import InputError
 from tensegrity_base.link.link import StrutLink
 
@@ -19,7 +20,7 @@ CONFIG_SET, CONFIG_GET, CONFIG_SAVE = 0, 1, 2
 
 
 def default_calibration_path() -> Path:
-    return reference_dir() / "strain_calibration_open_source_platform.json"
+    return reference_file("strain_calibration_open_source_platform.json")
 
 
 def load_calibration(path: Path | str) -> dict[str, list[float]]:

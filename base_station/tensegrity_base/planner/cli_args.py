@@ -5,23 +5,26 @@ import argparse
 import dataclasses
 from pathlib import Path
 
+from tensegrity_base.data_files import published_library
 from tensegrity_base.errors import InputError
 from tensegrity_base.planner.config import HEURISTICS, PRUNING_MODES, PlannerConfig, load_config
-from tensegrity_base.planner.footprint import reference_dir
 from tensegrity_base.planner.library import DEFAULT_PLATFORM, PrimitiveLibrary, load_library
 
 
-def default_library_path() -> Path:
-    return reference_dir() / "primitive_tables.json"
+def default_library_path(platform: str | None = None) -> Path:
+    """The packaged published primitive table of ``platform`` (default open_source_platform)."""
+    return published_library(platform or DEFAULT_PLATFORM)
 
 
 def add_planner_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--library", type=Path, default=None,
-                        help="primitive library: a file in our format, or shared/reference/primitive_tables.json "
-                             "read through the importer (default: that file)")
+                        help="primitive library: a file in our format, or the authors' primitive_tables.json "
+                             "read through the importer (default: the packaged published table of --platform, "
+                             "data/libraries/published_PLATFORM.json)")
     parser.add_argument("--platform", default=None,
-                        help=f"platform to import from primitive_tables.json (default {DEFAULT_PLATFORM}); "
-                             "for our format it must match the file's")
+                        help=f"robot build (default {DEFAULT_PLATFORM}): picks the default library, the table "
+                             "imported from primitive_tables.json and the footprint's robot file; for a file "
+                             "in our format it must match the file's")
     parser.add_argument("--primitives", default=None,
                         help="comma-separated subset of primitives, by index in the library (the paper's numbering "
                              "for imported tables: 0-8 rolls, 9 cw, 10 ccw) or by name, e.g. 0,9,10")
@@ -63,7 +66,7 @@ def config_from_args(args: argparse.Namespace) -> PlannerConfig:
 
 def library_from_args(args: argparse.Namespace) -> PrimitiveLibrary:
     """Load --library (with --platform) and apply --primitives."""
-    lib = load_library(args.library or default_library_path(), args.platform)
+    lib = load_library(args.library or default_library_path(args.platform), args.platform)
     if args.primitives:
         selection: list[int | str] = []
         for item in args.primitives.split(","):

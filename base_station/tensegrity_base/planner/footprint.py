@@ -7,7 +7,11 @@ Two footprints are built in:
 * ``reference`` (default): the convex hull of the six end caps projected onto the floor, plus the
   cap radius, over the start and end shapes of every primitive the authors simulated
   (open_source_platform_primitive_endcaps.json), united with the published rectangle. This is the
-  floor area the real robot covers; it is wider along x than the paper's rectangle.
+  floor area the real robot covers; it is wider along x than the paper's rectangle. The cap radius
+  and rod length are the platform's (its robot file, ``rod.cap_radius_m`` and
+  ``rod.cap_centre_distance_m``): the simulated shapes are scaled about their centroid to that rod
+  length (the three published builds share the open-source build's geometry, so for them the
+  scale is 1).
 
 The collision checker never tests the polygon itself; it tests a cover of the polygon by discs
 (every point of the polygon lies in at least one disc), against a clearance grid, so one pose costs
@@ -19,7 +23,6 @@ from __future__ import annotations
 import functools
 import json
 import math
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,18 +31,10 @@ import numpy as np
 from scipy.cluster.vq import kmeans2
 from scipy.spatial import ConvexHull
 
+from tensegrity_base.data_files import DEFAULT_PLATFORM, reference_file, robot_file
 from tensegrity_base.errors import InputError
 
 PUBLISHED_RECTANGLE_M = (0.15, 0.33)  # (along x = rolling direction, along y = principal axis)
-
-
-def reference_dir() -> Path:
-    """shared/reference beside the repository root (``<repo>/../shared/reference``), or the folder
-    named by the environment variable ``TENSEGRITY_REFERENCE_DIR`` (for installs outside the repo)."""
-    if os.environ.get("TENSEGRITY_REFERENCE_DIR"):
-        return Path(os.environ["TENSEGRITY_REFERENCE_DIR"]).resolve()
-    repo_root = Path(__file__).resolve().parents[3]
-    return (repo_root / ".." / "shared" / "reference").resolve()
 
 
 @dataclass(frozen=True)
@@ -168,9 +163,35 @@ def rectangle_points(along_x: float, along_y: float) -> np.ndarray:
     return np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
 
 
-def _cap_points_body_frame(path: Path, cap_radius: float) -> np.ndarray:
-    """Projected cap positions (plus a circumscribed polygon of each cap sphere) in the body frame."""
-    data = json.loads(path.read_text())
+def _read_json(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not valid JSON ({exc})") from None
+
+
+def platform_rod(platform: str) -> tuple[float, float]:
+    """(cap radius, cap centre distance) in metres from the platform's robot file."""
+    path = robot_file(platform)
+    rod = _read_json(path).get("rod", {})
+    try:
+        radius, length = float(rod["cap_radius_m"]), float(rod["cap_centre_distance_m"])
+    except (KeyError, TypeError, ValueError):
+        raise InputError(f"{path}: rod.cap_radius_m and rod.cap_centre_distance_m must be numbers "
+                         "(the footprint is built from them)") from None
+    if not (radius > 0 and length > 2 * radius):
+        raise InputError(f"{path}: rod.cap_radius_m {radius} / rod.cap_centre_distance_m {length}: "
+                         "need a positive radius and a rod longer than two radii")
+    return radius, length
+
+
+def _cap_points_body_frame(path: Path, cap_radius: float, rod_length: float | None = None) -> np.ndarray:
+    """Projected cap positions (plus a circumscribed polygon of each cap sphere) in the body frame.
+    With ``rod_length`` (m), each shape is first scaled about its centroid so that its rods have
+    that centre-to-centre length."""
+    data = _read_json(path)
     ring = np.linspace(0, 2 * np.pi, 16, endpoint=False)
     r = cap_radius / math.cos(math.pi / 16)
     disc = r * np.stack([np.cos(ring), np.sin(ring)], axis=1)
@@ -180,6 +201,10 @@ def _cap_points_body_frame(path: Path, cap_radius: float) -> np.ndarray:
             caps = np.asarray(entry[key], dtype=float) / 10.0  # decimetres -> metres
             if caps.shape != (6, 3):
                 raise InputError(f"{path}: {name}.{key}: expected 6 x 3 end-cap positions")
+            if rod_length is not None:
+                own = float(np.mean(np.linalg.norm(caps[0::2] - caps[1::2], axis=1)))
+                if abs(rod_length / own - 1.0) > 1e-3:  # the simulated rods are 0.295 m within 0.06 mm
+                    caps = caps.mean(axis=0) + (caps - caps.mean(axis=0)) * (rod_length / own)
             axis = caps[[0, 2, 4], :2].mean(axis=0) - caps[[1, 3, 5], :2].mean(axis=0)
             axis /= np.linalg.norm(axis)
             fwd = np.array([-axis[1], axis[0]])  # heading = principal axis turned +90 degrees
@@ -191,20 +216,20 @@ def _cap_points_body_frame(path: Path, cap_radius: float) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=8)
-def named_footprint(name: str = "reference", cell: float = 0.02) -> Footprint:
-    """``rectangle`` (the paper's) or ``reference`` (end-cap hull + cap radius, united with it)."""
+def named_footprint(name: str = "reference", cell: float = 0.02, platform: str = DEFAULT_PLATFORM) -> Footprint:
+    """``rectangle`` (the paper's) or ``reference`` (end-cap hull + cap radius of ``platform``'s robot
+    file, united with the rectangle). An empty ``platform`` (a library file that names none) means
+    the default build."""
     rect = rectangle_points(*PUBLISHED_RECTANGLE_M)
     if name == "rectangle":
         return footprint_from_polygon(name, rect, cell)
     if name == "reference":
-        ref = reference_dir()
-        robot = json.loads((ref / "robot_3bar.json").read_text())
-        caps = _cap_points_body_frame(ref / "open_source_platform_primitive_endcaps.json",
-                                      float(robot["end_caps"]["sphere_radius_m"]))
+        radius, length = platform_rod(platform or DEFAULT_PLATFORM)
+        caps = _cap_points_body_frame(reference_file("open_source_platform_primitive_endcaps.json"), radius, length)
         return footprint_from_polygon(name, np.concatenate([caps, rect]), cell)
     raise InputError(f"footprint: unknown footprint {name!r} (known: reference, rectangle)")
 
 
-def default_footprint() -> Footprint:
-    """The planner's default footprint (``reference``)."""
-    return named_footprint("reference")
+def default_footprint(platform: str = DEFAULT_PLATFORM) -> Footprint:
+    """The planner's default footprint (``reference``) of one build."""
+    return named_footprint("reference", platform=platform)

@@ -1,7 +1,7 @@
-"""Robot geometry and tracker defaults, read from `shared/reference/robot_3bar.json`.
+"""Robot geometry and tracker defaults, read from the packaged `reference/robot_3bar.json`.
 
-Everything here is in SI units (metres). The reference folder is found as
-`<repo root>/../shared/reference`, where the repo root is the folder holding `base_station/`.
+Everything here is in SI units (metres). The file is found by `tensegrity_base.data_files`
+(package data, or $TENSEGRITY_DATA_DIR's copy).
 """
 from __future__ import annotations
 
@@ -12,11 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tensegrity_base.data_files import reference_file
 from tensegrity_base.errors import InputError
-
-REPO_ROOT = Path(__file__).resolve().parents[3]
-REFERENCE_DIR = (REPO_ROOT / ".." / "shared" / "reference").resolve()
-ROBOT_FILE = REFERENCE_DIR / "robot_3bar.json"
 
 
 @dataclass(frozen=True)
@@ -51,22 +48,26 @@ class RobotGeometry:
 
 def _load_json(path: Path) -> dict:
     if not path.is_file():
-        raise InputError(f"{path}: reference file not found (expected shared/reference beside the repo)")
+        raise InputError(f"{path}: robot reference file not found")
     try:
         return json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON ({exc})") from exc
 
 
+def robot_reference(path: Path | None = None) -> dict:
+    """The parsed robot_3bar.json (the packaged one unless `path` is given; cached)."""
+    return _robot_reference(Path(path) if path is not None else reference_file("robot_3bar.json"))
+
+
 @lru_cache(maxsize=4)
-def robot_reference(path: Path = ROBOT_FILE) -> dict:
-    """The parsed robot_3bar.json (cached)."""
-    return _load_json(Path(path))
+def _robot_reference(path: Path) -> dict:
+    return _load_json(path)
 
 
-def load_geometry(path: Path = ROBOT_FILE) -> RobotGeometry:
+def load_geometry(path: Path | None = None) -> RobotGeometry:
     """RobotGeometry from robot_3bar.json (`end_caps`, `tendons.pairs`, `ground_face_symmetry`)."""
-    ref = robot_reference(Path(path))
+    ref = robot_reference(path)
     caps = ref["end_caps"]
     radius = float(caps["sphere_radius_m"])
     faces = tuple(tuple(int(c) for c in key.split(",")) for key in ref["ground_face_symmetry"]["mapping"])

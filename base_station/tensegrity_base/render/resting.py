@@ -1,6 +1,6 @@
 """Plausible end-cap positions for a robot resting at an SE(2) pose on a given ground face.
 
-Source of the shapes: `shared/reference/open_source_platform_primitive_endcaps.json`, the authors'
+Source of the shapes: the packaged `reference/open_source_platform_primitive_endcaps.json`, the authors'
 simulated end caps before and after each primitive of the open-source build, in decimetres (checked:
 rods are 2.95 dm centre to centre and resting caps sit at z = 0.175 dm, the sphere radius). The
 end shapes of `ccw` (face 0,2,5), `roll_100_100` (face 1,2,5) and `cw` (face 0,3,4) are resting
@@ -17,11 +17,11 @@ from functools import lru_cache
 
 import numpy as np
 
+from tensegrity_base.data_files import reference_file
 from tensegrity_base.errors import InputError
-from tensegrity_base.pose.geometry import REFERENCE_DIR
 from tensegrity_base.pose.se2 import ground_face, pose_from_endcaps
 
-ENDCAPS_FILE = REFERENCE_DIR / "open_source_platform_primitive_endcaps.json"
+ENDCAPS_NAME = "open_source_platform_primitive_endcaps.json"
 DM = 0.1  # metres per decimetre (the authors' simulator unit)
 # Cap relabelling of the robot's three-fold symmetry: cap i of a shape becomes cap SYMMETRY[i].
 SYMMETRY = (2, 3, 4, 5, 0, 1)
@@ -44,15 +44,14 @@ def reference_shapes() -> dict[str, np.ndarray]:
 
     Names look like `ccw/end/r0` (r0, r1, r2 = symmetry applied 0, 1 or 2 times).
     """
-    if not ENDCAPS_FILE.is_file():
-        raise InputError(f"{ENDCAPS_FILE}: reference end-cap file not found")
-    data = json.loads(ENDCAPS_FILE.read_text())
+    endcaps_file = reference_file(ENDCAPS_NAME)
+    data = json.loads(endcaps_file.read_text())
     shapes: dict[str, np.ndarray] = {}
     for name in sorted(data):
         for when in ("start", "end"):
             caps = np.asarray(data[name][f"{when}_endcaps_dm"], dtype=float) * DM
             if caps.shape != (6, 3):
-                raise InputError(f"{ENDCAPS_FILE}: field {name}.{when}_endcaps_dm is not 6 x 3")
+                raise InputError(f"{endcaps_file}: field {name}.{when}_endcaps_dm is not 6 x 3")
             for r in range(3):
                 shapes[f"{name}/{when}/r{r}"] = relabel(caps, r)
     return shapes

@@ -8,7 +8,7 @@ from tensegrity_base.gaits import gait_targets_mm, step_tolerances_mm
 from tensegrity_protocol.codec import encode
 from tensegrity_protocol.frame import Frame, Header
 
-REF = Path(__file__).resolve().parents[3] / ".." / "shared" / "reference"
+REF = Path(__file__).resolve().parents[3] / "base_station" / "tensegrity_base" / "data" / "reference"
 
 
 def test_struts_drive_the_tendons_of_the_reference_robot():

@@ -11,7 +11,7 @@ from tensegrity_base.sil.contact import contact
 from tensegrity_base.sil.noise import PRESETS, noise_model
 from tensegrity_base.sil.plant import PrimitivePlant, compose, relative
 
-REF = Path(__file__).resolve().parents[3] / ".." / "shared" / "reference"
+REF = Path(__file__).resolve().parents[3] / "base_station" / "tensegrity_base" / "data" / "reference"
 
 
 def lib():

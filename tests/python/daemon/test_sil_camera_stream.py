@@ -20,7 +20,7 @@ from tensegrity_base.sil.noise import noise_model
 from tensegrity_base.sil.plant import PrimitivePlant
 from tensegrity_base.sil.render_glue import Measurement
 
-REF = Path(__file__).resolve().parents[3] / ".." / "shared" / "reference"
+REF = Path(__file__).resolve().parents[3] / "base_station" / "tensegrity_base" / "data" / "reference"
 
 
 class StandInGlue:

@@ -11,7 +11,7 @@ from tensegrity_base.daemon.strain_cal import fit_line, update_robot_file
 from tensegrity_base.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[3]
-REF = ROOT / ".." / "shared" / "reference"
+REF = ROOT / "base_station" / "tensegrity_base" / "data" / "reference"
 CAL = json.loads((REF / "strain_calibration_open_source_platform.json").read_text())
 POINTS = json.loads((REF / "robot_3bar.json").read_text())["strain_sensors"]["calibration_points_mm"]
 

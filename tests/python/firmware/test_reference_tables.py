@@ -7,7 +7,7 @@ import re
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[3]
-REF = (REPO / ".." / "shared" / "reference").resolve()
+REF = (REPO / "base_station" / "tensegrity_base" / "data" / "reference").resolve()
 
 
 def _floats(block: str, name: str) -> list[float]:

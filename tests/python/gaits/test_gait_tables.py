@@ -17,7 +17,7 @@ from tensegrity_base.gaits import (
 )
 
 ROOT = Path(__file__).resolve().parents[3]
-REF = (ROOT / ".." / "shared" / "reference").resolve()
+REF = (ROOT / "base_station" / "tensegrity_base" / "data" / "reference").resolve()
 
 
 @pytest.fixture(scope="module")

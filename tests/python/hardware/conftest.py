@@ -10,7 +10,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[3]
 HARDWARE = ROOT / "hardware"
-REFERENCE = (ROOT / ".." / "shared" / "reference").resolve()
+REFERENCE = (ROOT / "base_station" / "tensegrity_base" / "data" / "reference").resolve()
 
 
 def load_script(relpath: str):

@@ -12,7 +12,7 @@ from tensegrity_base.planner.motion import compose
 from tensegrity_base.planner.result import PlanResult
 
 REPO_ROOT = Path(__file__).resolve().parents[3]
-REFERENCE = (REPO_ROOT / ".." / "shared" / "reference").resolve()
+REFERENCE = (REPO_ROOT / "base_station" / "tensegrity_base" / "data" / "reference").resolve()
 
 
 @pytest.fixture(scope="session")

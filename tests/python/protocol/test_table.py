@@ -7,7 +7,7 @@ from tensegrity_protocol import ProtocolError, compute_table_hash, default_table
 from tensegrity_protocol.table import table_path
 
 ROOT = Path(__file__).resolve().parents[3]
-REFERENCE = ROOT / ".." / "shared" / "reference"
+REFERENCE = ROOT / "base_station" / "tensegrity_base" / "data" / "reference"
 T = default_table()
 
 

@@ -4,7 +4,7 @@ from pathlib import Path
 import pytest
 import torch
 
-REF = (Path(__file__).resolve().parents[3] / ".." / "shared" / "reference").resolve()
+REF = (Path(__file__).resolve().parents[3] / "base_station" / "tensegrity_base" / "data" / "reference").resolve()
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -21,7 +21,7 @@ import torch
 pytestmark = [pytest.mark.slow, pytest.mark.torch]
 
 REPO = Path(__file__).resolve().parents[3]
-REF = (REPO / ".." / "shared" / "reference").resolve()
+REF = (REPO / "base_station" / "tensegrity_base" / "data" / "reference").resolve()
 EXE = Path(os.environ.get("TG_STRUT_SIL") or REPO / "build" / "host" / "firmware" / "strut-sil")
 needs_strut_sil = pytest.mark.skipif(not EXE.exists(), reason=f"strut-sil is not built ({EXE}); build it with "
                                      "`cmake --build build/host -j2 --target strut-sil`")
