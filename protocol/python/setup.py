@@ -2,7 +2,7 @@
 
 A checkout reads protocol/messages.json directly (tensegrity_protocol.table); only a wheel built
 from this folder needs its own copy, made here at build time so the source tree never holds a
-second one. tests/python/protocol/test_packaging.py builds a wheel and checks the copy is identical.
+second one. tests/python/foundation/test_packaging.py builds a wheel and checks the copy is identical.
 """
 import shutil
 from pathlib import Path
