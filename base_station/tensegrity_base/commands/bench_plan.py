@@ -5,9 +5,7 @@ import argparse
 import json
 from pathlib import Path
 
-from tensegrity_base.course import load_course_set
 from tensegrity_base.errors import InputError
-from tensegrity_base.planner.benchmark import run_benchmark
 from tensegrity_base.planner.cli_args import add_planner_arguments, config_from_args, library_from_args
 
 
@@ -29,6 +27,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from tensegrity_base.course import load_course_set
+
     sets = load_course_set(args.course_set)
     if args.sets:
         wanted = [s.strip() for s in args.sets.split(",") if s.strip()]
@@ -42,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
         sets = {k: v[: args.limit] for k, v in sets.items()}
     library = library_from_args(args)
     config = config_from_args(args)
+    from tensegrity_base.planner.benchmark import run_benchmark
+
     doc = run_benchmark(sets, library, config, replan=not args.no_replan, seed=args.seed, progress=not args.quiet)
     doc["course_set"] = str(args.course_set)
     args.out.parent.mkdir(parents=True, exist_ok=True)

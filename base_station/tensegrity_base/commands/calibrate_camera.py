@@ -5,8 +5,6 @@ import argparse
 import math
 from pathlib import Path
 
-import cv2
-
 from tensegrity_base.errors import InputError
 
 
@@ -38,6 +36,8 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import cv2
+
     from tensegrity_base.camera.calibration import calibrate_from_image
     from tensegrity_base.camera.model import CameraModel, load_camera, save_camera
     from tensegrity_base.pose.geometry import robot_reference

@@ -6,8 +6,6 @@ import json
 import sys
 from pathlib import Path
 
-from tensegrity_base.course import load_course
-from tensegrity_base.planner import Planner, plot_plan
 from tensegrity_base.planner.cli_args import add_planner_arguments, config_from_args, library_from_args
 
 
@@ -15,7 +13,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("plan", help="plan a path on a course with the motion-primitive A* planner",
                               description="Plan from the course's start to its goal. Exit status 0 when a plan "
                                           "was found, 1 when not (the reason is printed), 2 on bad input.")
-    p.add_argument("course", type=Path, help="course file (JSON or YAML, format in shared/DESIGN.md)")
+    p.add_argument("course", type=Path, help="course file (JSON or YAML, format in docs/file_formats.md)")
     add_planner_arguments(p)
     p.add_argument("--json", action="store_true",
                    help="print the result as JSON (success, reason, primitives, poses, states_expanded, time_s, ...)")
@@ -24,9 +22,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    course = load_course(args.course)
+    from tensegrity_base.course import load_course
+
+    course = load_course(args.course)  # input errors stop here, before the planner (scipy) is imported
     library = library_from_args(args)
     config = config_from_args(args)
+    from tensegrity_base.planner.planner import Planner
+
     planner = Planner(library, course, config)
     result = planner.plan()
     if args.json:
@@ -43,5 +45,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"no plan: {result.reason.value} after {result.states_expanded} states expanded, "
                   f"{1000 * result.time_s:.1f} ms", file=sys.stderr)
     if args.plot:
+        from tensegrity_base.planner.plot import plot_plan  # matplotlib only when asked for
+
         plot_plan(course, result, args.plot, planner.footprint)
     return 0 if result.success else 1

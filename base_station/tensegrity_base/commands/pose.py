@@ -11,9 +11,6 @@ import json
 import math
 import sys
 
-import numpy as np
-
-from tensegrity_base.camera.frames import FramesFolder
 from tensegrity_base.errors import InputError
 
 
@@ -33,13 +30,19 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tensegrity_base.pose.config import load_tracker_config
-    from tensegrity_base.pose.estimator import PoseEstimator
+    import numpy as np
 
-    folder = FramesFolder(args.frames_dir, args.camera)
-    estimator = PoseEstimator(folder.camera, load_tracker_config(args.config))
     if args.limit is not None and args.limit < 1:
         raise InputError(f"--limit must be at least 1, got {args.limit}")
+    # Inputs are checked before the estimator's import (scipy.optimize, most of the start-up time).
+    from tensegrity_base.camera.frames import FramesFolder
+    from tensegrity_base.pose.config import load_tracker_config
+
+    folder = FramesFolder(args.frames_dir, args.camera)
+    tracker = load_tracker_config(args.config)
+    from tensegrity_base.pose.estimator import PoseEstimator
+
+    estimator = PoseEstimator(folder.camera, tracker)
     indices = folder.indices[: args.limit]
     if not args.json:
         print(f"{'frame':>6} {'valid':>5} {'x_m':>8} {'y_m':>8} {'head_deg':>8} {'face':>7} {'ms':>6}  reason")

@@ -141,14 +141,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def build_spec(args: argparse.Namespace, run_dir: Path, robot: str = "sil") -> object:
     """A RunSpec from parsed options (shared with the SIL benchmark)."""
     from tensegrity_base.course import load_course
+    from tensegrity_base.planner.library import load_library
+
+    course = load_course(args.course)  # bad files stop here, before the daemon's imports
+    library = load_library(library_path(args), args.platform)
     from tensegrity_base.daemon.loop import LoopConfig
     from tensegrity_base.daemon.session import RunSpec
-    from tensegrity_base.planner.library import load_library
     from tensegrity_base.sil.noise import noise_model
     from tensegrity_base.sil.robot import SilOptions
 
-    course = load_course(args.course)
-    library = load_library(library_path(args), args.platform)
     if args.reboot_wait_s <= 0 or args.max_reboots < 0:
         raise InputError(f"--reboot-wait-s {args.reboot_wait_s} / --max-reboots {args.max_reboots}: "
                          "the wait must be positive and the count zero or more")
@@ -202,8 +203,6 @@ def camera_started_hook(camera: Any, use_strain: bool,
 
 
 def run(args: argparse.Namespace) -> int:
-    from tensegrity_base.daemon.session import run_session
-
     if args.robot == "sil" and args.camera != "sim":
         raise InputError(f"--camera {args.camera}: the SIL robot has only the sim camera")
     if args.robot == "sil":
@@ -226,6 +225,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         run_dir = Path(args.log) if args.log else Path("runs") / _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
         spec = build_spec(args, run_dir, args.robot)
+        from tensegrity_base.daemon.session import run_session
+
         spec.plot = not args.no_plot
         if camera is not None:
             spec.camera = camera

@@ -8,13 +8,29 @@ Public API (see README.md beside this file)::
     result = planner.plan()          # PlanResult: success, reason, primitives, poses, ...
     result = planner.replan(pose)    # reuses grids and heuristic
 """
-from tensegrity_base.planner.config import PlannerConfig, config_from_dict, load_config
-from tensegrity_base.planner.footprint import Footprint, default_footprint, named_footprint
-from tensegrity_base.planner.library import Primitive, PrimitiveLibrary, load_library, save_library
-from tensegrity_base.planner.planner import Planner
-from tensegrity_base.planner.plot import plot_plan
-from tensegrity_base.planner.result import FailureReason, PlanResult
+from __future__ import annotations
 
-__all__ = ["FailureReason", "Footprint", "PlanResult", "Planner", "PlannerConfig", "Primitive",
-           "PrimitiveLibrary", "config_from_dict", "default_footprint", "load_config", "load_library",
-           "named_footprint", "plot_plan", "save_library"]
+import importlib
+from typing import Any
+
+# Names are imported on first use (PEP 562), so that importing one small module of this package
+# (config, library) for a command's --help does not pay for scipy and matplotlib.
+_HOME = {
+    "PlannerConfig": "config", "config_from_dict": "config", "load_config": "config",
+    "Footprint": "footprint", "default_footprint": "footprint", "named_footprint": "footprint",
+    "Primitive": "library", "PrimitiveLibrary": "library", "load_library": "library", "save_library": "library",
+    "Planner": "planner", "plot_plan": "plot", "FailureReason": "result", "PlanResult": "result",
+}
+__all__ = sorted(_HOME)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _HOME:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{_HOME[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_HOME))

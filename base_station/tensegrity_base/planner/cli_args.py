@@ -4,11 +4,14 @@ from __future__ import annotations
 import argparse
 import dataclasses
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from tensegrity_base.data_files import published_library
+from tensegrity_base.data_files import DEFAULT_PLATFORM, published_library
 from tensegrity_base.errors import InputError
 from tensegrity_base.planner.config import HEURISTICS, PRUNING_MODES, PlannerConfig, load_config
-from tensegrity_base.planner.library import DEFAULT_PLATFORM, PrimitiveLibrary, load_library
+
+if TYPE_CHECKING:
+    from tensegrity_base.planner.library import PrimitiveLibrary
 
 
 def default_library_path(platform: str | None = None) -> Path:
@@ -66,6 +69,8 @@ def config_from_args(args: argparse.Namespace) -> PlannerConfig:
 
 def library_from_args(args: argparse.Namespace) -> PrimitiveLibrary:
     """Load --library (with --platform) and apply --primitives."""
+    from tensegrity_base.planner.library import load_library  # numpy: not needed for --help
+
     lib = load_library(args.library or default_library_path(args.platform), args.platform)
     if args.primitives:
         selection: list[int | str] = []
