@@ -1,6 +1,7 @@
 # Host build of every C/C++ part: the protocol codec, the portable firmware core, the POSIX HAL
 # (strut-sil) and their Unity-API tests, registered with ctest. The board build is platformio.ini;
-# the Cortex-M0+ size/budget check is cmake/arm-size-check (run as a ctest test too).
+# the Cortex-M0+ size/budget check is scripts/check_arm_budget.py (run as the ctest test
+# arm_m0plus_budget, below).
 cmake_minimum_required(VERSION 3.20)
 project(tensegrity C CXX)
 

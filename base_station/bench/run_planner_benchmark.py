@@ -24,7 +24,7 @@ from tensegrity_base.planner.cli_args import default_library_path
 
 HERE = Path(__file__).resolve().parent
 
-PAPER = {  # shared/reference/README.md, Tables IV-VI: success, primitives, states, time (s)
+PAPER = {  # base_station/tensegrity_base/data/reference/README.md, Tables IV-VI: success, primitives, states, time (s)
     "rect_4x1.6_1": (0.99, 12.98, 166.30, 0.866), "rect_4x1.6_2": (1.00, 14.39, 237.99, 0.854),
     "rect_4x1.6_4": (1.00, 15.92, 381.25, 0.884), "rect_4x1.6_6": (0.90, 17.04, 478.46, 0.848),
     "square_4": (1.00, 25.56, 907.44, 2.396), "square_6": (0.96, 37.63, 243.38, 5.330),

@@ -1,4 +1,4 @@
-"""Course files: boundary, box and circle obstacles, start pose and goal (format in shared/DESIGN.md).
+"""Course files: boundary, box and circle obstacles, start pose and goal (format in docs/file_formats.md).
 
 A course is one JSON or YAML file::
 

@@ -2,7 +2,8 @@
 //
 // The only file of the core that calls the C codec (tg_proto.h). Receive: decode + MAC + replay
 // guard (tg_receive), then drop frames not addressed to this strut. Send: fills the header (src,
-// dst, per-destination seq, boot id, frame counter), encodes and MACs, one datagram per frame.
+// dst, seq from one counter for all destinations (SPEC section 8), boot id, frame counter), encodes
+// and MACs, one datagram per frame.
 // Commands (delivery "command") go out with ACK_REQ and are kept in a small retry queue until the
 // base station ACKs or NACKs them; every retry is a fresh frame (new counter, RETRY flag), as the
 // replay guard requires.

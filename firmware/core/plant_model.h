@@ -2,7 +2,7 @@
 // by the controller tests).
 //
 // Each motor: first-order speed response (time constant tau_s) to its command, no motion below
-// the stiction command, full speed no_load_rpm at the winch (shared/reference/robot_3bar.json:
+// the stiction command, full speed no_load_rpm at the winch (base_station/tensegrity_base/data/reference/robot_3bar.json:
 // 220 rpm, winch radius 3.5 mm -> 80.6 mm/s, a 100 mm change in about 1.3 s at full command,
 // about 2 s at the controller's default 70 % limit). Positive command (after polarity) unwinds:
 // the tendon lengthens. Lengths stop at the physical ends [min_mm, max_mm] (the motor stalls

@@ -1,4 +1,4 @@
-// wiring.h: which tendons each strut drives and senses (shared/reference/robot_3bar.json,
+// wiring.h: which tendons each strut drives and senses (base_station/tensegrity_base/data/reference/robot_3bar.json,
 // motors.strut_of_motor and motors.sensors_read_by_strut; hardware/pin_map.json repeats them).
 // A pytest test (tests/python/firmware/test_wiring_table.py) checks this table against the JSON.
 #pragma once

@@ -73,7 +73,7 @@ def render_params(robot: dict, source: str) -> str:
 def write_params(out: Path, robot_path: Path = DEFAULT_ROBOT) -> Path:
     robot = json.loads(Path(robot_path).read_text())
     try:
-        text = render_params(robot, "shared/reference/" + Path(robot_path).name)
+        text = render_params(robot, "base_station/tensegrity_base/data/reference/" + Path(robot_path).name)
     except KeyError as exc:
         raise ValueError(f"{robot_path}: missing field {exc} needed by the CAD parameters") from exc
     out.write_text(text)

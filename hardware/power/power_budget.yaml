@@ -1,5 +1,5 @@
 # Power budget inputs for one strut (one 2S pack feeds one Nano 33 IoT, one TB6612 and two motors).
-# Read by hardware/power/power_budget.py together with shared/reference/robot_3bar.json (gear
+# Read by hardware/power/power_budget.py together with base_station/tensegrity_base/data/reference/robot_3bar.json (gear
 # ratio, no-load output speed, winch radius). Every number says where it comes from; "assumed"
 # numbers are engineering guesses to be replaced by bench measurements (see README.md here).
 version: 1

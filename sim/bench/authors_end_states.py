@@ -1,6 +1,6 @@
 """What the authors' own simulated end caps say about the published library's conventions.
 
-For each primitive of shared/reference/open_source_platform_primitive_endcaps.json (the authors'
+For each primitive of base_station/tensegrity_base/data/reference/open_source_platform_primitive_endcaps.json (the authors'
 simulated start and end caps, decimetres) this prints
 
 * the SE(2) change our `states.se2_pose` / `se2_delta` read off those caps, beside the published

@@ -50,7 +50,7 @@ class Perturbation:
 @dataclass(frozen=True)
 class PlausibilityBounds:
     """What a physical sample of one primitive stays within. The published primitives move 0.03-0.26 m
-    and lift caps to 0.21-0.23 m (shared/reference/primitive_tables.json); the robot ends each
+    and lift caps to 0.21-0.23 m (the packaged data/reference/primitive_tables.json); the robot ends each
     primitive holding its last shape for `settle_s`, nearly at rest. A sample beyond any bound is a
     numerical blow-up (the blown-up roll_140_140 sample was thrown 2.4 m at 64 m/s)."""
 

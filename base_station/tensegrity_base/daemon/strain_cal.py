@@ -44,7 +44,7 @@ class LineFit:
 
 
 #: Weakest believable sensor: 30 times below the weakest tendon of the reference calibration
-#: (shared/reference/strain_calibration_open_source_platform.json, 0.029 pF/mm). A flat reading
+#: (data/reference/strain_calibration_open_source_platform.json, 0.029 pF/mm). A flat reading
 #: fits a slope of ~1e-17 with R^2 = 1 (zero over zero), which the strut would refuse as CONFIG.
 MIN_SLOPE_PF_PER_MM = 0.001
 

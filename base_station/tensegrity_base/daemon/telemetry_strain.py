@@ -2,7 +2,7 @@
 
 Each strut's TELEMETRY (protocol SPEC: 20 Hz, running or not) carries `length_dmm`, the lengths of
 the three tendons whose sensors it reads, in the order of `motors.sensors_read_by_strut` in
-`shared/reference/robot_3bar.json` (link.provision.sensors_of). A strut whose last telemetry is
+`data/reference/robot_3bar.json` (link.provision.sensors_of). A strut whose last telemetry is
 older than `max_age_s`, or a sensor that reads 0 (a strut without a strain calibration reports
 nothing), leaves its tendons missing (NaN), which the estimator treats as unknown.
 """

@@ -116,7 +116,7 @@ def next_face_after(primitive_name: str, face: str) -> str:
 
     Forward rolls follow `next_face_after_forward_roll`. Turns: `ccw` ends on its start face and
     `cw` ends one face back in the roll cycle; both facts are read off the authors' simulated end
-    caps (shared/reference/open_source_platform_primitive_endcaps.json), which tests check.
+    caps (data/reference/open_source_platform_primitive_endcaps.json), which tests check.
     """
     info = primitive_info(primitive_name)
     f = canonical_face(face)

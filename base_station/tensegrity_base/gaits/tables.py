@@ -1,6 +1,6 @@
 """The published gait tables and ground-face symmetry, as data (no numpy, no torch).
 
-Copied from `shared/reference/robot_3bar.json` (`gaits_normalised`, `ground_face_symmetry`,
+Copied from `data/reference/robot_3bar.json` (`gaits_normalised`, `ground_face_symmetry`,
 `tendon_controller_as_published`); tests/python/gaits checks every value against that file, so
 this copy cannot drift from the reference. Targets are normalised: L_mm = 100 + pos * RANGE_mm.
 """
@@ -53,7 +53,7 @@ LONG_RANGE_MM = 130.0
 #: even tendons left_range and odd ones right_range), and their simulated end caps agree: every roll
 #: ends with tendons within 2 mm of 100 + RANGE under this reading, but up to 39 mm over it when A is
 #: on tendons 0-2 (robot_3bar.json `primitive_ranges`, which follows their hardware script).
-#: tests/python/gaits checks both facts against shared/reference.
+#: tests/python/gaits checks both facts against the packaged data/reference.
 RANGE_A_TENDONS: tuple[int, ...] = (0, 2, 4)
 
 #: The 11 primitives of the paper's Table I: name -> (gait, (RANGE A, RANGE B)); see RANGE_A_TENDONS.

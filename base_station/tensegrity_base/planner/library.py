@@ -12,11 +12,11 @@ Our format (contract shared with the simulator and the daemon)::
 ``mean`` is the SE(2) change in the robot's frame at the start of the primitive (planner frame: x is
 the forward-roll direction, y 90 degrees counter-clockwise from it, theta counter-clockwise).
 
-``shared/reference/primitive_tables.json`` uses another body frame (+x principal axis, +y rolling
+``data/reference/primitive_tables.json`` uses another body frame (+x principal axis, +y rolling
 direction), so the importer rotates by -90 degrees: ours (dx, dy) = (published t_y, -published t_x),
 dtheta unchanged. The published tables carry no durations or spreads; the importer estimates the
 duration from the number of target shapes of the gait (robot_3bar.json ``gaits_normalised``) at the
-1.7 s per shape that a simulated roll takes (shared/reference/README.md: 513 steps, 5.1 s for three
+1.7 s per shape that a simulated roll takes (data/reference/README.md: 513 steps, 5.1 s for three
 shapes), and leaves the covariance zero with ``samples`` = 1. Both choices are recorded in ``source``.
 """
 from __future__ import annotations
@@ -196,7 +196,7 @@ def library_to_dict(lib: PrimitiveLibrary) -> dict[str, Any]:
 
 
 def load_library(path: str | Path, platform: str | None = None) -> PrimitiveLibrary:
-    """Read our library format, or ``shared/reference/primitive_tables.json`` through the importer
+    """Read our library format, or ``data/reference/primitive_tables.json`` through the importer
     (``platform`` picks the build, default open_source_platform). For our format, a given
     ``platform`` must match the file's."""
     p = Path(path)

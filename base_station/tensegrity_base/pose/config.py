@@ -1,6 +1,6 @@
 """Tracker settings: HSV ranges, blob sizes, weights and validity thresholds.
 
-Defaults come from `shared/reference/robot_3bar.json` (`camera.hsv_ranges_opencv`), with one
+Defaults come from `data/reference/robot_3bar.json` (`camera.hsv_ranges_opencv`), with one
 deliberate change: red's published range [160, 180] ignores the hue wrap-around, so the default red
 range here runs from hue 160 through 180 to 10 (written lo hue 160 > hi hue 10, which means
 "wraps across 0"). A file (JSON or YAML, `version: 1`) may override any field.

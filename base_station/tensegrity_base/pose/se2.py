@@ -1,6 +1,6 @@
 """Pure SE(2) helpers shared by the pose estimator, the daemon and the SIL plant.
 
-Convention (shared/DESIGN.md): world z up, floor at z = 0. The robot's (x, y) is the centroid of
+Convention (docs/file_formats.md): world z up, floor at z = 0. The robot's (x, y) is the centroid of
 its six end caps projected to the floor; its heading is the direction of a forward roll: the
 principal axis (centroid of caps 1, 3, 5 -> centroid of caps 0, 2, 4) projected to the floor and
 turned +90 degrees (counter-clockwise seen from above).

@@ -1,6 +1,6 @@
 """What the synthetic camera sees besides the robot: obstacles, floor decals, colours.
 
-Obstacles follow the course file of shared/DESIGN.md (`box`: center, size, yaw; `circle`: center,
+Obstacles follow the course file of docs/file_formats.md (`box`: center, size, yaw; `circle`: center,
 radius) plus a `height_m` (default 0.2 m). Colours are linear-ish RGB albedos in 0..255.
 """
 from __future__ import annotations

@@ -15,7 +15,7 @@ Two kinds (the `--sil-camera` option):
           spent on a robot at rest); after an invalid estimate the next frame is drawn anew (new
           sensor noise and lighting), as a real camera's next frame would be.
   truth   the plant's pose plus Gaussian noise (default sigma 3 mm and 0.3 deg, the published
-          tracker's accuracy on rendered frames, shared/reference/README.md), and the plant's face,
+          tracker's accuracy on rendered frames, data/reference/README.md), and the plant's face,
           taken when read() is called.
 """
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Table II gives the mean positional and angular error of executed primitives against the library.
 The paper prints the positional column in "m", but the authors' simulator works in decimetres, so
-0.20 is read as 0.020 m (shared/reference/README.md). We draw, per executed primitive, an
+0.20 is read as 0.020 m (data/reference/README.md). We draw, per executed primitive, an
 isotropic 2-D Gaussian position error and a Gaussian heading error whose *mean magnitudes* equal
 the table's means: for a 2-D isotropic Gaussian E|e| = sigma * sqrt(pi / 2) (Rayleigh), for a
 1-D Gaussian E|e| = sigma * sqrt(2 / pi).

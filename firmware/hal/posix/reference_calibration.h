@@ -1,6 +1,6 @@
 // reference_calibration.h (POSIX, SIL only): the strain sensors' true calibration for the built-in
 // plant, C[pF] = m * L[mm] + b per tendon 0..8, copied from
-// shared/reference/strain_calibration_open_source_platform.json (a real calibration of the
+// base_station/tensegrity_base/data/reference/strain_calibration_open_source_platform.json (a real calibration of the
 // open-source build). tests/python/firmware/test_reference_tables.py checks these numbers against
 // the JSON. The firmware's own calibration is configuration (CONFIG / console), never this table.
 #pragma once
