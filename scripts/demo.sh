@@ -6,9 +6,10 @@
 # primitive. Leaves a run folder runs/demo-<date-time>/ with log.jsonl, trajectory.png and the
 # report. Under 3 minutes on a 2-core machine once setup is done.
 # Options are passed to `tensegrity-base run` (e.g. `bash scripts/demo.sh --mode open`).
+# DEMO_RUN=DIR writes the run folder there instead (CI: .ci/run). Exit 0 only when the goal is reached.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-case "${1:-}" in -h|--help) sed -n '2,8p' "$0"; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n '2,9p' "$0"; exit 0 ;; esac
 bash scripts/setup.sh
 if [ ! -x build/host/firmware/strut-sil ] || [ -n "$(find firmware protocol/c -newer build/host/firmware/strut-sil -name '*.[ch]*' 2>/dev/null | head -1)" ]; then
   echo "demo: building strut-sil (build/host)"
@@ -18,7 +19,7 @@ if [ ! -x build/host/firmware/strut-sil ] || [ -n "$(find firmware protocol/c -n
   cmake --build build/host -j2 --target strut-sil >>build/demo-cmake.log 2>&1 \
     || { tail -30 build/demo-cmake.log; exit 1; }
 fi
-RUN=runs/demo-$(date +%Y%m%d-%H%M%S)
+RUN=${DEMO_RUN:-runs/demo-$(date +%Y%m%d-%H%M%S)}
 echo "demo: closed-loop SIL run on the default course -> $RUN"
 status=0
 .venv/bin/tensegrity-base run --robot sil --camera sim --tendon-speed 3 --log "$RUN" "$@" || status=$?
