@@ -24,8 +24,11 @@ Each command's own flag (``--library``, ``--platform``, ``--calibration``, ``--c
 """
 from __future__ import annotations
 
+import json
 import os
+from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 from tensegrity_base.errors import InputError
 
@@ -93,6 +96,27 @@ def published_library(platform: str = DEFAULT_PLATFORM) -> Path:
     """The published primitive table of one build, in our library format."""
     _check_platform(platform, "published primitive library")
     return data_file(f"libraries/published_{platform}.json")
+
+
+@lru_cache(maxsize=16)
+def load_json(path: Path) -> dict[str, Any]:
+    """A data file's JSON object (cached per path; treat it as read-only), with errors that name the file."""
+    try:
+        doc = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: file not found") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(doc, dict):
+        raise InputError(f"{path}: expected a JSON object, got {type(doc).__name__}")
+    return doc
+
+
+def robot_reference(path: Path | str | None = None) -> dict[str, Any]:
+    """The authors' published robot facts (``reference/robot_3bar.json``, or a file with its layout)."""
+    return load_json(Path(path) if path is not None else reference_file("robot_3bar.json"))
 
 
 def default_course() -> Path:

@@ -7,12 +7,9 @@ and 5); the record's two targets are in that order. Lengths on the wire are 0.1 
 """
 from __future__ import annotations
 
-import functools
-import json
-from pathlib import Path
 from typing import Any
 
-from tensegrity_base.data_files import reference_file
+from tensegrity_base.data_files import robot_reference
 from tensegrity_base.errors import InputError
 from tensegrity_base.gaits import gait_targets_mm, step_tolerances_mm
 from tensegrity_base.gaits.tables import CANONICAL_FACE
@@ -21,14 +18,9 @@ MAX_STEPS = 16
 STRUTS = (0, 1, 2)
 
 
-@functools.lru_cache(maxsize=4)
 def load_robot(path: str | None = None) -> dict[str, Any]:
     """robot_3bar.json (the packaged one, or another robot file with the same layout)."""
-    p = Path(path) if path else reference_file("robot_3bar.json")
-    try:
-        return json.loads(p.read_text())
-    except FileNotFoundError:
-        raise InputError(f"{p}: robot file not found") from None
+    return robot_reference(path)
 
 
 def driven_tendons(robot: dict[str, Any] | None = None) -> dict[int, tuple[int, int]]:

@@ -21,7 +21,6 @@ being the farthest sample assigned to it plus the sampling step.
 from __future__ import annotations
 
 import functools
-import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -31,7 +30,7 @@ import numpy as np
 from scipy.cluster.vq import kmeans2
 from scipy.spatial import ConvexHull
 
-from tensegrity_base.data_files import DEFAULT_PLATFORM, reference_file, robot_file
+from tensegrity_base.data_files import DEFAULT_PLATFORM, load_json, reference_file, robot_file
 from tensegrity_base.errors import InputError
 
 PUBLISHED_RECTANGLE_M = (0.15, 0.33)  # (along x = rolling direction, along y = principal axis)
@@ -163,19 +162,10 @@ def rectangle_points(along_x: float, along_y: float) -> np.ndarray:
     return np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
 
 
-def _read_json(path: Path) -> dict:
-    try:
-        return json.loads(path.read_text())
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: not valid JSON ({exc})") from None
-
-
 def platform_rod(platform: str) -> tuple[float, float]:
     """(cap radius, cap centre distance) in metres from the platform's robot file."""
     path = robot_file(platform)
-    rod = _read_json(path).get("rod", {})
+    rod = load_json(path).get("rod", {})
     try:
         radius, length = float(rod["cap_radius_m"]), float(rod["cap_centre_distance_m"])
     except (KeyError, TypeError, ValueError):
@@ -191,7 +181,7 @@ def _cap_points_body_frame(path: Path, cap_radius: float, rod_length: float | No
     """Projected cap positions (plus a circumscribed polygon of each cap sphere) in the body frame.
     With ``rod_length`` (m), each shape is first scaled about its centroid so that its rods have
     that centre-to-centre length."""
-    data = _read_json(path)
+    data = load_json(path)
     ring = np.linspace(0, 2 * np.pi, 16, endpoint=False)
     r = cap_radius / math.cos(math.pi / 16)
     disc = r * np.stack([np.cos(ring), np.sin(ring)], axis=1)

@@ -5,15 +5,13 @@ Everything here is in SI units (metres). The file is found by `tensegrity_base.d
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
-from tensegrity_base.data_files import reference_file
-from tensegrity_base.errors import InputError
+from tensegrity_base.data_files import robot_reference
 
 
 @dataclass(frozen=True)
@@ -44,25 +42,6 @@ class RobotGeometry:
         caps = np.asarray(endcaps_m, dtype=float)
         pairs = np.asarray(self.tendon_pairs)
         return np.linalg.norm(caps[pairs[:, 0]] - caps[pairs[:, 1]], axis=1) - self.tendon_offset_m
-
-
-def _load_json(path: Path) -> dict:
-    if not path.is_file():
-        raise InputError(f"{path}: robot reference file not found")
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: not valid JSON ({exc})") from exc
-
-
-def robot_reference(path: Path | None = None) -> dict:
-    """The parsed robot_3bar.json (the packaged one unless `path` is given; cached)."""
-    return _robot_reference(Path(path) if path is not None else reference_file("robot_3bar.json"))
-
-
-@lru_cache(maxsize=4)
-def _robot_reference(path: Path) -> dict:
-    return _load_json(path)
 
 
 def load_geometry(path: Path | None = None) -> RobotGeometry:

@@ -121,3 +121,15 @@ def test_published_generator_check_mode_finds_a_stale_file(tmp_path, monkeypatch
     monkeypatch.setattr(published, "target", lambda p, d=data: target(p, d))
     monkeypatch.setattr(published, "published_dict", lambda p, d=data: published_dict(p, d))
     assert published.main(["--check"]) == 1
+
+
+def test_a_broken_override_file_is_named_in_the_error(tmp_path, monkeypatch):
+    (tmp_path / "robots").mkdir()
+    (tmp_path / "robots" / "lab_build.json").write_text("{ not json")
+    (tmp_path / "reference").mkdir()
+    (tmp_path / "reference" / "robot_3bar.json").write_text("[1, 2]")
+    monkeypatch.setenv(data_files.DATA_ENV, str(tmp_path))
+    with pytest.raises(InputError, match=r"lab_build\.json: not valid JSON"):
+        named_footprint("reference", platform="lab_build")
+    with pytest.raises(InputError, match=r"robot_3bar\.json: expected a JSON object"):
+        data_files.robot_reference()
