@@ -16,7 +16,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def report(args: argparse.Namespace) -> int:
-    from tensegrity_base.daemon.plot import plot_run
     from tensegrity_base.daemon.report import format_report, primitive_errors, summarize
     from tensegrity_base.daemon.runlog import read_log
 
@@ -28,5 +27,7 @@ def report(args: argparse.Namespace) -> int:
     else:
         print(format_report(run_dir))
     if args.plot:
+        from tensegrity_base.daemon.plot import plot_run  # matplotlib only when asked for
+
         print(f"plot: {plot_run(run_dir)}")
     return 0
