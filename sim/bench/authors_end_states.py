@@ -1,6 +1,6 @@
 """What the authors' own simulated end caps say about the published library's conventions.
 
-For each primitive of shared/reference/open_source_platform_primitive_endcaps.json (the authors'
+For each primitive of base_station/tensegrity_base/data/reference/open_source_platform_primitive_endcaps.json (the authors'
 simulated start and end caps, decimetres) this prints
 
 * the SE(2) change our `states.se2_pose` / `se2_delta` read off those caps, beside the published
@@ -26,7 +26,7 @@ from tensegrity_base.gaits import face_from_cap_heights, primitive_info
 from tensegrity_base.planner.library import import_published
 from tensegrity_sim.states import se2_delta, se2_pose
 
-REF = (Path(__file__).resolve().parents[2] / ".." / "shared" / "reference").resolve()
+REF = Path(__file__).resolve().parents[2] / "base_station" / "tensegrity_base" / "data" / "reference"
 READINGS = {"documented": (0, 0, 0, 1, 1, 1), "alternating": (0, 1, 0, 1, 0, 1)}
 
 

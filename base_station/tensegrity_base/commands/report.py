@@ -22,7 +22,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def report(args: argparse.Namespace) -> int:
-    from tensegrity_base.daemon.plot import plot_run
     from tensegrity_base.daemon.report import format_report, primitive_errors, summarize
     from tensegrity_base.daemon.runlog import read_log
     from tensegrity_base.errors import InputError
@@ -49,6 +48,8 @@ def report(args: argparse.Namespace) -> int:
         if damaged:
             print("plot: not drawn (log.jsonl is damaged; see the warnings)", file=sys.stderr)
         else:
+            from tensegrity_base.daemon.plot import plot_run  # matplotlib only when asked for
+
             print(f"plot: {plot_run(run_dir)}")
     return 0
 

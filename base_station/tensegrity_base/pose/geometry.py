@@ -1,22 +1,17 @@
-"""Robot geometry and tracker defaults, read from `shared/reference/robot_3bar.json`.
+"""Robot geometry and tracker defaults, read from the packaged `reference/robot_3bar.json`.
 
-Everything here is in SI units (metres). The reference folder is found as
-`<repo root>/../shared/reference`, where the repo root is the folder holding `base_station/`.
+Everything here is in SI units (metres). The file is found by `tensegrity_base.data_files`
+(package data, or $TENSEGRITY_DATA_DIR's copy).
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
-from tensegrity_base.errors import InputError
-
-REPO_ROOT = Path(__file__).resolve().parents[3]
-REFERENCE_DIR = (REPO_ROOT / ".." / "shared" / "reference").resolve()
-ROBOT_FILE = REFERENCE_DIR / "robot_3bar.json"
+from tensegrity_base.data_files import robot_reference
 
 
 @dataclass(frozen=True)
@@ -49,24 +44,9 @@ class RobotGeometry:
         return np.linalg.norm(caps[pairs[:, 0]] - caps[pairs[:, 1]], axis=1) - self.tendon_offset_m
 
 
-def _load_json(path: Path) -> dict:
-    if not path.is_file():
-        raise InputError(f"{path}: reference file not found (expected shared/reference beside the repo)")
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: not valid JSON ({exc})") from exc
-
-
-@lru_cache(maxsize=4)
-def robot_reference(path: Path = ROBOT_FILE) -> dict:
-    """The parsed robot_3bar.json (cached)."""
-    return _load_json(Path(path))
-
-
-def load_geometry(path: Path = ROBOT_FILE) -> RobotGeometry:
+def load_geometry(path: Path | None = None) -> RobotGeometry:
     """RobotGeometry from robot_3bar.json (`end_caps`, `tendons.pairs`, `ground_face_symmetry`)."""
-    ref = robot_reference(Path(path))
+    ref = robot_reference(path)
     caps = ref["end_caps"]
     radius = float(caps["sphere_radius_m"])
     faces = tuple(tuple(int(c) for c in key.split(",")) for key in ref["ground_face_symmetry"]["mapping"])
