@@ -2,7 +2,7 @@
 """Expected capacitance and MPR121 counts of each strain sensor over its working lengths.
 
 From the reference calibration (C[pF] = m * L[mm] + b per tendon,
-shared/reference/strain_calibration_open_source_platform.json) and the robot file's calibration
+the base station's packaged data/reference/strain_calibration_open_source_platform.json) and the robot file's calibration
 lengths (strain_sensors.calibration_points_mm: actuated 100-220 mm, passive 250-330 mm) it prints,
 per tendon, C at both ends of its range and the MPR121 counts there (counts = 13033 / C at 42 uA,
 1 us, 3.3 V: strain_sensors.capacitance_from_mpr121), plus the band every sensor must fall in.
@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-REFERENCE = (ROOT / ".." / "shared" / "reference").resolve()
+REFERENCE = ROOT / "base_station" / "tensegrity_base" / "data" / "reference"  # packaged copies of the published facts
 K_COUNTS_PF = 42.0 * 1.0 * 1024.0 / 3.3  # MPR121 at 42 uA, 1 us, 3.3 V: counts = K / C
 
 
