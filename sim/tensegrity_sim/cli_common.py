@@ -9,6 +9,7 @@ from tensegrity_base.errors import InputError
 
 from tensegrity_sim import physics
 from tensegrity_sim.model import RobotModel, SimParams
+from tensegrity_sim.physical_checks import PARAM_RANGES, check_param
 from tensegrity_sim.robot import ATTACHMENTS, load_robot, with_attachment
 from tensegrity_sim.terrain import Terrain, parse_terrain
 
@@ -17,6 +18,10 @@ from tensegrity_sim.terrain import Terrain, parse_terrain
 PRIMITIVES_DT_S = 0.0025
 #: The largest step measured stable for robots on body-fixed tendon sites (sim/README.md).
 SITES_DT_S = 0.0025
+
+
+def _range_text(lo: float | None, hi: float | None) -> str:
+    return f">= {lo:g}" if hi is None else f"in [{lo:g}, {hi:g}]"
 
 
 def add_common(p: argparse.ArgumentParser, dt: float = 0.01, dt_help: str = "") -> None:
@@ -37,8 +42,9 @@ def add_common(p: argparse.ArgumentParser, dt: float = 0.01, dt_help: str = "") 
     p.add_argument("--terrain", default="flat",
                    help="flat | incline:DEG[:AZ_DEG] | step:EDGE_X_M:DROP_M | patches:MU_SCALE:X0:X1:Y0:Y1[,...]")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="override a physics parameter (friction, restitution, baumgarte, friction_damping, "
-                        "stiffness_actuated, stiffness_passive, damping_actuated, damping_passive); repeatable")
+                   help="override a physics parameter; repeatable. Names and accepted ranges: "
+                        + "; ".join(f"{k} {_range_text(lo, hi)}" for k, (lo, hi) in PARAM_RANGES.items())
+                        + " (NaN and inf are refused)")
 
 
 def setup(args) -> tuple[RobotModel, SimParams, Terrain]:
@@ -63,7 +69,8 @@ def setup(args) -> tuple[RobotModel, SimParams, Terrain]:
         if name not in SimParams.names():
             raise InputError(f"--param {item!r}: unknown parameter {name!r}; known: {', '.join(SimParams.names())}")
         try:
-            overrides[name] = float(value)
+            number = float(value)
         except ValueError:
             raise InputError(f"--param {item!r}: value {value!r} is not a number") from None
+        overrides[name] = check_param(name, number, f"--param {name}")
     return model, SimParams.from_robot(model, **overrides), parse_terrain(args.terrain)

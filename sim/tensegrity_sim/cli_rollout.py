@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 
 import torch
@@ -28,6 +29,9 @@ def register(sub) -> None:
     p.add_argument("primitive", help="primitive name, e.g. roll_100_100, cw, ccw")
     p.add_argument("--face", default="0,2,5", help="ground face to start on (one of the roll cycle's)")
     p.add_argument("--out", default="", help="folder for trajectory.json and trajectory.png")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON line instead: primitive, face, dt_s, dx_m, dy_m, dtheta_rad (the SE(2) "
+                        "change in the planner frame), done_time_s, end_face")
     p.set_defaults(func=run_rollout)
 
 
@@ -43,8 +47,14 @@ def run_rollout(args) -> int:
     with torch.no_grad():
         res = run_gait(model, params, s0, targets, tol, terrain, args.dt, record_every=5)
         d = se2_delta(se2_pose(end_caps(model, s0)), se2_pose(end_caps(model, res.state)))[0]
-    print(f"{args.primitive} from {face}: dx {d[0]:+.3f} m, dy {d[1]:+.3f} m, dtheta {math.degrees(d[2]):+.1f} deg, "
-          f"done after {float(res.done_time_s[0]):.2f} s, ends on {face_of(model, res.state)[0]}")
+    end_face = face_of(model, res.state)[0]
+    if args.json:
+        print(json.dumps({"primitive": args.primitive, "face": face, "dt_s": args.dt, "dx_m": float(d[0]),
+                          "dy_m": float(d[1]), "dtheta_rad": float(d[2]),
+                          "done_time_s": float(res.done_time_s[0]), "end_face": end_face}))
+    else:
+        print(f"{args.primitive} from {face}: dx {d[0]:+.3f} m, dy {d[1]:+.3f} m, dtheta {math.degrees(d[2]):+.1f} "
+              f"deg, done after {float(res.done_time_s[0]):.2f} s, ends on {end_face}")
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
@@ -67,5 +77,5 @@ def run_rollout(args) -> int:
         ax.legend(fontsize=7)
         fig.savefig(out / "trajectory.png", dpi=100)
         plt.close(fig)
-        print(f"wrote {out / 'trajectory.json'} and {out / 'trajectory.png'}")
+        print(f"wrote {out / 'trajectory.json'} and {out / 'trajectory.png'}", file=sys.stderr if args.json else sys.stdout)
     return 0

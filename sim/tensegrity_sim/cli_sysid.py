@@ -10,6 +10,7 @@ from tqdm import tqdm
 from tensegrity_sim.cli_common import add_common, setup
 from tensegrity_sim.dataset import import_authors, load_runs, save_runs
 from tensegrity_sim.rest import rest_states
+from tensegrity_sim.robot import load_robot
 from tensegrity_sim.sysid import BOUNDS, drop_runs, identify, scan, throw_runs
 from tensegrity_sim.sysid_fit import identify_robust
 
@@ -207,6 +208,7 @@ def run_import(args) -> int:
         assert len(ranges) == 2
     except (ValueError, AssertionError):
         raise InputError(f"--ranges must be two integers A,B, got {args.ranges!r}") from None
+    load_robot(args.robot)  # the robot named in every run must be a robot file that reads (exit 2 if not)
     runs = [import_authors(f, args.robot, ranges) for f in args.files]
     save_runs(runs, args.out)
     print(f"wrote {args.out}: {len(runs)} run(s), {sum(len(r.times) for r in runs)} frames")

@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 from tensegrity_base.errors import InputError
 
+from tensegrity_sim.physical_checks import checked_number
+
 VERSION = 1
 KIND = "tensegrity-recorded-runs"
 ROD_KEYS = ("rod_01", "rod_23", "rod_45")
@@ -60,6 +62,13 @@ def _floats(v, shape, where):
     return a
 
 
+def _non_negative(a: np.ndarray, where: str) -> np.ndarray:
+    """A length (m or mm) cannot be negative: the recording or its conversion is wrong."""
+    if np.any(a < 0):
+        raise InputError(f"{where}: lengths must not be negative, got {a.tolist()}")
+    return a
+
+
 def run_from_dict(d: dict, where: str) -> Run:
     frames = d.get("frames")
     if not isinstance(frames, list) or len(frames) < 2:
@@ -70,12 +79,15 @@ def run_from_dict(d: dict, where: str) -> Run:
         for key in ("time_s", "endcaps_m", "target_mm", "step"):
             if key not in f:
                 raise InputError(f"{w}.{key}: missing field")
-        times.append(float(f["time_s"]))
+        times.append(checked_number(f["time_s"], f"{w}.time_s"))
         caps.append(_floats(f["endcaps_m"], (6, 3), f"{w}.endcaps_m"))
-        targets.append(_floats(f["target_mm"], (6,), f"{w}.target_mm"))
-        steps.append(int(f["step"]))
+        targets.append(_non_negative(_floats(f["target_mm"], (6,), f"{w}.target_mm"), f"{w}.target_mm"))
+        steps.append(int(checked_number(f["step"], f"{w}.step", lo=0.0)))
+        if float(steps[-1]) != float(f["step"]):
+            raise InputError(f"{w}.step must be a whole number, got {f['step']!r}")
         if f.get("tendon_lengths_m") is not None:
-            lengths.append(_floats(f["tendon_lengths_m"], (9,), f"{w}.tendon_lengths_m"))
+            lengths.append(_non_negative(_floats(f["tendon_lengths_m"], (9,), f"{w}.tendon_lengths_m"),
+                                         f"{w}.tendon_lengths_m"))
     t = np.asarray(times)
     if np.any(np.diff(t) <= 0):
         raise InputError(f"{where}.frames: time_s must increase strictly")
@@ -144,7 +156,7 @@ def import_authors(path: str | Path, robot: str = "open_source_platform", ranges
                     raise InputError(f"{w}.{key}: missing field")
                 c.append(_floats(f[key], (3,), f"{w}.{key}") / 10.0)  # decimetres -> metres
         caps.append(np.stack(c))
-        times.append(float(f["time"]))
+        times.append(checked_number(f["time"], f"{w}.time"))
         tg = _floats(f.get("target_gaits"), (6,), f"{w}.target_gaits")
         targets.append(100.0 + tg * scale)
     targets_a = np.stack(targets)

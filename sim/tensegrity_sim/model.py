@@ -9,6 +9,7 @@ from dataclasses import dataclass, fields, replace
 
 import torch
 
+from tensegrity_sim.physical_checks import check_param
 from tensegrity_sim.robot import RobotDescription
 from tensegrity_sim.sites import SiteGeometry
 
@@ -103,6 +104,8 @@ class SimParams:
         for k, v in overrides.items():
             if k not in vals:
                 raise KeyError(f"unknown parameter {k!r}; known: {', '.join(vals)}")
+            if not isinstance(v, torch.Tensor):
+                check_param(k, v, f"parameter '{k}'")
             vals[k] = v
         return SimParams(**{k: model.tensor(v) for k, v in vals.items()})
 

@@ -14,6 +14,8 @@ from pathlib import Path
 
 from tensegrity_base.errors import InputError
 
+from tensegrity_sim.physical_checks import check_robot_values, non_finite_fields
+
 DATA_DIR = Path(__file__).resolve().parent / "data"
 SUPPORTED_VERSIONS = (1,)
 KIND = "tensegrity-robot"
@@ -161,6 +163,10 @@ def _sites(ten: dict, cap_radius: float, site_offset: float, path: Path) -> tupl
 
 def parse_robot(doc: dict, path: Path) -> RobotDescription:
     """Check and convert a parsed robot JSON document; errors name the file and field."""
+    bad = non_finite_fields({k: v for k, v in doc.items() if k != "notes"})
+    if bad:
+        raise InputError(f"{path}: field '{bad[0]}' must be a finite number (NaN and inf are refused)"
+                         + (f"; also {', '.join(bad[1:4])}" if len(bad) > 1 else ""))
     version = doc.get("version")
     if version not in SUPPORTED_VERSIONS:
         raise InputError(f"{path}: field 'version' is {version!r}; this reader knows {list(SUPPORTED_VERSIONS)}")
@@ -208,7 +214,7 @@ def parse_robot(doc: dict, path: Path) -> RobotDescription:
     start = _get(doc, "start_endcaps_m", "", path)
     if len(start) != 6 or any(len(c) != 3 for c in start):
         raise InputError(f"{path}: field 'start_endcaps_m' must be 6 x 3 positions")
-    return RobotDescription(
+    desc = RobotDescription(
         platform=str(_get(doc, "platform", "", path)),
         cap_centre_distance_m=_positive(rod.get("cap_centre_distance_m"), "rod.cap_centre_distance_m", path),
         cap_radius_m=cap_radius,
@@ -234,6 +240,8 @@ def parse_robot(doc: dict, path: Path) -> RobotDescription:
         notes=dict(doc.get("notes", {})),
         attachment=attachment, site_reference_caps_m=site_caps, site_offsets_m=site_offs,
     )
+    check_robot_values(desc, path)
+    return desc
 
 
 def with_attachment(desc: RobotDescription, attachment: str) -> RobotDescription:
