@@ -16,7 +16,7 @@ from tensegrity_sim.cli_common import PRIMITIVES_DT_S, add_common, setup
 from tensegrity_sim.model import RobotModel
 from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
 from tensegrity_sim.rest import authors_start, rest_states
-from tensegrity_sim.validation import HEADER, PUBLISHED_TABLES, compare, load_published, summary
+from tensegrity_sim.validation import CRITERIA, HEADER, PUBLISHED_TABLES, compare, load_published, summary
 
 
 def register(sub) -> None:
@@ -63,8 +63,9 @@ def register(sub) -> None:
 
     v = sub.add_parser("validate", help="compare a library with the published one",
                        description="Print per-primitive differences between LIBRARY and the authors' published "
-                                   "library, against the issue's criteria (rolls: forward within 25 %, heading "
-                                   "within 6 deg; turns: the published direction).")
+                                   "library, against the strict criteria (rolls: 2-D translation error within "
+                                   "25 % of the published translation and heading within 6 deg; turns: heading "
+                                   "within 30 % of the published turn).")
     v.add_argument("library", help="library JSON in our format")
     v.add_argument("--platform", default=None, help="published build to compare with (default: the library's)")
     v.add_argument("--published", default=str(PUBLISHED_TABLES), help="published primitive_tables.json")
@@ -135,7 +136,7 @@ def run_primitives(args) -> int:
 
 def _print_comparison(lib, published) -> list:
     rows = compare(lib, published)
-    print("\nagainst the published library (planner frame):\n" + HEADER)
+    print(f"\nagainst the published library (planner frame; {CRITERIA}):\n" + HEADER)
     for r in rows:
         print(r.row())
     print(summary(rows))
@@ -147,10 +148,7 @@ def run_validate(args) -> int:
     published = load_published(args.platform or lib.platform, Path(args.published))
     if args.json:
         rows = compare(lib, published)
-        print(json.dumps([{"name": r.name, "sim": r.sim, "published": r.published, "forward_error": r.forward_error,
-                           "heading_error_deg": r.heading_error_deg, "passed": r.passed,
-                           "forward_se": r.forward_se, "heading_se_deg": r.heading_se_deg,
-                           "within_noise": r.within_noise} for r in rows], indent=1))
+        print(json.dumps([r.as_dict() for r in rows], indent=1))
     else:
         _print_comparison(lib, published)
     return 0

@@ -38,4 +38,13 @@ def test_validate_prints_the_comparison_for_the_committed_library():
                                                                               .resolve().parents[3]))
     assert r.returncode == 0, r.stderr
     rows = json.loads(r.stdout)
-    assert len(rows) == 11 and {"forward_error", "heading_error_deg", "passed"} <= set(rows[0])
+    assert len(rows) == 11
+    assert {"translation_error", "heading_error_deg", "turn_error", "passed", "within_noise"} <= set(rows[0])
+
+
+@pytest.mark.parametrize("name", ["open_source_platform_sim", "open_source_platform_sim_authors_gait"])
+def test_the_committed_validation_reports_are_what_the_strict_checker_prints(capsys, name):
+    # regenerate with: tensegrity-sim validate sim/libraries/NAME.json > sim/libraries/NAME.validation.txt
+    libraries = __import__("pathlib").Path(__file__).resolve().parents[3] / "sim" / "libraries"
+    assert main(["validate", str(libraries / f"{name}.json")]) == 0
+    assert capsys.readouterr().out == (libraries / f"{name}.validation.txt").read_text()
