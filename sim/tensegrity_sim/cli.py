@@ -1,4 +1,4 @@
-"""`tensegrity-sim`: the offline tool (primitives, validate, sysid, import-runs, synth-runs, rollout).
+"""`tensegrity-sim`: the offline tool (primitives, validate, sysid, import-runs, synth-runs, rollout, bench).
 
 Bad user input raises InputError; the command line prints it plainly and exits 2.
 
@@ -23,8 +23,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "import-runs": ("cli_sysid", "convert the authors' processed runs to our dataset format"),
     "synth-runs": ("cli_sysid", "write synthetic drop-test runs made with given (hidden) parameters"),
     "rollout": ("cli_rollout", "simulate one primitive from rest and report its SE(2) change"),
+    "bench": ("cli_bench", "time the physics step (steps/s by wall clock and CPU time)"),
 }
-MODULES = ("cli_primitives", "cli_sysid", "cli_rollout")
+MODULES = ("cli_primitives", "cli_sysid", "cli_rollout", "cli_bench")
 
 
 def _parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:

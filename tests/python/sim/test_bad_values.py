@@ -83,7 +83,7 @@ def _dataset(tmp_path, edit=None):
     return path
 
 
-@pytest.mark.parametrize("command", ["rollout", "primitives", "sysid", "synth-runs", "import-runs"])
+@pytest.mark.parametrize("command", ["rollout", "primitives", "sysid", "synth-runs", "import-runs", "bench"])
 def test_a_bad_robot_file_makes_every_subcommand_exit_2(tmp_path, capsys, command):
     robot = _bad_robot(tmp_path)
     out = str(tmp_path / "out.json")
@@ -93,6 +93,7 @@ def test_a_bad_robot_file_makes_every_subcommand_exit_2(tmp_path, capsys, comman
         "sysid": ["sysid", str(_dataset(tmp_path)), "--report", str(tmp_path / "rep"), "--robot", robot],
         "synth-runs": ["synth-runs", "--out", out, "--robot", robot],
         "import-runs": ["import-runs", str(tmp_path / "authors.json"), "--out", out, "--robot", robot],
+        "bench": ["bench", "--json", "--robot", robot],
     }[command]
     assert main(argv) == 2
     err = capsys.readouterr().err

@@ -6,7 +6,7 @@ import sys
 import pytest
 from tensegrity_sim.cli import build_parser, main
 
-COMMANDS = ("primitives", "validate", "sysid", "import-runs", "synth-runs", "rollout")
+COMMANDS = ("primitives", "validate", "sysid", "import-runs", "synth-runs", "rollout", "bench")
 
 
 def test_every_subcommand_and_option_has_help():
@@ -48,3 +48,24 @@ def test_the_committed_validation_reports_are_what_the_strict_checker_prints(cap
     libraries = __import__("pathlib").Path(__file__).resolve().parents[3] / "sim" / "libraries"
     assert main(["validate", str(libraries / f"{name}.json")]) == 0
     assert capsys.readouterr().out == (libraries / f"{name}.validation.txt").read_text()
+
+
+def test_bench_json_prints_one_object_per_batch_dtype_and_thread_count(capsys):
+    assert main(["bench", "--json", "--batches", "1,4", "--dtypes", "float64,float32", "--thread-counts", "1",
+                 "--steps", "20", "--repeats", "1"]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [(r["batch"], r["dtype"], r["threads"]) for r in rows] == [
+        (1, "float64", 1), (4, "float64", 1), (1, "float32", 1), (4, "float32", 1)]
+    for r in rows:
+        assert r["dt_s"] == 0.0025
+        assert r["steps_per_s_wall"] > 0 and r["steps_per_s_cpu"] > 0
+        assert r["robot_steps_per_s_wall"] == pytest.approx(r["batch"] * r["steps_per_s_wall"])
+
+
+def test_rollout_json_prints_one_line_with_the_se2_change(capsys):
+    assert main(["rollout", "ccw", "--json", "--dt", "0.01"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 1
+    row = json.loads(lines[0])
+    assert {"dx_m", "dy_m", "dtheta_rad"} <= set(row) and row["dt_s"] == 0.01
+    assert row["dtheta_rad"] > 0.05  # ccw turns counter-clockwise
