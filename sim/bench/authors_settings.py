@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{time.time() - t0:.0f} s)\n{HEADER}  timeouts  faulted")
         for r, to, n, nf in rows:
             print(f"{r.row()}  {to}/{n}  {nf}/{n}")
-        print(f"{name}: {sum(r.passed for r, *_ in rows)} of {len(rows)} within the issue's criteria", flush=True)
+        print(f"{name}: {sum(r.passed for r, *_ in rows)} of {len(rows)} within the strict criteria", flush=True)
     return 0
 
 

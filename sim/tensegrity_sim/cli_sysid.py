@@ -13,6 +13,7 @@ from tensegrity_sim.rest import rest_states
 from tensegrity_sim.robot import load_robot
 from tensegrity_sim.sysid import BOUNDS, drop_runs, identify, scan, throw_runs
 from tensegrity_sim.sysid_fit import identify_robust
+from tensegrity_sim.sysid_windows import shooting_windows
 
 
 def register(sub) -> None:
@@ -51,6 +52,11 @@ def register(sub) -> None:
                                               "whose loss is too rough for gradients) with the fitted values held")
     p.add_argument("--scan-runs", default="throw", help="with --scan: runs whose name starts with this prefix are "
                                                        "scanned and the other fit runs go to Adam (default: throw)")
+    p.add_argument("--window-s", type=float, default=0.0,
+                   help="multiple shooting: cut every run into windows of this many seconds, each restarted "
+                        "from the recorded frame at its start, so each rollout is short enough for its loss to "
+                        "be smooth (default 0: whole runs; over 3 s the loss is too rough for gradients, "
+                        "docs/sim_validation.md, \"Gradients\")")
     p.add_argument("--report", required=True, help="folder for loss_curve.png and identified.json")
     p.set_defaults(func=run_sysid)
 
@@ -99,6 +105,11 @@ def run_sysid(args) -> int:
         if not scan_runs or not fit_runs:
             raise InputError(f"--scan-runs {args.scan_runs!r}: need fit runs both with and without that name "
                              f"prefix; runs: {names}")
+    if args.window_s:
+        fit_runs = shooting_windows(fit_runs, args.window_s)
+        held = shooting_windows(held, args.window_s) if held else held
+        scan_runs = shooting_windows(scan_runs, args.window_s) if scan_runs else scan_runs
+        print(f"multiple shooting: {len(fit_runs)} fit window(s) of about {args.window_s} s")
     if args.method == "robust" and args.scan:
         raise InputError("--scan goes with --method adam (robust already searches every --fit parameter)")
     if args.iters is None:
@@ -145,7 +156,7 @@ def run_sysid(args) -> int:
     report = {"version": 1, "kind": "tensegrity-sysid-report", "robot": model.desc.platform,
               "attachment": model.desc.attachment, "dt_s": args.dt,
               "dataset": str(args.dataset), "fit_runs": [r.name for r in fit_runs], "holdout_runs": hold,
-              "checkpoints": args.checkpoints, "method": args.method, "initial": res.initial, "identified": res.final,
+              "checkpoints": args.checkpoints, "window_s": args.window_s, "method": args.method, "initial": res.initial, "identified": res.final,
               "bounds": {n: BOUNDS[n] for n in fit}, "loss_initial_m2": res.losses[0], "loss_best_m2": res.best_loss,
               "loss_curve_m2": res.losses, "loss_curve_stages": res.stages, "holdout_loss_initial_m2": res.holdout_loss_initial,
               "holdout_loss_identified_m2": res.holdout_loss_final, "scan": scanned}
