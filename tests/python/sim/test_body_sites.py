@@ -16,6 +16,8 @@ from tensegrity_sim.robot import DATA_DIR, load_robot, parse_robot, with_attachm
 from tensegrity_sim.states import state_from_caps
 from tensegrity_sim.terrain import Flat
 
+from .finite_differences import autograd_and_differences, spread
+
 DT = 0.01
 
 
@@ -154,35 +156,32 @@ def test_a_robot_on_sites_at_rest_drifts_less_than_a_millimetre_in_ten_seconds(s
     assert sorted(sites_rest) == ["0,2,5", "0,3,4", "1,2,4"]
 
 
-@pytest.mark.parametrize("name,value,rel_h", [("friction", 1.172, 1e-6), ("stiffness_passive", 500.0, 1e-6)])
-def test_rollout_gradients_on_sites_match_finite_differences(sites_model, params, sites_rest_fine, name, value,
-                                                              rel_h):
-    # At the sites' 2.5 ms step, 0.2 s. With friction at the touching points the loss is rough:
-    # central differences at 1e-4 and 1e-5 relative disagree with each other (and in sign), at 1e-6
-    # they agree with the gradient to 1e-4 (sim/README.md, "Body-fixed tendon sites").
+@pytest.mark.parametrize("name,value", [("friction", 1.172), ("stiffness_passive", 500.0)])
+def test_rollout_gradients_on_sites_match_finite_differences(sites_model, params, sites_rest_fine, name, value):
+    # At the sites' 2.5 ms step, 0.1 s (40 steps) of the first roll shape from rest. Over 0.2 s (80 steps)
+    # friction at the touching points makes the loss rough at the scale of any difference step: central
+    # differences at 1e-4, 1e-5 and 1e-6 relative disagree with each other, even in sign, so they judge
+    # nothing (docs/sim_validation.md, "Gradients"). Here they must first agree with each other.
     m = sites_model
     dt = 0.0025
     s0 = next(iter(sites_rest_fine.values()))
     target = torch.tensor([[200.0, 200.0, 110.0, 200.0, 200.0, 110.0]], dtype=m.dtype)
     from tensegrity_sim.controller import PidConfig, TendonPid, motor_commands
 
-    def loss(p):
+    def loss(x):
+        p = params.replace(**{name: x})
         pid = TendonPid(PidConfig.from_dict(m.desc.pid), 1, dt)
         s = s0
-        for _ in range(80):
+        for _ in range(40):
             u = pid.update(target, tendon_lengths(m, s)[:, :6] * 1000)
             s = step(m, p, s, motor_commands(u, m.dir_flip), Flat(), dt)
         return ((end_caps(m, s) - end_caps(m, s0) - 0.05) ** 2).mean()
 
-    x = torch.tensor(value, dtype=torch.float64, requires_grad=True)
-    (g,) = torch.autograd.grad(loss(params.replace(**{name: x})), x)
-    h = abs(value) * rel_h
-    with torch.no_grad():
-        lp = loss(params.replace(**{name: torch.tensor(value + h, dtype=torch.float64)}))
-        lm = loss(params.replace(**{name: torch.tensor(value - h, dtype=torch.float64)}))
-    fd = float((lp - lm) / (2 * h))
-    assert abs(fd) > 0
-    assert g.item() == pytest.approx(fd, rel=0.01)
+    g, fds = autograd_and_differences(loss, value)
+    assert all(abs(fd) > 0 for fd in fds)
+    assert spread(fds) < 0.02, fds                           # the loss is smooth at these steps ...
+    assert g == pytest.approx(fds[-1], rel=1e-3)             # ... and autograd agrees with the finest
+    assert all(g == pytest.approx(fd, rel=0.02) for fd in fds)
 
 
 def test_the_simulator_reports_site_to_site_lengths():

@@ -9,6 +9,8 @@ from tensegrity_sim.physics import end_caps, step, tendon_lengths
 from tensegrity_sim.states import state_from_caps
 from tensegrity_sim.terrain import Flat, Incline
 
+from .finite_differences import autograd_and_differences, spread
+
 DT = 0.01
 
 
@@ -61,19 +63,16 @@ def _robot_rollout(model, rest_state, p, steps=60):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name,value,rel_h", [
-    ("friction", 1.172, 1e-5), ("restitution", -0.24, 1e-4), ("baumgarte", 0.336, 1e-5),
-    ("stiffness_passive", 500.0, 1e-5), ("damping_actuated", 1000.0, 1e-5),
+@pytest.mark.parametrize("name,value", [
+    ("friction", 1.172), ("restitution", -0.24), ("baumgarte", 0.336), ("stiffness_passive", 500.0),
+    ("damping_actuated", 1000.0),
 ])
-def test_rollout_gradients_match_finite_differences(model, params, rest, name, value, rel_h):
+def test_rollout_gradients_match_finite_differences(model, params, rest, name, value):
+    # 0.6 s at 10 ms on the centre line: central differences at three steps agree to about 1e-5 and
+    # autograd with them to about 1e-6. At 300 steps they disagree with each other (docs/sim_validation.md,
+    # "Gradients"), which is why sysid fits over windows (multiple shooting) rather than whole runs.
     s0 = next(iter(rest.values()))
-    x = torch.tensor(value, dtype=torch.float64, requires_grad=True)
-    loss = _robot_rollout(model, s0, params.replace(**{name: x}))
-    (g,) = torch.autograd.grad(loss, x)
-    h = abs(value) * rel_h
-    with torch.no_grad():
-        lp = _robot_rollout(model, s0, params.replace(**{name: torch.tensor(value + h, dtype=torch.float64)}))
-        lm = _robot_rollout(model, s0, params.replace(**{name: torch.tensor(value - h, dtype=torch.float64)}))
-    fd = (lp - lm) / (2 * h)
-    assert torch.isfinite(g)
-    assert g.item() == pytest.approx(fd.item(), rel=0.05, abs=1e-3 * abs(loss.item()) / abs(value))
+    g, fds = autograd_and_differences(lambda x: _robot_rollout(model, s0, params.replace(**{name: x})), value)
+    assert math.isfinite(g)
+    assert spread(fds) < 1e-3, fds                            # the loss is smooth at these steps ...
+    assert all(g == pytest.approx(fd, rel=1e-3) for fd in fds)  # ... and autograd agrees with them
