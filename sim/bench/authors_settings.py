@@ -1,7 +1,7 @@
 """Per-primitive validation table for each way of running the primitives we tried (issue 5).
 
 Each configuration changes one documented difference between our simulator's setting and the
-authors' (sim/README.md, "validation"): gait execution (the firmware's STEP_REACHED cycle with its
+authors' (docs/sim_validation.md, "validation"): gait execution (the firmware's STEP_REACHED cycle with its
 slack rule, `ours`, or without it, `ours-payout`, or the authors' controller, `tensegrity_sim.authors_gait`), where tendon lengths are measured (cap centres
 or attachment sites on the cap surface, `site_offset_m`), the passive stiffness, and the start
 (settled rest states on three faces, or the authors' unsettled start on 0,2,5). It prints, per
@@ -49,7 +49,7 @@ CONFIGS: dict[str, tuple[str, float | str | None, AuthorsGaitConfig | None, dict
     "authors-payout": ("authors", AUTHORS_SITE_OFFSET_M, AuthorsGaitConfig(no_slack_payout=False), {}),
     "authors-no-latch": ("authors", AUTHORS_SITE_OFFSET_M, AuthorsGaitConfig(latch=False), {}),
     "ours-sites": ("firmware", AUTHORS_SITE_OFFSET_M, None, {}),
-    # The authors' engine in SI (sim/README.md, "Their engine's units"): its gravity, 9.81 dm/s^2, alone,
+    # The authors' engine in SI (docs/sim_validation.md, "Their engine's units"): its gravity, 9.81 dm/s^2, alone,
     # and with its tendon constants, which are in g/s^2 and g/s (k 1e5 / 1e4, c 1000 there).
     "authors-their-gravity": ("authors", AUTHORS_SITE_OFFSET_M, AuthorsGaitConfig(gravity_mps2=0.981), {}),
     "authors-their-units": ("authors", AUTHORS_SITE_OFFSET_M, AuthorsGaitConfig(gravity_mps2=0.981),

@@ -21,6 +21,7 @@ import json
 import math
 import sys
 import time
+from itertools import pairwise
 
 import numpy as np
 import torch
@@ -115,11 +116,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {name:13s} {m[0]:+.4f} {m[1]:+.4f} {math.degrees(m[2]):+7.2f} deg", flush=True)
     print(f"\nchange of each mean when the step is halved (criterion: <= {1e3 * TRANSLATION_CRITERION_M:g} mm "
           f"and <= {HEADING_CRITERION_DEG:g} deg)")
-    print(f"{'primitive':13s} " + " ".join(f"{f'{1e3 * a:g}->{1e3 * b:g} ms':>20s}" for a, b in zip(dts, dts[1:])))
+    print(f"{'primitive':13s} " + " ".join(f"{f'{1e3 * a:g}->{1e3 * b:g} ms':>20s}" for a, b in pairwise(dts)))
     met = {b: 0 for b in dts[1:]}
     for name in names:
         cells = []
-        for a, b in zip(dts, dts[1:]):
+        for a, b in pairwise(dts):
             ma, mb = means[a][name], means[b][name]
             dtrans = math.hypot(ma[0] - mb[0], ma[1] - mb[1])
             dhead = abs(math.degrees(math.atan2(math.sin(ma[2] - mb[2]), math.cos(ma[2] - mb[2]))))
@@ -128,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
             cells.append(f"{1e3 * dtrans:6.1f} mm {dhead:5.2f} deg {'ok' if ok else '--'}")
         print(f"{name:13s} " + " ".join(f"{c:>20s}" for c in cells))
     print("primitives within the criterion: " + ", ".join(
-        f"{1e3 * a:g}->{1e3 * b:g} ms {met[b]} of {len(names)}" for a, b in zip(dts, dts[1:])))
+        f"{1e3 * a:g}->{1e3 * b:g} ms {met[b]} of {len(names)}" for a, b in pairwise(dts)))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"dts_s": dts, "controller": args.controller, "start": args.start, "torch": torch.__version__,

@@ -1,4 +1,4 @@
-"""System identification on synthetic runs with hidden contact parameters: the table in sim/README.md.
+"""System identification on synthetic runs with hidden contact parameters: the table in docs/sim_validation.md.
 
 For each hidden (mu, epsilon, beta): `sysid.identification_runs` simulates 4 drops (2-5 cm) and 4
 throws (0.3-0.4 m/s) with the hidden values, 3 + 3 train and 1 + 1 are held out, and `sysid_fit.identify_robust` (the

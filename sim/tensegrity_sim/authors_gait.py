@@ -20,7 +20,7 @@ units and sign convention (u > 0 lengthens). Differences from the firmware's STE
   new speed), so a command acts half in the step it is given.
 
 The firmware's controller is what the base station drives; this one exists to reproduce the
-published library's setting (sim/bench/authors_settings.py, sim/README.md).
+published library's setting (sim/bench/authors_settings.py, docs/sim_validation.md).
 """
 from __future__ import annotations
 
@@ -68,7 +68,7 @@ class AuthorsGaitConfig:
     #: the error are per control step, so running it every physics step would change its gains).
     control_dt_s: float = 0.01
     #: Gravity (m/s^2) for ablations of the authors' engine, which works in decimetres and grams and
-    #: applies gravity as 9.81 in those units, i.e. 0.981 m/s^2 (sim/README.md, "Their engine's units").
+    #: applies gravity as 9.81 in those units, i.e. 0.981 m/s^2 (docs/sim_validation.md, "Their engine's units").
     #: The default is the real value; the validation uses it.
     gravity_mps2: float = GRAVITY
 

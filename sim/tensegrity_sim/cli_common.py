@@ -14,9 +14,9 @@ from tensegrity_sim.robot import ATTACHMENTS, load_robot, with_attachment
 from tensegrity_sim.terrain import Terrain, parse_terrain
 
 #: The physics step (s) that `primitives` generates libraries at and `rollout` simulates one primitive at
-#: (sim/README.md, "The physics step"); the other sub-commands default to 0.01 s, the identification step.
+#: (docs/sim_validation.md, "The physics step"); the other sub-commands default to 0.01 s, the identification step.
 PRIMITIVES_DT_S = 0.0025
-#: The largest step measured stable for robots on body-fixed tendon sites (sim/README.md).
+#: The largest step measured stable for robots on body-fixed tendon sites (docs/sim_validation.md).
 SITES_DT_S = 0.0025
 
 
@@ -60,7 +60,7 @@ def setup(args) -> tuple[RobotModel, SimParams, Terrain]:
         desc = with_attachment(desc, args.attachment)
     if desc.attachment == "sites" and args.dt > SITES_DT_S:
         print(f"warning: --dt {args.dt} s with body-fixed tendon sites: above {SITES_DT_S} s stiff tendons can "
-              "spin a strut up about its own axis until the step blows up (sim/README.md, \"Body-fixed tendon "
+              "spin a strut up about its own axis until the step blows up (docs/sim_validation.md, \"Body-fixed tendon "
               "sites\")", file=sys.stderr)
     model = RobotModel.build(desc, dtype=dtype, device=args.device)
     overrides = {}

@@ -27,7 +27,7 @@ def register(sub) -> None:
     # 2.5 ms: the strut's 200 Hz PID then ticks every second step, as on the board (at 10 ms it could only
     # run at 100 Hz), the authors' controller keeps its 100 Hz, and halving the step again moves the
     # rolls' mean forward errors by 1-12 points, where going from 10 to 2.5 ms moved them by up to 36
-    # (sim/README.md, "The physics step").
+    # (docs/sim_validation.md, "The physics step").
     add_common(p, dt=PRIMITIVES_DT_S,
                dt_help=f"physics time step in s (default {PRIMITIVES_DT_S}: the strut's 200 Hz PID ticks every "
                        "second step, and a smaller step changes the library little; the contact values were "
@@ -41,7 +41,7 @@ def register(sub) -> None:
                         "the authors' unsettled start caps from the robot file, canonical face only")
     # The default is the firmware's cycle: the library must predict what our struts do with a
     # primitive (the planner plans with it); the authors' execution is for validation against the
-    # published library, which their simulator made that way (sim/README.md, validation).
+    # published library, which their simulator made that way (docs/sim_validation.md, validation).
     p.add_argument("--controller", choices=("authors", "firmware"), default="firmware",
                    help="gait execution: firmware (default) = the strut firmware's PID and STEP_REACHED cycle "
                         "with the robot file's lengths, i.e. what the robot does; authors = the authors' "

@@ -14,7 +14,7 @@ identity rows (lambda = 0), exactly as inactive contacts did in the full system.
 
 A sliding pass whose kinetic friction would drive a sliding contact along the friction direction (i.e.
 reverse its slip) faster than SLIP_REVERSAL_TOL_MPS is ill-posed (the Painleve case): that robot falls
-back to the first pass's sticking impulses, projected onto the cone (sim/README.md, Physics).
+back to the first pass's sticking impulses, projected onto the cone (docs/sim_validation.md, Physics).
 
 Then every robot's final impulses are checked (`implausible`: total impulse against what stopping each
 contact alone needs, complementarity of the pushing contacts, work done beyond the targets' push-out).
@@ -62,7 +62,7 @@ FALLBACK = True
 #: Per-robot bound on the final impulses (`implausible`): their total magnitude may be at most this many
 #: times the impulse that would stop each live contact on its own. Contacts share loads, so a physical
 #: solve can exceed 1: at most 5.5 in 38,400 solves of 64 thrown robots under random motor commands on
-#: flat and inclined ground over 300 steps each (sim/README.md, Physics). The singular solves on the
+#: flat and inclined ground over 300 steps each (docs/sim_validation.md, Physics). The singular solves on the
 #: step's edge gave 100 to 10^6 (impulses of 20-1,100 N s on a 0.72 kg robot).
 IMPULSE_BOUND = 20.0
 

@@ -20,7 +20,7 @@ Model (all rods at once, a few dozen tensor ops per step, no Python loop over ro
   platform): rods spun hard about their axes (2 rad/s about every axis, free, stiff tendons) gain spin
   at 2.5 ms and blow up at 10 ms; at 1.25 ms they keep momentum to about 1 %. Under gaits at 2.5 ms
   the rods turn at up to 10-18 rad/s about their axes (39 for a step where a cap lands sliding), and
-  no sample of `primitives` blew up (sim/README.md, "Body-fixed tendon sites").
+  no sample of `primitives` blew up (docs/sim_validation.md, "Body-fixed tendon sites").
 * Ground contact is a velocity-level impulse on every contact sphere (caps; plus rod-body spheres on
   non-planar terrain) solved together through the Delassus matrix D = Jc A^-1 Jc^T, so stiff tendons
   and several contacts share load correctly. Per active contact (gap < 0) the targets are
@@ -38,7 +38,7 @@ Model (all rods at once, a few dozen tensor ops per step, no Python loop over ro
   differentiable almost everywhere in mu, epsilon, beta, friction damping, stiffness and damping.
 * Positions then move with the new velocities (semi-implicit Euler; quaternions by the exponential map).
 
-How it is solved (the same model, in fewer and smaller factorisations; see sim/README.md "Speed"):
+How it is solved (the same model, in fewer and smaller factorisations; see docs/sim_validation.md "Speed"):
 
 * Every contact and gravity force acts through a point on a rod axis, and so does every tendon on the
   centre line, so M^-1 on them is a scalar per rod block (1/m, 1/I_perp, see `_scales`). Tendon rows on
@@ -266,7 +266,7 @@ def _unused_slots(tendon_slots: torch.Tensor) -> torch.Tensor:
 #: Large batches are stepped in chunks whose temporaries (mostly the (10 + 3K) x 18 row buffer and its
 #: Gram matrix per robot) stay within this many bytes, about what a 2 MB L2 cache holds: 512 robots
 #: at float64, 1,024 at float32. A batch of 1,024 float64 robots in one piece ran 25-30 % slower on
-#: the project machine than in two (sim/README.md, "Speed"). Chunks are independent robots, so the
+#: the project machine than in two (docs/sim_validation.md, "Speed"). Chunks are independent robots, so the
 #: answer does not change beyond rounding.
 CHUNK_BYTES = 1_500_000
 
@@ -313,7 +313,7 @@ _STEP_POOL: ThreadPoolExecutor | None = None
 def set_step_workers(workers: int) -> None:
     """Step a large CPU batch's chunks in `workers` threads (1: one after another, the default).
 
-    2 on a 2-core machine ran B = 1,024 float64 1.3x faster (sim/README.md, "Speed"), with torch's
+    2 on a 2-core machine ran B = 1,024 float64 1.3x faster (docs/sim_validation.md, "Speed"), with torch's
     own op threads set to 1 (`torch.set_num_threads(1)`), since both would compete for the same
     cores. The results do not depend on it. Batches that fit one chunk (B <= 512 at float64, 1,024 at
     float32) are not split further: smaller chunks cost more per robot than the second core gives."""

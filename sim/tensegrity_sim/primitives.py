@@ -6,7 +6,7 @@ ccw; `states.se2_pose`), between the settled start and the pose `settle_s` after
 shape was reached. Samples from every face are pooled: by the ground-face symmetry each face's
 re-mapped gait is the same motion.
 
-Non-physical samples (a robot thrown by a numerical blow-up, see sim/README.md "Physics") are
+Non-physical samples (a robot thrown by a numerical blow-up, see docs/sim_validation.md "Physics") are
 detected against `PlausibilityBounds` and left out of the mean and covariance; how many were left
 out, per primitive, is recorded in the library's `source.excluded_samples`. Samples in which a motor
 faulted (the firmware controller's stall fault: the strut would have aborted the primitive) are left

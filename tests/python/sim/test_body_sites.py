@@ -277,7 +277,7 @@ def test_the_authors_setting_on_sites_reproduces_the_published_library():
     # The published library was made in the authors' engine: in SI a tenth of real gravity, tendons of
     # 100 / 10 N/m and 1 N s/m, their body-fixed sites, their unsettled start, their gait execution.
     # That setting in our engine meets the issue's criteria on 10 of 11 primitives (4 samples, seed 0;
-    # 10 of 11 at 8 samples too: sim/README.md, "Body-fixed tendon sites"); on the centre line, 2.
+    # 10 of 11 at 8 samples too: docs/sim_validation.md, "Body-fixed tendon sites"); on the centre line, 2.
     from tensegrity_sim.authors_gait import AuthorsGaitConfig
     from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
     from tensegrity_sim.rest import authors_start

@@ -1,4 +1,4 @@
-"""The ill-posed sliding contact solve that threw a roll_140_140 sample 2.4 m (sim/README.md, Physics).
+"""The ill-posed sliding contact solve that threw a roll_140_140 sample 2.4 m (docs/sim_validation.md, Physics).
 
 (Thrown robots on stepped ground, the other blow-up, and the fallback that catches both: test_contact_step_terrain.py.)
 

@@ -1,4 +1,4 @@
-"""Thrown robots on stepped ground no longer blow up (sim/README.md, Physics; issue 5).
+"""Thrown robots on stepped ground no longer blow up (docs/sim_validation.md, Physics; issue 5).
 
 On `step:0.05:0.2` the active-set contact solve met singular systems (two or three spheres of one rod
 on the step's edge: zero Delassus eigenvalues, inconsistent Baumgarte targets) and ill-posed sliding

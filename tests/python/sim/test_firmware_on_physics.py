@@ -4,7 +4,7 @@ station's own LOAD_PRIMITIVE for each face of the roll cycle, finishes every ste
 without a fault, rolls the robot forward and leaves it on another face.
 
 Robust properties only: a roll's end pose is chaotic (a 1e-12 m change moves it by centimetres),
-but every firmware run here went 0.15-0.24 m forward (sim/README.md, "Real firmware on the
+but every firmware run here went 0.15-0.24 m forward (docs/sim_validation.md, "Real firmware on the
 physics"), against the 0.08 m asserted. The run is on simulated time, so a loaded machine makes it
 slower, never different. Ports are all chosen by the OS; the processes are stopped in a finally.
 """

@@ -1,4 +1,6 @@
 """Multiple-shooting windows (sysid --window-s): a run cut into short runs that restart from the recording."""
+from itertools import pairwise
+
 import numpy as np
 import pytest
 from tensegrity_base.errors import InputError
@@ -17,7 +19,7 @@ def test_windows_cover_the_run_each_starting_on_the_last_frame_of_the_one_before
     wins = shooting_windows([run], 1.0)
     assert [w.name for w in wins] == ["r@w0", "r@w1", "r@w2"]
     assert all(w.times[-1] - w.times[0] == pytest.approx(1.0) for w in wins)
-    for a, b in zip(wins, wins[1:]):
+    for a, b in pairwise(wins):
         assert np.array_equal(a.caps[-1], b.caps[0]) and a.times[-1] == b.times[0]
     joined = np.concatenate([wins[0].caps] + [w.caps[1:] for w in wins[1:]])
     assert np.array_equal(joined, run.caps)                    # nothing lost, nothing invented
@@ -37,3 +39,31 @@ def test_a_window_longer_than_the_run_is_the_whole_run_and_a_bad_length_is_refus
         shooting_windows([run], 0.0)
     with pytest.raises(InputError, match="--window-s must be positive"):
         shooting_windows([run], float("nan"))
+
+
+@pytest.mark.slow
+def test_over_short_windows_the_sysid_loss_is_smooth_where_over_the_whole_run_it_is_not(model, rest):
+    # A 6 s roll recorded every 0.05 s with hidden parameters, the loss at every frame (docs/sim_validation.md,
+    # "Multiple shooting"): over the whole run central differences in restitution at three steps disagree
+    # with each other (the loss is rough); restarted from the recording every 0.1 s they agree, and so does
+    # autograd.
+    from tensegrity_sim.model import SimParams
+    from tensegrity_sim.sysid import rollout_loss, synthetic_runs
+    from tensegrity_sim.terrain import Flat
+
+    from .finite_differences import autograd_and_differences, spread
+
+    dt = 0.01
+    hidden = SimParams.from_robot(model, friction=0.8, restitution=-0.5, baumgarte=0.25)
+    runs = synthetic_runs(model, hidden, next(iter(rest.values())), ["roll_120_120"], Flat(), dt, frame_dt=0.05)
+    assert runs[0].times[-1] > 4.0
+    base = SimParams.from_robot(model)
+
+    def loss_of(rs):
+        return lambda x: rollout_loss(model, base.replace(restitution=x), rs, Flat(), dt, "diff", "frames")
+
+    g, fds = autograd_and_differences(loss_of(shooting_windows(runs, 0.1)), -0.4)
+    assert spread(fds) < 0.02, fds                             # smooth at these steps ...
+    assert g == pytest.approx(fds[-1], rel=1e-3)               # ... and autograd agrees with the finest
+    _, whole = autograd_and_differences(loss_of(runs), -0.4)
+    assert spread(whole) > 0.1, whole
