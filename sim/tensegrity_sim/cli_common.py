@@ -14,7 +14,8 @@ from tensegrity_sim.robot import ATTACHMENTS, load_robot, with_attachment
 from tensegrity_sim.terrain import Terrain, parse_terrain
 
 #: The physics step (s) that `primitives` generates libraries at and `rollout` simulates one primitive at
-#: (docs/sim_validation.md, "The physics step"); the other sub-commands default to 0.01 s, the identification step.
+#: (docs/sim_validation.md, "The physics step"), which the SIL twin's physics also steps (firmware_plant); `sysid`
+#: and `synth-runs` default to it too, so parameters are identified at the step they are simulated with.
 PRIMITIVES_DT_S = 0.0025
 #: The largest step measured stable for robots on body-fixed tendon sites (docs/sim_validation.md).
 SITES_DT_S = 0.0025
@@ -24,11 +25,12 @@ def _range_text(lo: float | None, hi: float | None) -> str:
     return f">= {lo:g}" if hi is None else f"in [{lo:g}, {hi:g}]"
 
 
-def add_common(p: argparse.ArgumentParser, dt: float = 0.01, dt_help: str = "") -> None:
+def add_common(p: argparse.ArgumentParser, dt: float = PRIMITIVES_DT_S, dt_help: str = "") -> None:
     p.add_argument("--robot", default="open_source_platform",
                    help="robot description: a built-in platform name or a path to a robot JSON file")
     p.add_argument("--dt", type=float, default=dt,
-                   help=dt_help or f"simulation time step in s (default {dt}; the contact values were identified at 0.01 s)")
+                   help=dt_help or f"simulation time step in s (default {dt}, the libraries' and the twin's step; "
+                        "the robot files' contact values were identified at 0.01 s in the authors' engine)")
     p.add_argument("--dtype", choices=("float64", "float32"), default="float64", help="tensor precision")
     p.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
     p.add_argument("--threads", type=int, default=1, help="CPU threads for torch (default 1)")

@@ -30,8 +30,9 @@ def register(sub) -> None:
     # (docs/sim_validation.md, "The physics step").
     add_common(p, dt=PRIMITIVES_DT_S,
                dt_help=f"physics time step in s (default {PRIMITIVES_DT_S}: the strut's 200 Hz PID ticks every "
-                       "second step, and a smaller step changes the library little; the contact values were "
-                       "identified at 0.01 s, the other sub-commands' default)")
+                       "second step; halving it still moves the means by more than 3 mm and 1 deg, docs/sim_validation.md, "
+                       "\"Convergence in the physics step\"; the contact values were identified at 0.01 s in the "
+                       "authors' engine)")
     p.add_argument("--out", required=True, help="library JSON to write")
     p.add_argument("--samples", type=int, default=8, help="perturbed runs per ground face and primitive")
     p.add_argument("--seed", type=int, default=0, help="seed of the torch.Generator for perturbations")
