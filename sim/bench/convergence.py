@@ -79,6 +79,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--attachment", choices=ATTACHMENTS, default=None, help="tendon attachment (default: the file's)")
     ap.add_argument("--start", choices=("shared", "resettled"), default="shared",
                     help="shared: rest states settled once at the finest step; resettled: at each step size")
+    ap.add_argument("--baumgarte-per-time", action="store_true",
+                    help="an experiment: scale Baumgarte's beta (a fraction of the penetration removed per step) by "
+                         "dt / contact.identified_at_dt_s, so the penetration is removed at the same rate in time "
+                         "at every step size")
     ap.add_argument("--json", default="", help="also write every face's SE(2) change per step size here")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
@@ -96,13 +100,20 @@ def main(argv: list[str] | None = None) -> int:
     if args.attachment:
         desc = with_attachment(desc, args.attachment)
     model = RobotModel.build(desc)
-    params = SimParams.from_robot(model)
-    shared = rest_states(model, params, dts[-1]) if args.start == "shared" else None
+    def params_at(dt: float) -> SimParams:
+        if not args.baumgarte_per_time:
+            return SimParams.from_robot(model)
+        scale = dt / float(desc.contact["identified_at_dt_s"])
+        return SimParams.from_robot(model, baumgarte=float(desc.contact["baumgarte"]) * scale)
+
+    shared = rest_states(model, params_at(dts[-1]), dts[-1]) if args.start == "shared" else None
     means: dict[float, dict[str, tuple[float, float, float]]] = {}
     raw: dict[str, dict[str, list]] = {}
     print(f"{desc.platform}, {desc.attachment}, controller {args.controller}, start {args.start}, "
+          f"{'Baumgarte per time, ' if args.baumgarte_per_time else ''}"
           f"torch {torch.__version__}; mean over the roll-cycle faces, planner frame")
     for dt in dts:
+        params = params_at(dt)
         rest = shared if shared is not None else rest_states(model, params, dt)
         t0 = time.process_time()
         means[dt] = {}
