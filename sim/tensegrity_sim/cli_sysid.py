@@ -55,8 +55,9 @@ def register(sub) -> None:
     p.add_argument("--window-s", type=float, default=0.0,
                    help="multiple shooting: cut every run into windows of this many seconds, each restarted "
                         "from the recorded frame at its start, so each rollout is short enough for its loss to "
-                        "be smooth (default 0: whole runs; over 3 s the loss is too rough for gradients, "
-                        "docs/sim_validation.md, \"Gradients\")")
+                        "be smooth (default 0: whole runs; over 3 s the loss is too rough for gradients, but each "
+                        "restart from a recorded frame adds its own error: docs/sim_validation.md, \"Multiple "
+                        "shooting\")")
     p.add_argument("--report", required=True, help="folder for loss_curve.png and identified.json")
     p.set_defaults(func=run_sysid)
 

@@ -70,7 +70,7 @@ def _robot_rollout(model, rest_state, p, steps=60):
 def test_rollout_gradients_match_finite_differences(model, params, rest, name, value):
     # 0.6 s at 10 ms on the centre line: central differences at three steps agree to about 1e-5 and
     # autograd with them to about 1e-6. At 300 steps they disagree with each other (docs/sim_validation.md,
-    # "Gradients"), which is why sysid fits over windows (multiple shooting) rather than whole runs.
+    # "Gradients"), which is why sysid's grid comes before Adam.
     s0 = next(iter(rest.values()))
     g, fds = autograd_and_differences(lambda x: _robot_rollout(model, s0, params.replace(**{name: x})), value)
     assert math.isfinite(g)
