@@ -246,10 +246,10 @@ def test_every_sub_command_takes_the_attachment_and_warns_above_the_sites_step(c
 
     p = argparse.ArgumentParser()
     add_common(p)
-    model, _, _ = setup(p.parse_args(["--attachment", "sites"]))        # the identification step, 0.01 s
+    model, _, _ = setup(p.parse_args(["--attachment", "sites", "--dt", "0.01"]))
     assert model.sites is not None
     assert "spin a strut up about its own axis" in capsys.readouterr().err
-    model, _, _ = setup(p.parse_args(["--attachment", "sites", "--dt", "0.0025"]))
+    model, _, _ = setup(p.parse_args(["--attachment", "sites"]))        # the default step, 2.5 ms
     assert model.sites is not None and capsys.readouterr().err == ""
     assert setup(p.parse_args([]))[0].sites is None                       # the robot file's: centre line
 
