@@ -6,6 +6,7 @@ whole run and once over windows of each --windows length (`sysid --window-s`). P
 identified values against the hidden ones, the loss cut and the CPU time.
 
     .venv/bin/python sim/bench/sysid_windows_gait.py --windows 0.1,0.2 [--primitive roll_120_120]
+    .venv/bin/python sim/bench/sysid_windows_gait.py --windows 0.1,0.2,0.5 --gradients
 """
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ import torch
 from tensegrity_sim.model import RobotModel, SimParams
 from tensegrity_sim.rest import rest_states
 from tensegrity_sim.robot import load_robot
-from tensegrity_sim.sysid import synthetic_runs
+from tensegrity_sim.sysid import rollout_loss, synthetic_runs
 from tensegrity_sim.sysid_fit import identify_robust
 from tensegrity_sim.sysid_windows import shooting_windows
 from tensegrity_sim.terrain import Flat
@@ -33,6 +34,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--grid-points", type=int, default=5, help="grid values per parameter and level")
     ap.add_argument("--zooms", type=int, default=2, help="finer grid levels")
     ap.add_argument("--iters", type=int, default=10, help="Adam iterations")
+    ap.add_argument("--gradients", action="store_true",
+                    help="instead of fitting, print autograd and central differences (1e-4, 1e-5, 1e-6 relative) of "
+                         "each setting's loss at friction 0.9, restitution -0.4, baumgarte 0.3")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     model = RobotModel.build(load_robot())
@@ -44,6 +48,23 @@ def main(argv: list[str] | None = None) -> int:
     base = SimParams.from_robot(model)
     settings = [("whole run", runs)] + [(f"windows {w} s", shooting_windows(runs, w))
                                          for w in (float(v) for v in args.windows.split(",") if v)]
+    if args.gradients:
+        at = {"friction": 0.9, "restitution": -0.4, "baumgarte": 0.3}
+        for label, rs in settings:
+            for name, value in at.items():
+                def loss(x, name=name, rs=rs):
+                    return rollout_loss(model, base.replace(**{name: x}), rs, Flat(), args.dt, "diff", "frames")
+                x = torch.tensor(value, dtype=torch.float64, requires_grad=True)
+                (g,) = torch.autograd.grad(loss(x), x)
+                fds = []
+                with torch.no_grad():
+                    for rel in (1e-4, 1e-5, 1e-6):
+                        h = abs(value) * rel
+                        fds.append(float((loss(torch.tensor(value + h, dtype=torch.float64))
+                                          - loss(torch.tensor(value - h, dtype=torch.float64))) / (2 * h)))
+                print(f"{label:14s} {name:12s} autograd {float(g):+.5e}  differences "
+                      + " ".join(f"{v:+.5e}" for v in fds), flush=True)
+        return 0
     print(f"{'setting':14s} {'rollouts':>8s} " + " ".join(f"{n:>12s}" for n in HIDDEN)
           + f" {'loss cut':>9s} {'CPU s':>6s}")
     for label, rs in settings:
