@@ -9,21 +9,28 @@ from tensegrity_base.errors import InputError
 
 from tensegrity_sim import physics
 from tensegrity_sim.model import RobotModel, SimParams
+from tensegrity_sim.physical_checks import PARAM_RANGES, check_param
 from tensegrity_sim.robot import ATTACHMENTS, load_robot, with_attachment
 from tensegrity_sim.terrain import Terrain, parse_terrain
 
 #: The physics step (s) that `primitives` generates libraries at and `rollout` simulates one primitive at
-#: (sim/README.md, "The physics step"); the other sub-commands default to 0.01 s, the identification step.
+#: (docs/sim_validation.md, "The physics step"), which the SIL twin's physics also steps (firmware_plant); `sysid`
+#: and `synth-runs` default to it too, so parameters are identified at the step they are simulated with.
 PRIMITIVES_DT_S = 0.0025
-#: The largest step measured stable for robots on body-fixed tendon sites (sim/README.md).
+#: The largest step measured stable for robots on body-fixed tendon sites (docs/sim_validation.md).
 SITES_DT_S = 0.0025
 
 
-def add_common(p: argparse.ArgumentParser, dt: float = 0.01, dt_help: str = "") -> None:
+def _range_text(lo: float | None, hi: float | None) -> str:
+    return f">= {lo:g}" if hi is None else f"in [{lo:g}, {hi:g}]"
+
+
+def add_common(p: argparse.ArgumentParser, dt: float = PRIMITIVES_DT_S, dt_help: str = "") -> None:
     p.add_argument("--robot", default="open_source_platform",
                    help="robot description: a built-in platform name or a path to a robot JSON file")
     p.add_argument("--dt", type=float, default=dt,
-                   help=dt_help or f"simulation time step in s (default {dt}; the contact values were identified at 0.01 s)")
+                   help=dt_help or f"simulation time step in s (default {dt}, the libraries' and the twin's step; "
+                        "the robot files' contact values were identified at 0.01 s in the authors' engine)")
     p.add_argument("--dtype", choices=("float64", "float32"), default="float64", help="tensor precision")
     p.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
     p.add_argument("--threads", type=int, default=1, help="CPU threads for torch (default 1)")
@@ -37,8 +44,9 @@ def add_common(p: argparse.ArgumentParser, dt: float = 0.01, dt_help: str = "") 
     p.add_argument("--terrain", default="flat",
                    help="flat | incline:DEG[:AZ_DEG] | step:EDGE_X_M:DROP_M | patches:MU_SCALE:X0:X1:Y0:Y1[,...]")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="override a physics parameter (friction, restitution, baumgarte, friction_damping, "
-                        "stiffness_actuated, stiffness_passive, damping_actuated, damping_passive); repeatable")
+                   help="override a physics parameter; repeatable. Names and accepted ranges: "
+                        + "; ".join(f"{k} {_range_text(lo, hi)}" for k, (lo, hi) in PARAM_RANGES.items())
+                        + " (NaN and inf are refused)")
 
 
 def setup(args) -> tuple[RobotModel, SimParams, Terrain]:
@@ -54,7 +62,7 @@ def setup(args) -> tuple[RobotModel, SimParams, Terrain]:
         desc = with_attachment(desc, args.attachment)
     if desc.attachment == "sites" and args.dt > SITES_DT_S:
         print(f"warning: --dt {args.dt} s with body-fixed tendon sites: above {SITES_DT_S} s stiff tendons can "
-              "spin a strut up about its own axis until the step blows up (sim/README.md, \"Body-fixed tendon "
+              "spin a strut up about its own axis until the step blows up (docs/sim_validation.md, \"Body-fixed tendon "
               "sites\")", file=sys.stderr)
     model = RobotModel.build(desc, dtype=dtype, device=args.device)
     overrides = {}
@@ -63,7 +71,8 @@ def setup(args) -> tuple[RobotModel, SimParams, Terrain]:
         if name not in SimParams.names():
             raise InputError(f"--param {item!r}: unknown parameter {name!r}; known: {', '.join(SimParams.names())}")
         try:
-            overrides[name] = float(value)
+            number = float(value)
         except ValueError:
             raise InputError(f"--param {item!r}: value {value!r} is not a number") from None
+        overrides[name] = check_param(name, number, f"--param {name}")
     return model, SimParams.from_robot(model, **overrides), parse_terrain(args.terrain)

@@ -16,7 +16,7 @@ from tensegrity_sim.cli_common import PRIMITIVES_DT_S, add_common, setup
 from tensegrity_sim.model import RobotModel
 from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
 from tensegrity_sim.rest import authors_start, rest_states
-from tensegrity_sim.validation import HEADER, PUBLISHED_TABLES, compare, load_published, summary
+from tensegrity_sim.validation import CRITERIA, HEADER, PUBLISHED_TABLES, compare, load_published, summary
 
 
 def register(sub) -> None:
@@ -27,11 +27,12 @@ def register(sub) -> None:
     # 2.5 ms: the strut's 200 Hz PID then ticks every second step, as on the board (at 10 ms it could only
     # run at 100 Hz), the authors' controller keeps its 100 Hz, and halving the step again moves the
     # rolls' mean forward errors by 1-12 points, where going from 10 to 2.5 ms moved them by up to 36
-    # (sim/README.md, "The physics step").
+    # (docs/sim_validation.md, "The physics step").
     add_common(p, dt=PRIMITIVES_DT_S,
                dt_help=f"physics time step in s (default {PRIMITIVES_DT_S}: the strut's 200 Hz PID ticks every "
-                       "second step, and a smaller step changes the library little; the contact values were "
-                       "identified at 0.01 s, the other sub-commands' default)")
+                       "second step; halving it still moves the means by more than 3 mm and 1 deg, docs/sim_validation.md, "
+                       "\"Convergence in the physics step\"; the contact values were identified at 0.01 s in the "
+                       "authors' engine)")
     p.add_argument("--out", required=True, help="library JSON to write")
     p.add_argument("--samples", type=int, default=8, help="perturbed runs per ground face and primitive")
     p.add_argument("--seed", type=int, default=0, help="seed of the torch.Generator for perturbations")
@@ -41,7 +42,7 @@ def register(sub) -> None:
                         "the authors' unsettled start caps from the robot file, canonical face only")
     # The default is the firmware's cycle: the library must predict what our struts do with a
     # primitive (the planner plans with it); the authors' execution is for validation against the
-    # published library, which their simulator made that way (sim/README.md, validation).
+    # published library, which their simulator made that way (docs/sim_validation.md, validation).
     p.add_argument("--controller", choices=("authors", "firmware"), default="firmware",
                    help="gait execution: firmware (default) = the strut firmware's PID and STEP_REACHED cycle "
                         "with the robot file's lengths, i.e. what the robot does; authors = the authors' "
@@ -63,8 +64,9 @@ def register(sub) -> None:
 
     v = sub.add_parser("validate", help="compare a library with the published one",
                        description="Print per-primitive differences between LIBRARY and the authors' published "
-                                   "library, against the issue's criteria (rolls: forward within 25 %, heading "
-                                   "within 6 deg; turns: the published direction).")
+                                   "library, against the strict criteria (rolls: 2-D translation error within "
+                                   "25 % of the published translation and heading within 6 deg; turns: heading "
+                                   "within 30 % of the published turn).")
     v.add_argument("library", help="library JSON in our format")
     v.add_argument("--platform", default=None, help="published build to compare with (default: the library's)")
     v.add_argument("--published", default=str(PUBLISHED_TABLES), help="published primitive_tables.json")
@@ -135,7 +137,7 @@ def run_primitives(args) -> int:
 
 def _print_comparison(lib, published) -> list:
     rows = compare(lib, published)
-    print("\nagainst the published library (planner frame):\n" + HEADER)
+    print(f"\nagainst the published library (planner frame; {CRITERIA}):\n" + HEADER)
     for r in rows:
         print(r.row())
     print(summary(rows))
@@ -147,10 +149,7 @@ def run_validate(args) -> int:
     published = load_published(args.platform or lib.platform, Path(args.published))
     if args.json:
         rows = compare(lib, published)
-        print(json.dumps([{"name": r.name, "sim": r.sim, "published": r.published, "forward_error": r.forward_error,
-                           "heading_error_deg": r.heading_error_deg, "passed": r.passed,
-                           "forward_se": r.forward_se, "heading_se_deg": r.heading_se_deg,
-                           "within_noise": r.within_noise} for r in rows], indent=1))
+        print(json.dumps([r.as_dict() for r in rows], indent=1))
     else:
         _print_comparison(lib, published)
     return 0
