@@ -33,6 +33,7 @@ add_library(tg_hal_posix STATIC
     hal/posix/datagram_link.cpp
     hal/posix/loopback_udp.cpp
     hal/posix/motor_driver.cpp
+    hal/posix/parent_watch.cpp
     hal/posix/plant_port.cpp
     hal/posix/sil_rig.cpp
     hal/posix/storage.cpp

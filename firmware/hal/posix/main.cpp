@@ -17,6 +17,7 @@
 #include "console_port.h"
 #include "datagram_link.h"
 #include "motor_driver.h"
+#include "parent_watch.h"
 #include "plant_port.h"
 #include "reference_calibration.h"
 #include "storage.h"
@@ -54,6 +55,9 @@ const char kUsage[] =
     "  --console            read provisioning console commands from stdin (see firmware/README.md)\n"
     "  --duration-s T       exit after T seconds of strut time (default: run until SIGINT/SIGTERM)\n"
     "  --status-file FILE   write a final status line (ticks, worst loop time, link counters) at exit\n"
+    "\n"
+    "It also stops (motors to standby, status line written) when the process that started it ends,\n"
+    "however it ends (kill -9 included), so no strut-sil outlives its test runner or daemon.\n"
     "  -h, --help           this text\n";
 
 int fail(const char *msg, const char *value)
@@ -98,6 +102,7 @@ bool read_key(const char *path, uint8_t key[32], char *err, size_t errcap)
 
 int main(int argc, char **argv)
 {
+    const tg::ParentWatch parent;  // first, so that the parent it records is the one that started us
     int strut_id = -1;
     long port = -1;
     char base_host[64] = "127.0.0.1";
@@ -248,6 +253,11 @@ int main(int argc, char **argv)
 
     uint64_t t_start = clock.now64_us();
     while (!g_stop) {
+        if (parent.gone()) {
+            fprintf(stderr, "strut-sil: strut %d: the process that started it (pid %ld) has ended; stopping\n",
+                    strut_id, (long)parent.parent());
+            break;
+        }
         uint64_t now = clock.now64_us();
         if (duration > 0.0f && (float)(now - t_start) * 1.0e-6f >= duration) break;
         if (!plant.external()) plant.advance_to(now);

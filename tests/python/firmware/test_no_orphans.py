@@ -1,0 +1,71 @@
+"""No orphans: a strut-sil whose parent ends in any way (kill -9 included) stops by itself.
+
+The parent here is a separate Python process that starts three struts the way the daemon does
+(`tensegrity_base.sil.launcher.StrutSilProcesses`, each in its own session, so a signal to the
+parent's process group does not reach them) and then waits. The test ends the parent and checks
+that every strut is gone within a few seconds and said why in its log.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+#: The struts poll their parent at least every 50 ms; 10 s leaves room for a machine kept busy.
+GONE_WITHIN_S = 10.0
+
+PARENT = """
+import json, sys, time
+from pathlib import Path
+from tensegrity_base.sil.launcher import StrutSilProcesses
+work = Path(sys.argv[2])
+procs = StrutSilProcesses(Path(sys.argv[1]), work / "robot.key", 9, work, {0: 0, 1: 0, 2: 0})
+procs.start()
+print(json.dumps([p.pid for p in procs.procs.values()]), flush=True)
+time.sleep(600)
+"""
+
+
+def _running(pid: int) -> bool:
+    """Whether pid is a live process (a zombie nobody has reaped yet counts as ended)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return state not in ("Z", "X")
+
+
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT], ids=lambda s: s.name)
+def test_struts_stop_when_their_parent_ends(strut_sil, tmp_path, how):
+    (tmp_path / "robot.key").write_text("ab" * 32 + "\n")
+    parent = subprocess.Popen([sys.executable, "-c", PARENT, str(strut_sil), str(tmp_path)],
+                              stdout=subprocess.PIPE, text=True)
+    struts: list[int] = []
+    try:
+        struts = json.loads(parent.stdout.readline())
+        assert len(struts) == 3 and all(_running(p) for p in struts), "the struts did not start"
+        time.sleep(0.3)
+        assert all(_running(p) for p in struts), "a strut stopped while its parent was still running"
+        parent.send_signal(how)
+        parent.wait(timeout=10)
+        deadline = time.monotonic() + GONE_WITHIN_S
+        while any(_running(p) for p in struts) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        left = [p for p in struts if _running(p)]
+        assert not left, f"strut-sil {left} still running {GONE_WITHIN_S} s after its parent got {how.name}"
+        for s in range(3):
+            log = (tmp_path / f"strut{s}.log").read_text()
+            assert "has ended; stopping" in log and "exit: ticks" in log, log[-400:]
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+            parent.wait()
+        for p in struts:
+            if _running(p):
+                os.kill(p, signal.SIGKILL)
