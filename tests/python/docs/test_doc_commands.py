@@ -213,6 +213,12 @@ def check(cmd: DocCommand) -> list[str]:
     return [f"no check knows the command '{exe}' (add it to the test or rewrite the doc)"]
 
 
+def _needs_sim(cmd: DocCommand) -> bool:
+    """Whether a doc command runs the offline sim tool (`tensegrity-sim`, a script under sim/)."""
+    words = [t.removeprefix(".venv/bin/") for t in cmd.tokens]
+    return "tensegrity-sim" in words or any(w.startswith("sim/") and w.endswith(".py") for w in words)
+
+
 COMMANDS = all_commands()
 
 
@@ -226,6 +232,9 @@ def test_docs_show_commands_at_all():
 
 @pytest.mark.parametrize("cmd", COMMANDS, ids=lambda c: f"{c.path.relative_to(ROOT)}:{c.line}")
 def test_doc_command_exists(cmd: DocCommand):
+    if _needs_sim(cmd) and importlib.util.find_spec("tensegrity_sim") is None:
+        pytest.skip("the offline sim tool is not installed (scripts/setup.sh --no-torch), so its "
+                    "commands cannot be checked here")
     problems = check(cmd)
     assert not problems, f"{cmd.where}: " + "; ".join(problems)
 

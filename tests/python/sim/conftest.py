@@ -1,19 +1,45 @@
-"""Shared fixtures for the simulator tests (float64, one CPU thread, the open-source platform)."""
+"""Shared fixtures for the simulator tests (float64, one CPU thread, the open-source platform).
+
+Every test here needs torch and the offline sim tool. A machine set up with
+`scripts/setup.sh --no-torch` has neither: there each test module of this folder is reported as
+skipped, with the reason, instead of failing to import (`pytest_pycollect_makemodule` below).
+"""
+import importlib.util
 from pathlib import Path
 
 import pytest
-import torch
 
 REF = (Path(__file__).resolve().parents[3] / ".." / "shared" / "reference").resolve()
+
+#: Why this folder cannot run here, or None when torch and tensegrity_sim are both installed.
+MISSING = next((f"{name} is not installed (scripts/setup.sh --no-torch leaves out the offline sim tool; "
+                f"run scripts/setup.sh without it to run these tests)"
+                for name in ("torch", "tensegrity_sim") if importlib.util.find_spec(name) is None), None)
+
+
+class _SkippedModule(pytest.Module):
+    """A test module that is not imported (it would import torch) and reports itself skipped."""
+
+    def collect(self):
+        pytest.skip(MISSING)
+
+
+def pytest_pycollect_makemodule(module_path, parent):
+    if MISSING is not None:
+        return _SkippedModule.from_parent(parent, path=module_path)
+    return None
 
 
 @pytest.fixture(scope="session", autouse=True)
 def _one_thread():
+    import torch
+
     torch.set_num_threads(1)
 
 
 @pytest.fixture(scope="session")
 def model():
+    import torch
     from tensegrity_sim.model import RobotModel
     from tensegrity_sim.robot import load_robot
 
@@ -38,6 +64,7 @@ def rest(model, params):
 @pytest.fixture(scope="session")
 def sites_model():
     """The open-source platform with its tendons on the robot file's body-fixed sites (`tendons.sites`)."""
+    import torch
     from tensegrity_sim.model import RobotModel
     from tensegrity_sim.robot import load_robot, with_attachment
 
