@@ -5,6 +5,8 @@
 #     graphviz and openscad (hardware drawings and CAD).
 #   - .venv/ with the protocol codec, the base station (no torch) and the offline sim tool (torch),
 #     plus the test tools and the PlatformIO CLI for users who have internet.
+# Every Python package comes at the exact version in scripts/constraints.txt (the lock), so a new
+# torch or numpy release cannot change a result; scripts/update_constraints.sh says how to move it.
 # A second run on a ready machine only checks and returns in seconds.
 # Options: --no-torch  skip the offline sim tool (base station and firmware only).
 set -euo pipefail
@@ -55,16 +57,20 @@ pip_install() {
   return 1
 }
 # Re-install only when a packaging file or this script changed.
-stamp_src=$(cat scripts/setup.sh protocol/python/pyproject.toml base_station/pyproject.toml sim/pyproject.toml | sha256sum | cut -c1-16)
+stamp_src=$(cat scripts/setup.sh scripts/constraints.txt protocol/python/pyproject.toml base_station/pyproject.toml sim/pyproject.toml | sha256sum | cut -c1-16)
 stamp_file=.venv/.setup-stamp-$WITH_TORCH
 if [ ! -f "$stamp_file" ] || [ "$(cat "$stamp_file")" != "$stamp_src" ]; then
   echo "setup: installing Python packages into .venv (torch: $WITH_TORCH)"
-  pip_install --upgrade pip
+  # The lock: pip itself first (any pip reads -c), then everything else with the lock also on the
+  # packages that build our own (setuptools), which the pinned pip's --build-constraint covers.
+  LOCK=(-c scripts/constraints.txt)
+  pip_install "${LOCK[@]}" pip setuptools
+  LOCK+=(--build-constraint scripts/constraints.txt)
   # A pip new enough to resume a broken download in place (25.1+) is told to try hard.
   if .venv/bin/python -m pip install --help 2>/dev/null | grep -q -- --resume-retries; then
     PIP_NET+=(--resume-retries 20)
   fi
-  pip_install -e protocol/python -e "base_station[dev]" platformio
+  pip_install "${LOCK[@]}" -e protocol/python -e "base_station[dev]" platformio
   if [ "$WITH_TORCH" = 1 ]; then
     if ! .venv/bin/python -c "import torch" 2>/dev/null; then
       # torch and its CUDA wheels unpack to about 6 GB, plus pip's cache and temporary copies.
@@ -76,7 +82,7 @@ if [ ! -f "$stamp_file" ] || [ "$(cat "$stamp_file")" != "$stamp_src" ]; then
       fi
     fi
     echo "setup: installing the offline sim tool with torch (first time: a few minutes, about 6 GB)"
-    pip_install -e sim
+    pip_install "${LOCK[@]}" -e sim
   fi
   rm -f .venv/.setup-stamp-*
   echo "$stamp_src" > "$stamp_file"
