@@ -4,7 +4,10 @@
 // CONFIG message; the tuning values below are safe defaults that CONFIG overrides.
 //
 // Units: lengths in mm (names say _mm), times in ms, PWM as a fraction 0..1 of full scale,
-// capacitance in pF. Gains act on millimetres: KP is PWM fraction per mm, KI per mm*s, KD per mm/s.
+// capacitance in pF. A tendon length is whatever the strain calibration measures, and that is the
+// robot file's one convention (base_station/tensegrity_base/tendon_length.py): the distance between
+// the tendon's attachment points, cap centre to cap centre on the published builds. The gait
+// targets (100 + pos x RANGE mm) and LEN_MIN_MM / LEN_MAX_MM (100 / 240) are in it too. Gains act on millimetres: KP is PWM fraction per mm, KI per mm*s, KD per mm/s.
 #pragma once
 #include <stddef.h>
 #include <stdint.h>

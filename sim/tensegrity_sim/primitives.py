@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import datetime as dt_
 import math
+import platform as platform_
 from dataclasses import dataclass
 
 import numpy as np
@@ -190,6 +191,13 @@ def to_primitive(s: PrimitiveSamples, bounds: PlausibilityBounds = PlausibilityB
                      float(dur.mean()) if len(dur) else float("nan"), float(s.max_cap_height_m[keep].max()), len(d))
 
 
+def software_versions() -> dict[str, str]:
+    """The versions a simulated result depends on (the last bits of a chaotic rollout do), for a
+    library's `source.versions`: Python, torch, numpy and torch's thread count."""
+    return {"python": platform_.python_version(), "torch": torch.__version__, "numpy": np.__version__,
+            "torch_threads": str(torch.get_num_threads())}
+
+
 def build_library(platform: str, samples: list[PrimitiveSamples], params: SimParams, dt: float,
                   terrain: Terrain, pert: Perturbation, setting: dict | None = None,
                   bounds: PlausibilityBounds = PlausibilityBounds()) -> PrimitiveLibrary:
@@ -200,6 +208,7 @@ def build_library(platform: str, samples: list[PrimitiveSamples], params: SimPar
     source = {
         "kind": "simulated", "from": f"tensegrity-sim primitives on {terrain.describe()}",
         "generator": f"tensegrity_sim {__version__}", "generated": dt_.date.today().isoformat(),
+        "versions": software_versions(),
         "params": {**params.as_dict(), "dt_s": dt, "samples_per_face": pert.samples,
                    "faces": sorted(set(samples[0].start_faces)), "perturbation": pert.__dict__,
                    **(setting or {})},

@@ -1,7 +1,9 @@
 """`tensegrity-base calibrate-strain`: calibrate the tendon strain sensors.
 
 For each tendon, the tool asks you to hold it at each of the published lengths (220, 190, 160, 130,
-100 mm for actuated tendons 0-5; 330, 310, 290, 270, 250 mm for passive tendons 6-8), reads the
+100 mm for actuated tendons 0-5; 330, 310, 290, 270, 250 mm for passive tendons 6-8), lengths in
+the robot file's one convention (tensegrity_base.tendon_length: cap centre to cap centre on the
+published builds, so 220 mm is a 185 mm gap between the cap surfaces; each prompt says), reads the
 sensor's capacitance from the struts' telemetry, fits C = m L + b, prints the residuals and R^2,
 refuses a poor fit, and stores an accepted one on the strut (CONFIG set + save) and in the robot
 file. With --drive the motors hold an actuated tendon at each length instead of your hand.
@@ -62,8 +64,11 @@ def calibrate(args: argparse.Namespace) -> int:
         load_calibration,
         sensors_of,
     )
+    from tensegrity_base.tendon_length import tendon_length
 
     robot = load_robot()
+    convention = tendon_length()
+    radius = float(robot["end_caps"]["sphere_radius_m"])
     points = robot["strain_sensors"]["calibration_points_mm"]
     passive = set(robot["tendons"]["passive"])
     if args.drive and any(t in passive for t in args.tendons):
@@ -99,7 +104,8 @@ def calibrate(args: argparse.Namespace) -> int:
                             break
                         time.sleep(0.05)
                 else:
-                    print(f"  hold tendon {t} at {L} mm, then press Enter ", end="", flush=True)
+                    print(f"  hold tendon {t} at {L} mm ({convention.ruler_hint(L, radius)}), then press Enter ",
+                          end="", flush=True)
                     if sys.stdin.readline() == "":
                         raise InputError("input ended before the calibration was complete")
                 c = read_capacitance(link, strut, electrode, args.sample_s)
@@ -120,7 +126,7 @@ def calibrate(args: argparse.Namespace) -> int:
                 link.command([strut], "CONFIG", {"op": CONFIG_SAVE, "entries": []})
             print(f"  stored on strut {strut}" + ("" if args.no_save else " (saved to flash)"), flush=True)
     base = load_calibration(default_calibration_path())
-    update_robot_file(Path(args.robot_file), fits, base)
+    update_robot_file(Path(args.robot_file), fits, base, convention)
     print(f"robot file {args.robot_file}: {sum(f.accepted for f in fits)} of {len(fits)} tendons updated")
     if args.json:
         print(json.dumps([f.as_dict() for f in fits]))

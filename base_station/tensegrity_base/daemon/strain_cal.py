@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 from tensegrity_base.errors import InputError
+from tensegrity_base.tendon_length import TendonLength, check_calibration, tendon_length
 
 COUNTS_TO_PF = 42.0 * 1.0 * 1024.0 / 3.3  # I[uA] * T[us] * 1024 / Vdd
 
@@ -96,8 +97,13 @@ def read_capacitance(link: Any, strut: int, electrode: int, duration_s: float = 
     return float(np.mean(seen))
 
 
-def update_robot_file(path: Path, fits: list[LineFit], base: dict[str, list[float]]) -> dict[str, Any]:
-    """Write the accepted lines into the robot file's "strain_calibration" (keeping other tendons)."""
+def update_robot_file(path: Path, fits: list[LineFit], base: dict[str, list[float]],
+                      convention: TendonLength | None = None) -> dict[str, Any]:
+    """Write the accepted lines into the robot file's "strain_calibration" (keeping other tendons),
+    with the tendon-length convention they were measured in (`tendon_length`; default the
+    platform robot file's). A file calibrated to another convention is refused, so one file never
+    mixes two."""
+    convention = convention or tendon_length()
     data: dict[str, Any] = {}
     if path.is_file():
         try:
@@ -107,6 +113,8 @@ def update_robot_file(path: Path, fits: list[LineFit], base: dict[str, list[floa
         if data.get("version", 1) != 1:
             raise InputError(f"{path}: field 'version' is {data.get('version')!r}; this tool writes version 1")
     cal = data.get("strain_calibration") or {"m": list(base["m"]), "b": list(base["b"])}
+    check_calibration(cal.get("tendon_length"), f"{path}: strain_calibration", convention)
+    cal["tendon_length"] = convention.describe()
     fitted = dict(cal.get("fits", {}))
     for f in fits:
         if f.accepted:

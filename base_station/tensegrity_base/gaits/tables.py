@@ -3,6 +3,11 @@
 Copied from `shared/reference/robot_3bar.json` (`gaits_normalised`, `ground_face_symmetry`,
 `tendon_controller_as_published`); tests/python/gaits checks every value against that file, so
 this copy cannot drift from the reference. Targets are normalised: L_mm = 100 + pos * RANGE_mm.
+
+L is a tendon length in the robot file's one convention (tensegrity_base.tendon_length): the
+distance between the tendon's attachment points, which the published builds put at the cap
+centres. So roll_100_100's last shape asks 200 mm between cap centres (a 165 mm gap between the
+cap surfaces), as the authors' simulated end states show (179-201 mm centre to centre after it).
 """
 from __future__ import annotations
 

@@ -14,6 +14,7 @@ from typing import Any
 from tensegrity_base.dispatch.load import load_robot, reference_dir
 from tensegrity_base.errors import InputError
 from tensegrity_base.link.link import StrutLink
+from tensegrity_base.tendon_length import check_calibration, tendon_length
 
 CONFIG_SET, CONFIG_GET, CONFIG_SAVE = 0, 1, 2
 
@@ -38,6 +39,8 @@ def load_calibration(path: Path | str) -> dict[str, list[float]]:
             raise InputError(f"{p}: field '{k}' must be a list of 9 numbers (one per tendon 0..8), got {v!r}")
     if any(m <= 0 for m in data["m"]):
         raise InputError(f"{p}: field 'm' has a slope <= 0; capacitance must grow with length")
+    if "tendon_length" in data:  # what calibrate-strain measured in; must be the robot file's
+        check_calibration(data["tendon_length"], str(p), tendon_length())
     return {"m": [float(x) for x in data["m"]], "b": [float(x) for x in data["b"]]}
 
 

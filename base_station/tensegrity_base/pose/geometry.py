@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from tensegrity_base.errors import InputError
+from tensegrity_base.tendon_length import tendon_length
 
 REPO_ROOT = Path(__file__).resolve().parents[3]
 REFERENCE_DIR = (REPO_ROOT / ".." / "shared" / "reference").resolve()
@@ -25,15 +26,16 @@ class RobotGeometry:
 
     rod_of_cap: (6,) rod index of each end cap. tendon_pairs: (9, 2) cap indices of each tendon.
     sphere_radius_m: end-cap sphere radius. rod_length_m: centre-to-centre distance of a rod's caps.
-    tendon_offset_m: a tendon's length = centre-to-centre distance of its caps minus this offset
-    (the attachment sites lie on the sphere surfaces, so the default is two radii).
+    tendon_offset_m: a tendon's length = centre-to-centre distance of its caps minus this offset:
+    the robot file's convention (tensegrity_base.tendon_length; 0 for the published builds, whose
+    tendons are measured between the cap centres).
     """
 
     rod_of_cap: tuple[int, ...] = (0, 0, 1, 1, 2, 2)
     tendon_pairs: tuple[tuple[int, int], ...] = ()
     sphere_radius_m: float = 0.0175
     rod_length_m: float = 0.295
-    tendon_offset_m: float = 0.035
+    tendon_offset_m: float = 0.0
     colour_of_rod: tuple[str, ...] = ("red", "green", "blue")
     ground_faces: tuple[tuple[int, int, int], ...] = field(default=())
 
@@ -64,9 +66,15 @@ def robot_reference(path: Path = ROBOT_FILE) -> dict:
     return _load_json(Path(path))
 
 
-def load_geometry(path: Path = ROBOT_FILE) -> RobotGeometry:
-    """RobotGeometry from robot_3bar.json (`end_caps`, `tendons.pairs`, `ground_face_symmetry`)."""
+def load_geometry(path: Path = ROBOT_FILE, robot_file: Path | None = None) -> RobotGeometry:
+    """RobotGeometry from robot_3bar.json (`end_caps`, `tendons.pairs`, `ground_face_symmetry`), with
+    the tendon-length convention of the robot file (`robot_file`, default the platform's)."""
     ref = robot_reference(Path(path))
+    convention = tendon_length(robot_file)
+    if convention.attachment != "centre_line":
+        raise InputError(f"{convention.source}: field 'tendons.attachment' is {convention.attachment!r}; the pose "
+                         f"estimator's strain term needs 'centre_line' (body-fixed sites turn with the rods, "
+                         f"which the cap centres do not show)")
     caps = ref["end_caps"]
     radius = float(caps["sphere_radius_m"])
     faces = tuple(tuple(int(c) for c in key.split(",")) for key in ref["ground_face_symmetry"]["mapping"])
@@ -75,7 +83,7 @@ def load_geometry(path: Path = ROBOT_FILE) -> RobotGeometry:
         tendon_pairs=tuple((int(a), int(b)) for a, b in ref["tendons"]["pairs"]),
         sphere_radius_m=radius,
         rod_length_m=float(caps["centre_to_centre_m"]),
-        tendon_offset_m=2.0 * radius,
+        tendon_offset_m=convention.centre_offset_m,
         colour_of_rod=tuple(caps["colour_of_rod"]),
         ground_faces=faces,
     )

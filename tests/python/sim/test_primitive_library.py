@@ -141,6 +141,9 @@ def test_primitives_cli_records_the_authors_setting_and_rejects_a_bad_site_offse
     assert doc["source"]["params"]["controller"] == "authors"
     assert doc["source"]["params"]["dt_s"] == 0.0025  # the libraries' step (cli_common.PRIMITIVES_DT_S)
     assert doc["source"]["params"]["site_offset_m"] == pytest.approx(0.00775)
+    # the versions the numbers came from (a new torch or numpy can move a chaotic rollout's last bits)
+    assert doc["source"]["versions"]["torch"] == torch.__version__
+    assert doc["source"]["versions"]["numpy"] == np.__version__
     assert load_library(out, platform="open_source_platform").names == ["roll_100_100"]
     capsys.readouterr()
     assert main(["primitives", "--out", str(out), "--site-offset-m", "0.05"]) == 2
