@@ -4,9 +4,16 @@
 # runner's self-test, the Cortex-M0+ budget check, fuzzing) and the Python suites (pytest,
 # ruff included). Ends with one line "N passed, N failed" and exits non-zero on any failure.
 # Options are passed to pytest (e.g. `scripts/test.sh -k planner`).
+# On a machine set up with `scripts/setup.sh --no-torch` it stays torch-free: the sim tool's tests
+# are reported as skipped, with the reason, and everything else runs.
 set -uo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh || { echo "0 passed, 1 failed"; exit 1; }
+SETUP_ARGS=()
+if [ -f .venv/.setup-stamp-0 ] && ! .venv/bin/python -c "import torch" 2>/dev/null; then
+  echo "test: .venv was set up with --no-torch; running the torch-free suites (scripts/setup.sh adds torch)"
+  SETUP_ARGS=(--no-torch)
+fi
+bash scripts/setup.sh "${SETUP_ARGS[@]}" || { echo "0 passed, 1 failed"; exit 1; }
 mkdir -p build
 rm -f build/ctest.xml build/pytest.xml build/host-build-failed
 

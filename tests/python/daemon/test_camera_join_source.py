@@ -33,7 +33,11 @@ def _frame(index: int, stamp: float, strain=None) -> Frame:
 def test_frame_clock_maps_wall_monotonic_and_device_stamps_to_monotonic():
     wall = FrameClock()
     now = time.monotonic()
-    assert abs(wall.to_monotonic(time.time() - 0.05, now) - (now - 0.05)) < 0.02
+    # A wall-clock stamp of 50 ms before `now`, made from `now` itself: reading time.time() after
+    # `now` instead would put however long this process was descheduled in between into the
+    # expected value (a busy machine stalls it for tens of ms).
+    stamp = now + (time.time() - time.monotonic()) - 0.05
+    assert abs(wall.to_monotonic(stamp, now) - (now - 0.05)) < 0.005
     assert wall.kind == "wall"
     mono = FrameClock()
     assert mono.to_monotonic(now - 0.1, now) == pytest.approx(now - 0.1)

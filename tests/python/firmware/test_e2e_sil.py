@@ -19,6 +19,13 @@ from tensegrity_protocol import decode
 
 pytestmark = pytest.mark.slow
 
+#: Latest a strut may stop after the last heartbeat, as the strut itself reports it (FAULT
+#: HEARTBEAT_LOST's value, ms). The timeout is 200 ms and the strut checks it every 5 ms tick; the
+#: other 300 ms are for a strut-sil process descheduled just then on a loaded machine (two CPU-bound
+#: loops beside the suite on 2 cores stall a process for tens of ms, now and then ~100 ms). What
+#: this tests is that the struts stop on their own, within a fraction of a second, not the latency.
+STOP_AFTER_HEARTBEAT_MS = 500
+
 STEP_RE = re.compile(rb"step_start exec=(\d+) prim=(\d+) step=(\d+) t_ms=(\d+)")
 DONE_RE = re.compile(rb"primitive_done exec=(\d+) prim=(\d+) t_ms=(\d+)")
 
@@ -175,7 +182,8 @@ def test_three_struts_roll_in_lockstep_then_stop_when_base_dies(robot, sil_base)
     assert set(faults) == {1, 2, 3}, f"HEARTBEAT_LOST from {sorted(faults)} only"
     print(f"heartbeat age at the stop, ms: { {s - 1: fm['value'] for s, fm in sorted(faults.items())} }")
     for src, fm in faults.items():
-        assert fm["value"] <= 250, f"strut {src - 1} stopped {fm['value']} ms after the last heartbeat"
+        assert fm["value"] <= STOP_AFTER_HEARTBEAT_MS, \
+            f"strut {src - 1} stopped {fm['value']} ms after the last heartbeat"
     for src, tel in telemetry_after.items():
         assert tel, f"no telemetry from strut {src - 1} after the stop"
         assert all(t["state"] == 0 and t["motor_cmd"] == [0, 0] for t in tel), tel[-1]

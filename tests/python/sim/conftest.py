@@ -5,6 +5,7 @@ Every test here needs torch and the offline sim tool. A machine set up with
 skipped, with the reason, instead of failing to import (`pytest_pycollect_makemodule` below).
 """
 import importlib.util
+import os
 from pathlib import Path
 
 import pytest
@@ -30,11 +31,16 @@ def pytest_pycollect_makemodule(module_path, parent):
     return None
 
 
+#: torch's intra-op threads for these tests: 1, or $TG_TORCH_THREADS (the suite must give the same
+#: answers with 1 and 2; e.g. `TG_TORCH_THREADS=2 OMP_NUM_THREADS=2 pytest tests/python/sim`).
+THREADS = int(os.environ.get("TG_TORCH_THREADS", "1"))
+
+
 @pytest.fixture(scope="session", autouse=True)
 def _one_thread():
     import torch
 
-    torch.set_num_threads(1)
+    torch.set_num_threads(THREADS)
 
 
 @pytest.fixture(scope="session")
