@@ -69,3 +69,55 @@ def test_struts_stop_when_their_parent_ends(strut_sil, tmp_path, how):
         for p in struts:
             if _running(p):
                 os.kill(p, signal.SIGKILL)
+
+
+def _children_named(parent: int, name: str) -> list[int]:
+    """Pids of the live processes called `name` whose parent is `parent` (from /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            text = stat.read_text()
+        except OSError:
+            continue
+        comm, rest = text[text.index("(") + 1:text.rindex(")")], text[text.rindex(")") + 2:].split()
+        if comm == name and int(rest[1]) == parent and rest[0] not in ("Z", "X"):
+            out.append(int(stat.parent.name))
+    return out
+
+
+@pytest.mark.slow
+def test_the_daemon_killed_by_sigkill_mid_run_leaves_no_strut_sil(strut_sil, tmp_path):
+    """`tensegrity-base run --robot sil` has no chance to stop its struts when it is killed -9: they
+    must notice by themselves, motors to standby."""
+    root = Path(__file__).resolve().parents[3]
+    run = tmp_path / "run"
+    course = tmp_path / "c.json"
+    course.write_text(json.dumps({"version": 1, "boundary": {"xmin": 0.0, "xmax": 2.0, "ymin": 0.0, "ymax": 1.2},
+                                  "obstacles": [], "start": [0.3, 0.6, 0.0],
+                                  "goal": {"position": [1.8, 0.6], "tolerance": 0.33}}))
+    daemon = subprocess.Popen([sys.executable, "-m", "tensegrity_base.cli", "run", "--course", str(course), "--log",
+                               str(run), "--sil-camera", "truth", "--strut-sil", str(strut_sil)], cwd=root,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    struts: list[int] = []
+    try:
+        deadline = time.monotonic() + 60
+        log = run / "log.jsonl"
+        while not (log.is_file() and '"kind":"execute"' in log.read_text()):
+            assert daemon.poll() is None and time.monotonic() < deadline, "the run never started a primitive"
+            time.sleep(0.1)
+        struts = _children_named(daemon.pid, "strut-sil")
+        assert len(struts) == 3, f"expected the run's three strut-sil processes, found {struts}"
+        daemon.send_signal(signal.SIGKILL)
+        daemon.wait(timeout=10)
+        deadline = time.monotonic() + GONE_WITHIN_S
+        while any(_running(p) for p in struts) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        left = [p for p in struts if _running(p)]
+        assert not left, f"strut-sil {left} still running {GONE_WITHIN_S} s after the daemon was killed -9"
+    finally:
+        if daemon.poll() is None:
+            daemon.kill()
+            daemon.wait()
+        for p in struts:
+            if _running(p):
+                os.kill(p, signal.SIGKILL)
