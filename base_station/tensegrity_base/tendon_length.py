@@ -23,8 +23,8 @@ where the attachment points are.
 """
 from __future__ import annotations
 
+import importlib.util
 import json
-import os
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -34,19 +34,18 @@ import numpy as np
 from tensegrity_base.errors import InputError
 
 DEFAULT_PLATFORM = "open_source_platform"
-#: Environment variable naming a robot file to use instead of the platform's own.
-ROBOT_FILE_ENV = "TENSEGRITY_ROBOT_FILE"
 
 
 def robot_file(platform: str = DEFAULT_PLATFORM) -> Path:
-    """The robot file of a build: $TENSEGRITY_ROBOT_FILE when set, else the platform's file in the
-    repository (``sim/tensegrity_sim/data/<platform>.json``).
+    """The robot file of a build: the base station's packaged one where the package has its data
+    finder (`tensegrity_base.data_files`, issue 14 item 1: robot files as package data, overridable
+    by $TENSEGRITY_DATA_DIR), else the platform's file in the repository
+    (``sim/tensegrity_sim/data/<platform>.json``)."""
+    if importlib.util.find_spec("tensegrity_base.data_files") is None:  # before the robot files moved
+        return Path(__file__).resolve().parents[2] / "sim" / "tensegrity_sim" / "data" / f"{platform}.json"
+    from tensegrity_base import data_files
 
-    Merge note (issue 14, item 1): once the robot files ship as base-station package data, this is
-    ``tensegrity_base.data_files.robot_file(platform)``."""
-    if os.environ.get(ROBOT_FILE_ENV):
-        return Path(os.environ[ROBOT_FILE_ENV]).expanduser()
-    return Path(__file__).resolve().parents[2] / "sim" / "tensegrity_sim" / "data" / f"{platform}.json"
+    return data_files.robot_file(platform)
 
 
 @dataclass(frozen=True)
