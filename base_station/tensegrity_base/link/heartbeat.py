@@ -11,6 +11,7 @@ the time each strut's last heartbeat left (for the motor-without-heartbeat check
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import random
 import socket
 import time
@@ -56,7 +57,10 @@ def _run(sock: socket.socket, key: bytes, boot_id: int, t0: float, rate_hz: floa
     rng = random.Random(seed)
     period = 1.0 / rate_hz
     next_t = time.monotonic()
-    while not st.stop.is_set():
+    # The base station that forked us. If it dies without setting `stop` (kill -9, a crash), we must
+    # not go on: heartbeats from an orphan would keep the struts' motors running with nobody in charge.
+    parent = os.getppid()
+    while not st.stop.is_set() and os.getppid() == parent:
         now = time.monotonic()
         if now < next_t:
             time.sleep(next_t - now)

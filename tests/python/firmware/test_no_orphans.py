@@ -87,8 +87,9 @@ def _children_named(parent: int, name: str) -> list[int]:
 
 @pytest.mark.slow
 def test_the_daemon_killed_by_sigkill_mid_run_leaves_no_strut_sil(strut_sil, tmp_path):
-    """`tensegrity-base run --robot sil` has no chance to stop its struts when it is killed -9: they
-    must notice by themselves, motors to standby."""
+    """`tensegrity-base run --robot sil` has no chance to stop its struts or its heartbeat sender when
+    it is killed -9: they must notice by themselves (struts: motors to standby; an orphaned
+    heartbeat sender would keep a real robot's motors running)."""
     root = Path(__file__).resolve().parents[3]
     run = tmp_path / "run"
     course = tmp_path / "c.json"
@@ -107,13 +108,15 @@ def test_the_daemon_killed_by_sigkill_mid_run_leaves_no_strut_sil(strut_sil, tmp
             time.sleep(0.1)
         struts = _children_named(daemon.pid, "strut-sil")
         assert len(struts) == 3, f"expected the run's three strut-sil processes, found {struts}"
+        struts += _children_named(daemon.pid, "python") + _children_named(daemon.pid, "python3")  # its heartbeat sender
+        assert len(struts) >= 4, f"expected the run's heartbeat process too, found {struts}"
         daemon.send_signal(signal.SIGKILL)
         daemon.wait(timeout=10)
         deadline = time.monotonic() + GONE_WITHIN_S
         while any(_running(p) for p in struts) and time.monotonic() < deadline:
             time.sleep(0.05)
         left = [p for p in struts if _running(p)]
-        assert not left, f"strut-sil {left} still running {GONE_WITHIN_S} s after the daemon was killed -9"
+        assert not left, f"{left} still running {GONE_WITHIN_S} s after the daemon was killed -9"
     finally:
         if daemon.poll() is None:
             daemon.kill()
