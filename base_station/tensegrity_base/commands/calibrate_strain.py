@@ -29,6 +29,14 @@ def _tendons(text: str) -> list[int]:
     return out
 
 
+def ruler_hint(length_mm: float) -> str:
+    """How to hold a calibration length with a ruler, in the robot file's tendon-length convention."""
+    from tensegrity_base.dispatch.load import load_robot
+    from tensegrity_base.tendon_length import tendon_length
+
+    return tendon_length().ruler_hint(length_mm, float(load_robot()["end_caps"]["sphere_radius_m"]))
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("calibrate-strain", help="fit each tendon strain sensor's line and store it",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -64,11 +72,8 @@ def calibrate(args: argparse.Namespace) -> int:
         load_calibration,
         sensors_of,
     )
-    from tensegrity_base.tendon_length import tendon_length
 
     robot = load_robot()
-    convention = tendon_length()
-    radius = float(robot["end_caps"]["sphere_radius_m"])
     points = robot["strain_sensors"]["calibration_points_mm"]
     passive = set(robot["tendons"]["passive"])
     if args.drive and any(t in passive for t in args.tendons):
@@ -104,8 +109,7 @@ def calibrate(args: argparse.Namespace) -> int:
                             break
                         time.sleep(0.05)
                 else:
-                    print(f"  hold tendon {t} at {L} mm ({convention.ruler_hint(L, radius)}), then press Enter ",
-                          end="", flush=True)
+                    print(f"  hold tendon {t} at {L} mm ({ruler_hint(L)}), then press Enter ", end="", flush=True)
                     if sys.stdin.readline() == "":
                         raise InputError("input ended before the calibration was complete")
                 c = read_capacitance(link, strut, electrode, args.sample_s)
@@ -126,7 +130,7 @@ def calibrate(args: argparse.Namespace) -> int:
                 link.command([strut], "CONFIG", {"op": CONFIG_SAVE, "entries": []})
             print(f"  stored on strut {strut}" + ("" if args.no_save else " (saved to flash)"), flush=True)
     base = load_calibration(default_calibration_path())
-    update_robot_file(Path(args.robot_file), fits, base, convention)
+    update_robot_file(Path(args.robot_file), fits, base)
     print(f"robot file {args.robot_file}: {sum(f.accepted for f in fits)} of {len(fits)} tendons updated")
     if args.json:
         print(json.dumps([f.as_dict() for f in fits]))
