@@ -36,6 +36,7 @@ add_library(tg_hal_posix STATIC
     hal/posix/loopback_udp.cpp
     hal/posix/motor_driver.cpp
     hal/posix/plant_model.cpp
+    hal/posix/parent_watch.cpp
     hal/posix/plant_port.cpp
     hal/posix/sil_rig.cpp
     hal/posix/storage.cpp

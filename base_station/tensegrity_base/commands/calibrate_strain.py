@@ -1,7 +1,9 @@
 """`tensegrity-base calibrate-strain`: calibrate the tendon strain sensors.
 
 For each tendon, the tool asks you to hold it at each of the published lengths (220, 190, 160, 130,
-100 mm for actuated tendons 0-5; 330, 310, 290, 270, 250 mm for passive tendons 6-8), reads the
+100 mm for actuated tendons 0-5; 330, 310, 290, 270, 250 mm for passive tendons 6-8), lengths in
+the robot file's one convention (tensegrity_base.tendon_length: cap centre to cap centre on the
+published builds, so 220 mm is a 185 mm gap between the cap surfaces; each prompt says), reads the
 sensor's capacitance from the struts' telemetry, fits C = m L + b, prints the residuals and R^2,
 refuses a poor fit, and stores an accepted one on the strut (CONFIG set + save) and in the robot
 file. With --drive the motors hold an actuated tendon at each length instead of your hand.
@@ -25,6 +27,14 @@ def _tendons(text: str) -> list[int]:
     if not out or any(not 0 <= t <= 8 for t in out):
         raise argparse.ArgumentTypeError(f"{text}: tendons are 0..8, e.g. 0-5 or 2,4,8")
     return out
+
+
+def ruler_hint(length_mm: float) -> str:
+    """How to hold a calibration length with a ruler, in the robot file's tendon-length convention."""
+    from tensegrity_base.dispatch.load import load_robot
+    from tensegrity_base.tendon_length import tendon_length
+
+    return tendon_length().ruler_hint(length_mm, float(load_robot()["end_caps"]["sphere_radius_m"]))
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -99,7 +109,7 @@ def calibrate(args: argparse.Namespace) -> int:
                             break
                         time.sleep(0.05)
                 else:
-                    print(f"  hold tendon {t} at {L} mm, then press Enter ", end="", flush=True)
+                    print(f"  hold tendon {t} at {L} mm ({ruler_hint(L)}), then press Enter ", end="", flush=True)
                     if sys.stdin.readline() == "":
                         raise InputError("input ended before the calibration was complete")
                 c = read_capacitance(link, strut, electrode, args.sample_s)
