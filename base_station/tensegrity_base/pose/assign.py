@@ -91,7 +91,7 @@ def _geometric_cost(fits: tuple, geometry: RobotGeometry, strain_m: np.ndarray |
 def label_caps(per_rod: list[list[CapFit]], geometry: RobotGeometry, strain_m: np.ndarray | None = None,
                strain_sigma_m: float = 0.006, previous: np.ndarray | None = None,
                motion_sigma_m: float = 0.05, strain_gate_sigma: float = 4.0,
-               tendon_range_m: tuple[float, float] = (0.08, 0.235)) -> Labelling | None:
+               tendon_range_m: tuple[float, float] = (0.115, 0.270)) -> Labelling | None:
     """Best labelling of per-rod fits (each list at most two long) as caps 0..5, or None when no
     labelling fits the rods and tendons. A returned labelling with `ambiguous` set tied with
     another and there was no motion prior to choose."""

@@ -69,7 +69,8 @@ class TrackerConfig:
     strain_sigma_m: float = 0.006
     strain_residual_mm: float = 2.0
     strain_gate_sigma: float = 3.0
-    tendon_range_m: tuple[float, float] = (0.08, 0.235)
+    # Centre to centre, the robot file's tendon-length convention (80-235 mm between the cap surfaces).
+    tendon_range_m: tuple[float, float] = (0.115, 0.270)
     floor_sigma_m: float = 0.001
     motion_sigma_m: float = 0.05
     max_rod_error_m: float = 0.005
