@@ -36,8 +36,15 @@ public:
         drained_ms_ = now_ms;
         drained_seen_ = true;
     }
-    // Time since the last heartbeat (a large value when none was seen).
-    uint32_t age_ms(uint32_t now_ms) const { return seen_ ? (uint32_t)(now_ms - last_ms_) : 0xFFFFFFFFu; }
+    // Time since the last heartbeat (a large value when none was seen). A heartbeat stamped after
+    // now_ms (now_ms read earlier in the same pass) is 0 ms old, not 49 days: the unsigned
+    // difference wrapped and made an armed strut send HELLO while receiving heartbeats.
+    uint32_t age_ms(uint32_t now_ms) const
+    {
+        if (!seen_) return 0xFFFFFFFFu;
+        int32_t d = (int32_t)(now_ms - last_ms_);
+        return d > 0 ? (uint32_t)d : 0u;
+    }
     // No heartbeat for timeout_ms, judged at the last drain of the receive queue (at now_ms before the
     // first): a strut that was itself stalled (a host that descheduled the SIL process, a long
     // blocking call on the board) first reads the heartbeats that queued up meanwhile, instead of

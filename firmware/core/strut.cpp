@@ -167,6 +167,9 @@ void Strut::poll()
         next_tick_us_ += period_us_;
         tick();
     }
+    // Frames received above were stamped with later clock readings than now_ms: judge what to send
+    // at a fresh reading (the heartbeat age below must not compare a newer stamp with an older now).
+    now_ms = hal_.clock->now_ms();
     if (flush_one(now_ms)) {
         // one event frame per pass; telemetry and HELLO wait for the next pass
     } else if (time_diff(now_ms, next_telemetry_ms_) >= 0) {

@@ -21,7 +21,11 @@ void PosixClock::set_us(uint64_t t_us)
 
 uint64_t PosixClock::now64_us()
 {
-    if (mode_ == kStepped) return stepped_us_;
+    if (mode_ == kStepped) {
+        uint64_t t = stepped_us_;
+        stepped_us_ += read_step_us_;
+        return t;
+    }
     // +1 s so that time stamps never start at 0 (0 reads as "never" in a few places)
     return (mono_ns() - start_ns_) / 1000u + 1000000u;
 }

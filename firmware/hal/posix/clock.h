@@ -14,6 +14,9 @@ public:
     // Stepped mode: sets / advances the time (never backwards).
     void set_us(uint64_t t_us);
     void advance_us(uint64_t dt_us) { set_us(now64_us() + dt_us); }
+    // Stepped mode: every read also advances the time by dt_us, as a real clock moves while the
+    // loop runs (tests: the strut reads the clock at several points of one pass). 0: off.
+    void set_read_step_us(uint32_t dt_us) { read_step_us_ = dt_us; }
     uint64_t now64_us();
 
 protected:
@@ -24,6 +27,7 @@ private:
     Mode mode_;
     uint64_t start_ns_ = 0;
     uint64_t stepped_us_ = 0;
+    uint32_t read_step_us_ = 0;
 };
 
 }  // namespace tg

@@ -244,11 +244,33 @@ void test_heartbeat_is_judged_when_the_receive_queue_was_last_read(void)
     TEST_ASSERT_EQUAL_UINT32(202, w.age_ms(1652));
 }
 
+// Regression (issue 20, "spurious HELLOs"): an armed strut that receives heartbeats sent HELLO every
+// 1.0-1.5 s. poll() read now_ms at the start of the pass, the heartbeat was stamped with a later
+// reading, and the unsigned age (stale now - newer stamp) wrapped past the 3 s HELLO silence. On a
+// stepped clock that only moves between passes it never showed; here the clock moves with every
+// read, as a real one does.
+void test_no_hello_while_heartbeats_arrive_on_a_moving_clock(void)
+{
+    One o;
+    o.rig.clock.set_read_step_us(150);
+    o.base.hb_period_ms = 20;
+    o.base.run_ms(200);
+    o.base.clear();
+    o.base.run_ms(5000);
+    TEST_ASSERT_EQUAL_UINT8(TG_STATE_ARMED_IDLE, o.rig.strut.state());
+    TEST_ASSERT_EQUAL_INT_MESSAGE(0, o.base.count_type(TG_MSG_HELLO), "HELLO sent while heartbeats arrive");
+    // and HELLO does resume once the heartbeats stop for longer than the silence (3 s)
+    o.base.hb_period_ms = 0;
+    o.base.run_ms(4500);
+    TEST_ASSERT_TRUE(o.base.count_type(TG_MSG_HELLO) >= 1);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
     RUN_TEST(test_heartbeat_loss_stops_motors_within_250ms);
     RUN_TEST(test_heartbeat_is_judged_when_the_receive_queue_was_last_read);
+    RUN_TEST(test_no_hello_while_heartbeats_arrive_on_a_moving_clock);
     RUN_TEST(test_arm_refused_without_heartbeat);
     RUN_TEST(test_hard_limits_hold_under_hostile_targets);
     RUN_TEST(test_stall_stops_that_motor_and_reports);
