@@ -106,6 +106,11 @@ class StrutLink:
         self._rx = threading.Thread(target=self._rx_loop, name="link-rx", daemon=True)
         self._rx.start()
 
+    @property
+    def heartbeat_pid(self) -> int:
+        """Process id of the heartbeat sender (it dies with this process: link.heartbeat)."""
+        return self._hb_proc.pid
+
     # ------------------------------------------------------------------ basics
     def base_time_ms(self) -> int:
         """The base station clock the struts follow (ms since the link started, u32)."""
@@ -121,6 +126,7 @@ class StrutLink:
         self._shared.enabled.clear()
         self._shared.stop.set()
         self._stop.set()
+        self._hb_proc.close_pipe()
         self._hb_proc.join(timeout=1.0)
         if self._hb_proc.is_alive():
             self._hb_proc.kill()
