@@ -10,9 +10,11 @@ once in 10^4). A timed-out step (status 1) counts as reached, as SPEC section 7 
 
 The run ends early, with the reason, when a strut reboots (status "reboot": the link saw a new
 boot id), reports a FAULT, shows FAULT or ESTOP in its telemetry (or DISARMED: heartbeat loss),
-goes silent for longer than `lost_after_s` (status "lost"; SPEC: link down after 1 s without
-telemetry), or no step completes within the step's timeout plus 1 s. The caller decides what
-follows (daemon.loop: recovery after a reboot or a lost strut, else ESTOP).
+stops sending telemetry (status "lost": three missed 20 Hz frames on a clean link, more on a lossy
+one, dispatch.stop; `lost_after_s` overrides it), or no step completes within the step's timeout
+plus 1 s. A silent strut's partners are DISARMed at once (ESTOP if a DISARM is not acknowledged),
+before the run returns, so that they stop within 300 ms of the lost strut's last telemetry. The
+caller decides what follows (daemon.loop: recovery after a reboot or a lost strut, else ESTOP).
 """
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from tensegrity_base.dispatch.stop import silence_limit_s, stop_the_others, telemetry_age_s
 from tensegrity_base.link.link import LinkError, StrutLink
 
 STRUTS = (0, 1, 2)
@@ -80,7 +83,7 @@ def _telemetry_reached(link: StrutLink, s: int, primitive_id: int, step: int, to
 
 def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_timeout_s: float,
             tolerances_dmm: dict[int, list[int]] | None = None, start_lead_s: float = 0.04,
-            lost_after_s: float = 1.0, struts: tuple[int, ...] = STRUTS,
+            lost_after_s: float | None = None, struts: tuple[int, ...] = STRUTS,
             on_step: Callable[[int], Any] | None = None,
             on_started: Callable[[], Any] | None = None) -> ExecResult:
     """Start primitive `primitive_id` (already loaded on every strut, `steps` target shapes) and see
@@ -97,6 +100,23 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
     res = ExecResult("running", "", exec_id, t_execute)
     if on_started is not None:
         on_started()
+    lost: list[str] = []
+
+    def silent() -> str | None:
+        """Text naming a strut that stopped sending telemetry (its partners are stopped first)."""
+        if lost:
+            return lost[0]
+        now = time.monotonic()
+        for s in struts:
+            h = link.health.get(s)
+            limit = lost_after_s if lost_after_s is not None else silence_limit_s(h)
+            age = telemetry_age_s(h, now)
+            if age > limit:
+                stop_the_others(link, s, struts, age)
+                lost.append(f"strut {s} silent for more than {limit:.2f} s (no telemetry)")
+                return lost[0]
+        return None
+
     reached: dict[int, set[int]] = {k: set() for k in range(steps)}
     step = 0
     step_since = time.monotonic() + start_lead_s
@@ -106,10 +126,11 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
         if link.reboots != boots_each:
             again = [s for s in struts if link.reboots.get(s, 0) != boots_each.get(s, 0)]
             return _end(res, "reboot", f"strut {', '.join(map(str, again))} rebooted (new boot id)")
+        gone = silent()
+        if gone:
+            return _end(res, "lost", gone)
         for s in struts:
             h = link.health.get(s)
-            if h is None or h.age_s(now) > lost_after_s:
-                return _end(res, "lost", f"strut {s} silent for more than {lost_after_s:.2f} s")
             if h.state in FAULT_STATES and h.telemetry_rx_t is not None and h.telemetry_rx_t > t_execute:
                 return _end(res, "fault", f"strut {s} in state {h.state} (faults {fault_names(link, h.fault_flags)})")
         if now > step_since + step_timeout_s + 1.0:
@@ -142,9 +163,10 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
         while step < steps and set(struts) <= reached[step]:
             step += 1
             try:
-                link.command(struts, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": primitive_id, "step": step})
+                link.command(struts, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": primitive_id, "step": step},
+                             watch=silent)
             except LinkError as exc:
-                return _end(res, "link", str(exc))
+                return _end(res, "lost", lost[0]) if lost else _end(res, "link", str(exc))
             step_since = time.monotonic()
             step_since_ms = link.base_time_ms()
             if on_step is not None:

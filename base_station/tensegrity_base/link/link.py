@@ -116,6 +116,10 @@ class StrutLink:
         """The base station clock the struts follow (ms since the link started, u32)."""
         return int((time.monotonic() - self._t0) * 1000.0) & 0xFFFFFFFF
 
+    def record(self, kind: str, **fields: Any) -> None:
+        """Write one record to the run log (the on_record callback)."""
+        self._record(kind, **fields)
+
     def __enter__(self) -> StrutLink:
         return self
 
@@ -164,14 +168,15 @@ class StrutLink:
 
     # ------------------------------------------------------------------ commands
     def command(self, struts: Iterable[int], type_: str, message: dict[str, Any], timeout_s: float = 1.5,
-                raise_on_nack: bool = True) -> dict[int, Frame]:
+                raise_on_nack: bool = True, watch: Callable[[], str | None] | None = None) -> dict[int, Frame]:
         """Send one command with ACK_REQ to `struts` (dst 15 when more than one) and wait for each
-        one's ACK or NACK; see command_each."""
+        one's ACK or NACK; see command_each. `watch()`, called between sends, may end the wait
+        early: a text it returns is raised as LinkError (dispatch: a strut went silent)."""
         targets = sorted(set(struts))
         if not targets:
             return {}
         return self._command({s: message for s in targets}, type_, timeout_s, raise_on_nack,
-                             shared_dst=ALL_STRUTS if len(targets) > 1 else None)
+                             shared_dst=ALL_STRUTS if len(targets) > 1 else None, watch=watch)
 
     def command_each(self, messages: dict[int, dict[str, Any]], type_: str, timeout_s: float = 1.5,
                      raise_on_nack: bool = True) -> dict[int, Frame]:
@@ -208,7 +213,7 @@ class StrutLink:
         return self.table.NackCode(err).name if err in self.table.NackCode._value2member_map_ else str(err)
 
     def _command(self, messages: dict[int, dict[str, Any]], type_: str, timeout_s: float, raise_on_nack: bool,
-                 shared_dst: int | None) -> dict[int, Frame]:
+                 shared_dst: int | None, watch: Callable[[], str | None] | None = None) -> dict[int, Frame]:
         """Re-sent with RETRY to the struts still silent every retry_s. Returns the answer frame per
         strut. Raises LinkError naming the struts that never answered, CommandRejected on a NACK."""
         for s in messages:
@@ -233,6 +238,11 @@ class StrutLink:
                     missing = sorted(pend.waiting)
                 if not missing:
                     break
+                why = watch() if watch is not None else None
+                if why:
+                    err = LinkError(why)
+                    err.struts = missing
+                    raise err
                 if time.monotonic() >= deadline:
                     self._record("link_timeout", command=type_, struts=missing, tries=tries)
                     err = LinkError(f"strut {', '.join(map(str, missing))} did not acknowledge {type_} within "
@@ -247,7 +257,8 @@ class StrutLink:
                     tries += 1
                     next_send = now + self.retry_s
                 # an answer wakes us early; the next re-send still waits for its time
-                pend.event.wait(max(0.0, min(next_send, deadline) - time.monotonic()))
+                pend.event.wait(max(0.0, min(next_send, deadline, time.monotonic() + 0.01 if watch else deadline)
+                                    - time.monotonic()))
                 pend.event.clear()
         finally:
             with self._lock:
