@@ -226,6 +226,17 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(end))
     else:
-        verdict = "SUCCESS" if end.get("success") else "FAILURE"
+        verdict = "SUCCESS" if end.get("success") else ("INTERRUPTED" if end.get("signal") else "FAILURE")
         print(f"{verdict}: {end.get('reason')}; {end.get('primitives', 0)} primitives; run folder {run_dir}")
-    return 0 if end.get("success") else 1
+    return exit_status(end)
+
+
+#: exit status of a run stopped by a signal: 128 + the signal number, as a shell reports it
+SIGNAL_EXIT = {"SIGINT": 130, "SIGTERM": 143}
+
+
+def exit_status(end: dict[str, Any]) -> int:
+    """0 on success, 130 after Ctrl-C, 143 after SIGTERM, 1 for any other failed run."""
+    if end.get("success"):
+        return 0
+    return SIGNAL_EXIT.get(str(end.get("signal")), 1)

@@ -117,6 +117,8 @@ class Navigator:
         self._sim_s = 0.0  # SIL frame-drawing time since the last primitive ended (not a real cost)
         self._parts: dict[str, float] = {}  # pieces of the time from the last primitive's end
         self._reboots_handled = dict(link.reboots)
+        self.last_pose: PoseReading | None = None  # the last pose the loop used (for an interrupted run's record)
+        self._unrecorded = False  # a completed primitive whose record waits for the pose after it
 
     @property
     def exec_id(self) -> int:
@@ -142,6 +144,7 @@ class Navigator:
             self.log.write("pose", valid=r.valid, used=used, pose=r.pose, face=r.face, confidence=r.confidence,
                            age_s=now - r.t, compute_s=r.compute_s, sim_s=r.sim_s, truth=r.truth, reason=r.reason)
             if used:
+                self.last_pose = r
                 self._parts.update(pose_s=now - t0, frame_wait_s=r.t - not_before, estimate_s=r.compute_s,
                                    sim_s=self._sim_s)
                 return r
@@ -181,8 +184,15 @@ class Navigator:
         t_before_exec = time.monotonic()
         tol = {s: [st["tolerance_dmm"] for st in m["steps"]] for s, m in msgs.items()}
         on_start = self.hooks.on_start
-        res = execute(self.link, pid, n_steps(name), self._exec_id, self.cfg.step_timeout_s, tol,
-                      on_started=(lambda: on_start(name)) if on_start is not None else None)
+        try:
+            res = execute(self.link, pid, n_steps(name), self._exec_id, self.cfg.step_timeout_s, tol,
+                          on_started=(lambda: on_start(name)) if on_start is not None else None)
+        except BaseException as exc:  # Ctrl-C / SIGTERM mid-primitive: it still gets its record
+            if self.hooks.on_aborted is not None:
+                self.hooks.on_aborted(name)
+            self.log.write("primitive", name=name, exec_id=self._exec_id, completed=False, status="aborted",
+                           detail=f"interrupted ({type(exc).__name__})", exec_s=time.monotonic() - t_before_exec)
+            raise
         latency = res.t_execute - self._last_end if self._last_end is not None else None
         parts = None
         if latency is not None:
@@ -208,6 +218,7 @@ class Navigator:
         self._parts = {"settle_s": self._rest_t - res.t_end}
         self.face = next_face_after(name, face)
         self._pending = (name, before, res, extra)
+        self._unrecorded = True
         return True, "", "done"
 
     # ------------------------------------------------------------------ recovery
@@ -257,6 +268,18 @@ class Navigator:
             rec.update(truth_before=tb, truth_after=ta,
                        truth_error=[ta[0] - tp[0], ta[1] - tp[1], wrap_angle(ta[2] - tp[2])])
         self.log.write("primitive", **rec)
+        self._unrecorded = False
+
+    def finish_records(self) -> None:
+        """After an interrupt: the record of a completed primitive still waiting for its pose."""
+        if self._unrecorded:
+            self.record_primitive(None)
+
+    def summary(self) -> dict[str, Any]:
+        """Primitives done, collisions and distance to the goal so far (an interrupted run's end)."""
+        pose = self.last_pose
+        d = self.distance_to_goal(pose.pose) if pose is not None and pose.pose else None
+        return {"primitives": self.executed, "collisions": self.collisions, "distance_to_goal_m": d}
 
     def _end(self, success: bool, reason: str, ended_by: str, pose: PoseReading | None) -> Outcome:
         d = self.distance_to_goal(pose.pose) if pose is not None and pose.pose else None

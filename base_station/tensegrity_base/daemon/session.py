@@ -73,6 +73,7 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
     log.save_json("library.json", library_to_dict(spec.library))
     robot = None
     link: StrutLink | None = None
+    nav: Navigator | None = None
     end: dict[str, Any] = {"success": False, "reason": "not started", "ended_by": "setup"}
     old_term = signal.signal(signal.SIGTERM, _sigterm) if _main_thread() else None
     # Ctrl-C must stop the robot even when the daemon was started with SIGINT ignored (a shell's
@@ -121,15 +122,20 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
         end = {"success": False, "reason": f"input: {exc}", "ended_by": "input"}
         raise
     except KeyboardInterrupt:
-        end = {"success": False, "reason": "interrupted (Ctrl-C)", "ended_by": "interrupt"}
+        end = {"success": False, "reason": "interrupted (Ctrl-C)", "ended_by": "interrupt", "signal": "SIGINT",
+               **_so_far(nav)}
     except _Terminated:
-        end = {"success": False, "reason": "terminated (SIGTERM)", "ended_by": "interrupt"}
+        end = {"success": False, "reason": "terminated (SIGTERM)", "ended_by": "interrupt", "signal": "SIGTERM",
+               **_so_far(nav)}
     except LinkError as exc:
         end = {"success": False, "reason": f"link: {exc}", "ended_by": "link"}
     except Exception as exc:  # noqa: BLE001 - any failure must still stop the motors and close the log
         log.write("exception", error=repr(exc), traceback=traceback.format_exc())
         end = {"success": False, "reason": f"exception: {exc!r}", "ended_by": "exception"}
     finally:
+        if _main_thread():  # a second Ctrl-C or SIGTERM must not cut the ESTOP and the records short
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
         try:
             if link is not None and link.struts:
                 t0 = time.monotonic()
@@ -159,6 +165,18 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
     if spec.plot:
         end["plot"] = str(plot_run(run_dir))
     return end
+
+
+def _so_far(nav: Navigator | None) -> dict[str, Any]:
+    """An interrupted run's end fields: what the loop had done (records of completed primitives
+    written first), or zeros when it never started."""
+    if nav is None:
+        return {"primitives": 0, "collisions": 0, "distance_to_goal_m": None}
+    try:
+        nav.finish_records()
+    except Exception as exc:  # noqa: BLE001 - the end record matters more than one primitive's
+        nav.log.write("exception", error=repr(exc), where="finish_records")
+    return nav.summary()
 
 
 def _repush(link: StrutLink, cal: dict[str, list[float]], log: RunLog, source: str) -> Any:

@@ -144,7 +144,7 @@ def test_ctrl_c_stops_the_motors_and_leaves_a_complete_log(strut_sil, tmp_path):
     time.sleep(0.5)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=30)
-    assert p.returncode == 1, out + err
+    assert p.returncode == 130, out + err  # 128 + SIGINT, distinct from a failed run's 1
     records = read_records(run)
     assert records[-1]["kind"] == "end" and records[-1]["reason"] == "interrupted (Ctrl-C)"
     assert last(records, "estop")["unacknowledged"] == []

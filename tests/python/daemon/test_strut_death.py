@@ -74,7 +74,7 @@ def test_survivors_stop_within_300_ms_of_a_dead_struts_last_telemetry(strut_sil,
         frames = [(t, st, cmd) for t, k, st, cmd in seen if k == s and t > t_last]
         # the first frame from which on every motor command is zero and the strut is stopped
         first = None
-        for i, (t, st, cmd) in enumerate(frames):
+        for i, (t, _, _) in enumerate(frames):
             if all(st2 != "RUNNING" and not any(c2) for _, st2, c2 in frames[i:]):
                 first = t
                 break
