@@ -4,7 +4,9 @@ exception, Ctrl-C, SIGTERM) send ESTOP to the struts before closing the log and 
 """
 from __future__ import annotations
 
+import shutil
 import signal
+import tempfile
 import time
 import traceback
 from dataclasses import asdict, dataclass, field
@@ -74,6 +76,7 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
     robot = None
     link: StrutLink | None = None
     nav: Navigator | None = None
+    private: Path | None = None
     end: dict[str, Any] = {"success": False, "reason": "not started", "ended_by": "setup"}
     old_term = signal.signal(signal.SIGTERM, _sigterm) if _main_thread() else None
     # Ctrl-C must stop the robot even when the daemon was started with SIGINT ignored (a shell's
@@ -83,13 +86,16 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
         if spec.robot == "sil":
             from tensegrity_base.sil.robot import SilRobot
 
-            work = run_dir / "sil"
+            work = run_dir / "sil"  # the struts' logs
             work.mkdir(exist_ok=True)
-            key_file = spec.key_file or work / "robot.key"
+            # the key and the struts' stored configs (which hold it) live in a private folder (0700),
+            # removed at the end: run folders are what people share
+            private = Path(tempfile.mkdtemp(prefix="tg-sil-"))
+            key_file = spec.key_file or private / "robot.key"
             key = load_key(key_file) if spec.key_file else write_key(key_file)
             link = StrutLink(key, next_boot_id(), bind=spec.bind, heartbeat_hz=spec.heartbeat_hz, loss=spec.loss,
                              seed=spec.sil.seed + 2, on_record=log.write)
-            robot = SilRobot(spec.course, spec.library, key_file, work, spec.sil)
+            robot = SilRobot(spec.course, spec.library, key_file, work, spec.sil, state_root=private)
             robot.start(link.port)
             camera, on_done = robot.camera, robot.on_primitive_done
         else:
@@ -158,6 +164,8 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
                 link.close()
             if robot is not None:
                 robot.close()
+            if private is not None:
+                shutil.rmtree(private, ignore_errors=True)
             if old_term is not None:
                 signal.signal(signal.SIGTERM, old_term)
             if old_int is not None:

@@ -31,14 +31,28 @@ def load_key(path: Path | str) -> bytes:
 
 
 def write_key(path: Path | str, key: bytes | None = None) -> bytes:
-    """Write `key` (default: a fresh random one) to `path` as hex, readable by the owner only."""
+    """Write `key` (default: a fresh random one) to `path` as hex, readable by the owner only.
+
+    The file is created with mode 0600 (os.open with the mode: never a moment when others may
+    read it, whatever the umask) under a temporary name beside it and renamed over `path`, so an
+    existing key file with looser permissions is replaced, not rewritten in place."""
     key = secrets.token_bytes(KEY_BYTES) if key is None else key
     if len(key) != KEY_BYTES:
         raise ValueError(f"key must be {KEY_BYTES} bytes")
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(key.hex() + "\n", encoding="ascii")
-    os.chmod(p, 0o600)
+    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    try:
+        os.fchmod(fd, 0o600)  # the umask can only remove bits; this states the intent
+        os.write(fd, (key.hex() + "\n").encode("ascii"))
+        os.fsync(fd)
+    except BaseException:
+        os.close(fd)
+        tmp.unlink(missing_ok=True)
+        raise
+    os.close(fd)
+    os.replace(tmp, p)
     return key
 
 

@@ -4,8 +4,9 @@ loopback, one UDP port each, pointed at the base station's port.
 The binary is found at $TG_STRUT_SIL, else under build/host/firmware/ of the repository (CMake's
 host build: `cmake -S . -B build/host -G Ninja && cmake --build build/host -j2`). Its options are
 described in firmware/README.md. Each strut gets its own state directory (the persisted boot
-counter and configuration) inside the run's work folder, and its stdout/stderr go to a log file
-there.
+counter and configuration, which holds the robot key) under `state_root` (default: the work
+folder), created mode 0700; its stdout/stderr go to a log file in the work folder. The daemon puts
+the state in a private temporary folder, so that run folders, which people share, carry no key.
 """
 from __future__ import annotations
 
@@ -50,9 +51,10 @@ class StrutSilProcesses:
 
     def __init__(self, binary: Path, key_file: Path, base_port: int, workdir: Path, ports: dict[int, int],
                  extra_args: list[str] | None = None, struts: tuple[int, ...] = STRUTS,
-                 args_for: dict[int, list[str]] | None = None):
+                 args_for: dict[int, list[str]] | None = None, state_root: Path | None = None):
         self.binary, self.key_file, self.base_port = Path(binary), Path(key_file), int(base_port)
         self.workdir, self.ports = Path(workdir), dict(ports)
+        self.state_root = Path(state_root) if state_root is not None else self.workdir
         self.extra_args = list(extra_args or [])
         self.args_for = dict(args_for or {})
         self.struts = struts
@@ -60,8 +62,9 @@ class StrutSilProcesses:
         self._logs: list = []
 
     def command_line(self, strut: int) -> list[str]:
-        state = self.workdir / f"strut{strut}"
-        state.mkdir(parents=True, exist_ok=True)
+        state = self.state_root / f"strut{strut}"
+        state.mkdir(mode=0o700, parents=True, exist_ok=True)
+        os.chmod(state, 0o700)  # the stored config holds the key (strut-sil keeps the file 0600)
         return [str(self.binary), "--strut-id", str(strut), "--port", str(self.ports[strut]),
                 "--base", f"127.0.0.1:{self.base_port}", "--key-file", str(self.key_file),
                 "--state-dir", str(state), *self.extra_args, *self.args_for.get(strut, [])]

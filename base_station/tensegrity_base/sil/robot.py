@@ -54,7 +54,8 @@ class SilOptions:
 class SilRobot:
     """Plant, camera and strut processes of one SIL run."""
 
-    def __init__(self, course: Any, library: Any, key_file: Path, workdir: Path, opts: SilOptions):
+    def __init__(self, course: Any, library: Any, key_file: Path, workdir: Path, opts: SilOptions,
+                 state_root: Path | None = None):
         self.course, self.library, self.opts = course, library, opts
         rng = np.random.default_rng(opts.seed)
         motions = {p.name: tuple(p.mean) for p in library.primitives}
@@ -69,12 +70,14 @@ class SilRobot:
             raise InputError(f"--sil-camera {opts.camera!r}: choose 'render' or 'truth'")
         self.binary = find_strut_sil(opts.strut_sil)
         self.key_file, self.workdir = key_file, workdir
+        self.state_root = state_root  # the struts' stored configs (with the key); default workdir
         self.struts: StrutSilProcesses | None = None
 
     def start(self, base_port: int) -> None:
         ports = dict(zip((0, 1, 2), free_udp_ports(3), strict=True))
         self.struts = StrutSilProcesses(self.binary, self.key_file, base_port, self.workdir, ports,
-                                        self.opts.strut_args, args_for=self.opts.args_for)
+                                        self.opts.strut_args, args_for=self.opts.args_for,
+                                        state_root=self.state_root)
         self.struts.start()
         start_camera = getattr(self.camera, "start", None)
         if start_camera is not None:

@@ -1,16 +1,19 @@
 // storage.cpp (POSIX): see storage.h.
 #include "storage.h"
 
+#include <fcntl.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 namespace tg {
 
 PosixStorage::PosixStorage(const char *dir)
 {
     if (dir != nullptr && dir[0] != '\0') {
-        mkdir(dir, 0700);  // may exist already
+        mkdir(dir, 0700);  // may exist already: then made private here (the config holds the key)
+        chmod(dir, 0700);
         snprintf(path_, sizeof path_, "%s/strut_config.bin", dir);
     }
 }
@@ -40,8 +43,16 @@ bool PosixStorage::hook_save(const void *buf, size_t len)
     }
     char tmp[sizeof path_ + 8];
     snprintf(tmp, sizeof tmp, "%s.tmp", path_);
-    FILE *f = fopen(tmp, "wb");
-    if (f == nullptr) return false;
+    // The configuration holds the robot key: the file is created 0600 (never readable by others,
+    // whatever the umask), then renamed over the old one (which takes its mode along).
+    (void)unlink(tmp);
+    int fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL, 0600);
+    if (fd < 0) return false;
+    FILE *f = fdopen(fd, "wb");
+    if (f == nullptr) {
+        close(fd);
+        return false;
+    }
     bool ok = fwrite(buf, 1, len, f) == len;
     ok = (fclose(f) == 0) && ok;
     return ok && rename(tmp, path_) == 0;
