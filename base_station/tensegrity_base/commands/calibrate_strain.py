@@ -11,7 +11,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
+from typing import Any
 
 
 def _tendons(text: str) -> list[int]:
@@ -47,21 +49,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def calibrate(args: argparse.Namespace) -> int:
-    import time
-
-    from tensegrity_base.commands.run import DEFAULT_COURSE, robot_bind
+    from tensegrity_base.commands.run import DEFAULT_COURSE
     from tensegrity_base.course import load_course
-    from tensegrity_base.daemon.robot_session import RobotSession
-    from tensegrity_base.daemon.strain_cal import fit_line, read_capacitance, update_robot_file
+    from tensegrity_base.daemon.strain_cal import update_robot_file
     from tensegrity_base.dispatch.load import load_robot
     from tensegrity_base.errors import InputError
-    from tensegrity_base.link.provision import (
-        CONFIG_SAVE,
-        CONFIG_SET,
-        default_calibration_path,
-        load_calibration,
-        sensors_of,
-    )
+    from tensegrity_base.link.link import LinkError
+    from tensegrity_base.link.provision import default_calibration_path, load_calibration, sensors_of
 
     robot = load_robot()
     points = robot["strain_sensors"]["calibration_points_mm"]
@@ -78,8 +72,34 @@ def calibrate(args: argparse.Namespace) -> int:
 
         library = load_library(default_library())
     fits = []
+    try:
+        fits = _calibrate(args, course, library, reader, points, passive)
+    except KeyboardInterrupt:  # the session sent ESTOP on its way out; nothing was written to the robot file
+        print("interrupted; ESTOP sent; the robot file was not changed", file=sys.stderr, flush=True)
+        return 130
+    except LinkError as exc:  # a strut stopped answering mid-calibration
+        print(f"{args.command}: link: {exc}; ESTOP sent; the robot file was not changed", file=sys.stderr, flush=True)
+        return 1
+    base = load_calibration(default_calibration_path())
+    update_robot_file(Path(args.robot_file), fits, base)
+    print(f"robot file {args.robot_file}: {sum(f.accepted for f in fits)} of {len(fits)} tendons updated")
+    if args.json:
+        print(json.dumps([f.as_dict() for f in fits]))
+    return 0 if all(f.accepted for f in fits) else 3
+
+
+def _calibrate(args: argparse.Namespace, course: Any, library: Any, reader: dict[int, tuple[int, int]],
+               points: dict[str, list[float]], passive: set[int]) -> list[Any]:
+    """Measure and fit each tendon of args.tendons; returns the fits (accepted ones stored on the struts)."""
+    from tensegrity_base.commands.run import robot_bind
+    from tensegrity_base.daemon.robot_session import RobotSession
+    from tensegrity_base.daemon.strain_cal import fit_line, read_capacitance
+    from tensegrity_base.errors import InputError
+    from tensegrity_base.link.provision import CONFIG_SAVE, CONFIG_SET
+
+    fits = []
     with RobotSession(args.robot, course, library, key_file=args.key_file, bind=robot_bind(args.robot, args.bind),
-                      strut_sil=args.strut_sil, arm=args.drive) as rs:
+                      strut_sil=args.strut_sil, arm=args.drive, discover_timeout_s=args.discover_timeout_s) as rs:
         link = rs.link
         for t in args.tendons:
             strut, electrode = reader[t]
@@ -119,9 +139,4 @@ def calibrate(args: argparse.Namespace) -> int:
             if not args.no_save:
                 link.command([strut], "CONFIG", {"op": CONFIG_SAVE, "entries": []})
             print(f"  stored on strut {strut}" + ("" if args.no_save else " (saved to flash)"), flush=True)
-    base = load_calibration(default_calibration_path())
-    update_robot_file(Path(args.robot_file), fits, base)
-    print(f"robot file {args.robot_file}: {sum(f.accepted for f in fits)} of {len(fits)} tendons updated")
-    if args.json:
-        print(json.dumps([f.as_dict() for f in fits]))
-    return 0 if all(f.accepted for f in fits) else 3
+    return fits

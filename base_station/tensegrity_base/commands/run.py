@@ -50,6 +50,9 @@ def add_link_options(p: argparse.ArgumentParser, default_robot: str) -> None:
     p.add_argument("--key-file", default=None, help="robot key file (64 hex digits); needed with --robot udp")
     p.add_argument("--bind", default=None, help="base station UDP address HOST:PORT (default: 0.0.0.0:9750 for "
                    "--robot udp, the port the struts send to; a free loopback port for --robot sil)")
+    p.add_argument("--discover-timeout-s", type=float, default=5.0,
+                   help="give up (exit 2, naming the missing struts) when they have not all said HELLO within "
+                        "this many seconds (default 5)")
 
 
 def add_common_options(p: argparse.ArgumentParser) -> None:

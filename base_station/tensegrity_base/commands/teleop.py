@@ -83,13 +83,8 @@ def parse_targets(text: str) -> list[int]:
 
 
 def teleop(args: argparse.Namespace) -> int:
-    from tensegrity_base.commands.run import robot_bind
     from tensegrity_base.course import load_course
-    from tensegrity_base.daemon.robot_session import RobotSession
-    from tensegrity_base.dispatch.execute import drain_events, execute
-    from tensegrity_base.dispatch.load import load_messages, n_steps
-    from tensegrity_base.gaits import canonical_face, next_face_after
-    from tensegrity_base.link.link import LinkError
+    from tensegrity_base.gaits import canonical_face
     from tensegrity_base.planner.library import load_library
 
     library = load_library(args.library, args.platform)
@@ -98,9 +93,25 @@ def teleop(args: argparse.Namespace) -> int:
     face = canonical_face(args.face)
     print("keys: " + "  ".join(f"{k}={n}" for k, n in zip(KEYS, names, strict=False)))
     print("      t=tendon targets  s=status  a=arm  x/space=ESTOP  q=quit")
+    try:
+        return _drive(args, library, names, course, face)
+    except KeyboardInterrupt:  # the session sent ESTOP on its way out
+        print("interrupted; ESTOP sent", file=sys.stderr, flush=True)
+        return 130
+
+
+def _drive(args: argparse.Namespace, library: Any, names: list[str], course: Any, face: str) -> int:
+    from tensegrity_base.commands.run import robot_bind
+    from tensegrity_base.daemon.robot_session import RobotSession
+    from tensegrity_base.dispatch.execute import drain_events, execute
+    from tensegrity_base.dispatch.load import load_messages, n_steps
+    from tensegrity_base.gaits import next_face_after
+    from tensegrity_base.link.link import LinkError
+
     exec_id = 0
     with RobotSession(args.robot, course, library, key_file=args.key_file, bind=robot_bind(args.robot, args.bind),
-                      strut_sil=args.strut_sil, strut_args=args.strut_arg, calibration=args.calibration) as rs:
+                      strut_sil=args.strut_sil, strut_args=args.strut_arg, calibration=args.calibration,
+                      discover_timeout_s=args.discover_timeout_s) as rs:
         link = rs.link
         print(f"connected: struts {sorted(link.struts)} armed; pose {rs.pose()}", flush=True)
         for key in _keys(sys.stdin):

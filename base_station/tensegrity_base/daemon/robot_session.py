@@ -2,6 +2,8 @@
 discovered and armed struts, and, for the SIL twin, the strut-sil processes and the plant.
 
 Used as a context manager; on the way out (normal, exception, Ctrl-C) it sends ESTOP first.
+Struts that cannot be reached (not found, refused, not answering while being set up) are an
+InputError naming them and what to check: the tools print it and exit 2, never a traceback.
 """
 from __future__ import annotations
 
@@ -9,8 +11,9 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from tensegrity_base.errors import InputError
 from tensegrity_base.link.keys import load_key, next_boot_id, write_key
-from tensegrity_base.link.link import StrutLink
+from tensegrity_base.link.link import LinkError, StrutLink
 from tensegrity_base.link.provision import default_calibration_path, load_calibration, push_calibration
 
 
@@ -20,7 +23,7 @@ class RobotSession:
     def __init__(self, robot: str, course: Any = None, library: Any = None, key_file: str | None = None,
                  bind: tuple[str, int] = ("127.0.0.1", 0), strut_sil: str | None = None,
                  strut_args: list[str] | None = None, calibration: str | None = None, arm: bool = True,
-                 on_record: Any = None, seed: int = 0):
+                 on_record: Any = None, seed: int = 0, discover_timeout_s: float = 5.0):
         self.robot_kind, self.course, self.library = robot, course, library
         self.key_file, self.bind, self.strut_sil = key_file, bind, strut_sil
         self.strut_args = list(strut_args or [])
@@ -28,6 +31,7 @@ class RobotSession:
         self.arm_on_start = arm
         self.on_record = on_record
         self.seed = seed
+        self.discover_timeout_s = discover_timeout_s
         self.link: StrutLink | None = None
         self.sil: Any = None
         self._tmp: tempfile.TemporaryDirectory | None = None
@@ -58,15 +62,20 @@ class RobotSession:
             cal = cal or str(default_calibration_path())
         else:
             if not self.key_file:
-                from tensegrity_base.errors import InputError
-
                 raise InputError("--robot udp needs --key-file (the robot's key, 64 hex digits)")
             self.link = StrutLink(load_key(self.key_file), next_boot_id(), bind=self.bind, on_record=self.on_record)
-        self.link.discover()
-        if cal:
-            push_calibration(self.link, load_calibration(cal))
-        if self.arm_on_start:
-            self.link.arm()
+        try:
+            self.link.discover(timeout_s=self.discover_timeout_s)
+        except LinkError as exc:
+            raise InputError(f"{exc}. Check that the struts are powered, on this network, provisioned with this "
+                             f"key and sending to this base station's address (--bind)") from None
+        try:
+            if cal:
+                push_calibration(self.link, load_calibration(cal))
+            if self.arm_on_start:
+                self.link.arm()
+        except LinkError as exc:  # CommandRejected included
+            raise InputError(f"the struts were found but could not be set up: {exc}") from None
 
     def pose(self) -> tuple[float, float, float] | None:
         """SIL: the plant's pose; robot: None (teleop has no camera)."""
