@@ -18,13 +18,21 @@ public:
     size_t recv(uint8_t *buf, size_t cap);
     void service(uint32_t now_ms) { hook_service(now_ms); }
     bool up() { return hook_up(); }
+    // Datagrams dropped because they were longer than kMaxDatagram (or the caller's buffer): not
+    // frames of ours; counted for the strut's HEALTH report.
+    uint32_t oversized() const { return oversized_; }
 
 protected:
     ~Datagram() = default;
+    // A backend calls this for every oversized datagram it drains.
+    void count_oversized() { ++oversized_; }
     virtual bool hook_send(const uint8_t *buf, size_t len) = 0;
     virtual size_t hook_recv(uint8_t *buf, size_t cap) = 0;
     virtual void hook_service(uint32_t now_ms) = 0;
     virtual bool hook_up() = 0;
+
+private:
+    uint32_t oversized_ = 0;
 };
 
 }  // namespace tg

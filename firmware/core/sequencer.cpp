@@ -61,7 +61,7 @@ bool Sequencer::start(uint8_t id, uint16_t exec_id, uint32_t start_base_ms)
     phase_ = kWaitingStart;
     step_ = 0;
     reported_ = false;
-    pending_step_start_ = false;
+    have_next_ = false;
     err_[0] = err_[1] = 0.0f;
     return true;
 }
@@ -75,22 +75,16 @@ void Sequencer::begin_step(uint8_t s, uint32_t local_ms, uint32_t base_ms, Event
     ev.start_base_ms = base_ms;
 }
 
-bool Sequencer::advance(uint16_t exec_id, uint8_t id, uint8_t step, uint32_t local_ms, uint32_t base_ms)
+bool Sequencer::advance(uint16_t exec_id, uint8_t id, uint8_t step, uint32_t start_base_ms)
 {
     if (phase_ != kStepping || exec_id != exec_id_ || id != run_->id) return false;
-    if (step == step_) return true;  // repeat of the current step
-    if (step != step_ + 1) return false;
-    if (step >= run_->nsteps) {
-        phase_ = kDone;
-        reported_ = false;  // now: "done" not yet reported
-        return true;
-    }
-    // Applied on the next update() so that the step start is reported from one place.
-    pending_step_start_ = true;
-    pending_start_base_ = base_ms;
-    step_start_ms_ = local_ms;
-    step_ = step;
-    reported_ = false;
+    if (have_next_ && step == next_step_) return true;  // a retry of the advance still waiting
+    if (step == step_) return true;                     // repeat of the current step
+    if (have_next_ || step != step_ + 1 || step > run_->nsteps) return false;
+    // Applied by update() once the base clock reaches start_base_ms.
+    have_next_ = true;
+    next_step_ = step;
+    next_start_base_ = start_base_ms;
     return true;
 }
 
@@ -111,10 +105,15 @@ void Sequencer::update(uint32_t local_ms, uint32_t base_ms, const float len_mm[2
         begin_step(0, local_ms, base_ms, ev);
     } else if (phase_ != kStepping) {
         return;
-    } else if (pending_step_start_) {
-        pending_step_start_ = false;
-        ev.step_started = true;
-        ev.start_base_ms = pending_start_base_;
+    } else if (have_next_ && (int32_t)(base_ms - next_start_base_) >= 0) {
+        have_next_ = false;
+        if (next_step_ >= run_->nsteps) {
+            phase_ = kDone;
+            ev.done = true;
+            reported_ = true;
+            return;
+        }
+        begin_step(next_step_, local_ms, base_ms, ev);
     }
     const PrimitiveStep &st = run_->steps[step_];
     float tol = (float)st.tolerance_dmm * 0.1f;

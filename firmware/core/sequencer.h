@@ -50,9 +50,11 @@ public:
     // Arms a run of primitive id at base time start_ms. false when id is unknown.
     bool start(uint8_t id, uint16_t exec_id, uint32_t start_base_ms);
     void stop() { phase_ = kIdle; }
-    // STEP_ADVANCE: true when it applied to this run (the step moves to `step`). A repeat of the
-    // current step is accepted (a retried frame) without change.
-    bool advance(uint16_t exec_id, uint8_t id, uint8_t step, uint32_t local_ms, uint32_t base_ms);
+    // STEP_ADVANCE: true when it applied to this run. The step moves to `step` (or the primitive
+    // ends, step == nsteps) at base time start_base_ms, or at once when that has passed, so that
+    // every strut begins together even when one of them got the frame only on a retry. A repeat
+    // (a retried frame) is accepted without change.
+    bool advance(uint16_t exec_id, uint8_t id, uint8_t step, uint32_t start_base_ms);
 
     // One control tick. len_mm: this strut's two driven tendon lengths (valid[]: sensor usable).
     // slack_held (may be null): the tendon is slack-held by the slack rule and counts as within
@@ -85,8 +87,9 @@ private:
     uint8_t step_ = 0;
     uint32_t step_start_ms_ = 0;
     bool reported_ = false;
-    bool pending_step_start_ = false;
-    uint32_t pending_start_base_ = 0;
+    bool have_next_ = false;  // a STEP_ADVANCE waiting for its start time
+    uint8_t next_step_ = 0;
+    uint32_t next_start_base_ = 0;
     float err_[2] = {};
 };
 

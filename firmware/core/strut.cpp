@@ -162,6 +162,7 @@ void Strut::poll()
     if (late >= 0) {
         if (late > (int32_t)(2u * period_us_)) {
             latched_ |= TG_FAULT_LOOP_OVERRUN;  // a warning: the schedule restarts from now
+            ++loop_overruns_;
             next_tick_us_ = now_us;
         }
         next_tick_us_ += period_us_;
@@ -178,6 +179,9 @@ void Strut::poll()
     } else if ((!hb_.seen() || hb_.age_ms(now_ms) > kHelloSilenceMs) && time_diff(now_ms, next_hello_ms_) >= 0) {
         next_hello_ms_ = now_ms + kHelloMs;
         send_hello();
+    } else if (time_diff(now_ms, next_health_ms_) >= 0) {
+        next_health_ms_ = now_ms + kHealthMs;
+        send_health();
     }
     link_.service(now_ms);
 }
@@ -467,6 +471,32 @@ void Strut::send_hello()
     (void)link_.send(&f);
 }
 
+static uint16_t sat16(uint32_t v) { return (uint16_t)(v > 65535u ? 65535u : v); }
+
+void Strut::fill_health(tg_msg_health_t &m) const
+{
+    const Link::Stats &st = link_.stats();
+    m.rx_ok = st.rx_status[TG_OK];
+    for (uint8_t i = 0; i < TG_STATUS_COUNT && i < 11; ++i) m.rx_errors[i] = i == TG_OK ? 0 : sat16(st.rx_status[i]);
+    m.rx_oversized = hal_.net != nullptr ? sat16(hal_.net->oversized()) : 0;
+    m.rx_not_for_us = sat16(st.rx_not_for_us);
+    m.tx_failed = sat16(st.tx_failed);
+    m.retries = sat16(st.retries);
+    m.gave_up = sat16(st.gave_up);
+    m.outbox_dropped = sat16(outbox_dropped_);
+    m.loop_overruns = sat16(loop_overruns_);
+    m.heartbeat_max_gap_ms = sat16(hb_max_gap_ms_);
+}
+
+void Strut::send_health()
+{
+    if (!link_.ready()) return;
+    tg_frame_t f;
+    tg_frame_clear(&f, TG_MSG_HEALTH);
+    fill_health(f.msg.health);
+    (void)link_.send(&f);
+}
+
 void Strut::handle_datagram(const uint8_t *buf, size_t len)
 {
     if (!link_.ready()) return;
@@ -485,6 +515,10 @@ void Strut::on_frame(const tg_frame_t &f)
     base_boot_ = h.boot_id;
     switch (h.type) {
     case TG_MSG_HEARTBEAT:
+        if (armed() && hb_.seen()) {
+            uint32_t gap = hb_.age_ms(now_ms);
+            if (gap > hb_max_gap_ms_) hb_max_gap_ms_ = gap;
+        }
         hb_.feed(now_ms);
         sync_.on_heartbeat(f.msg.heartbeat.base_time_ms, now_ms);
         return;
@@ -684,7 +718,10 @@ void Strut::cmd_advance(const tg_header_t &h, const tg_msg_step_advance_t &m)
 {
     (void)h;
     uint32_t now_ms = hal_.clock->now_ms();
-    if (!seq_.advance(m.exec_id, m.primitive_id, m.step, now_ms, sync_.base_now(now_ms))) {
+    // SPEC section 7: the step begins at start_time_ms (base clock) on every strut; one that got the
+    // frame late (a retry) begins at once. A start time far ahead is a bad frame, not a wait.
+    int32_t lead = time_diff(m.start_time_ms, sync_.base_now(now_ms));
+    if (lead > (int32_t)kAdvanceMaxLeadMs || !seq_.advance(m.exec_id, m.primitive_id, m.step, m.start_time_ms)) {
         reply_error_ = TG_NACK_BAD_ARGUMENT;
         reply_detail_ = m.step;
     }

@@ -41,6 +41,8 @@ constexpr uint16_t kLogSlack = 102;          // LOG code: "slack tendon=T len_mm
 constexpr uint32_t kTelemetryIdleMs = 50;    // 20 Hz while not running a primitive (SPEC section 6)
 constexpr uint32_t kTelemetryRunMs = 50;     // 20 Hz while running
 constexpr uint32_t kHelloMs = 1000;
+constexpr uint32_t kHealthMs = 1000;       // HEALTH (link and loop counters) once a second
+constexpr uint32_t kAdvanceMaxLeadMs = 1000;  // a STEP_ADVANCE start time further ahead is refused
 
 struct StrutHal {
     Clock *clock;
@@ -84,6 +86,11 @@ public:
     bool slack_held(uint8_t m) const { return m < 2 && guard_[m].held(); }
     uint32_t loop_max_us_total() const { return loop_max_all_us_; }
     uint32_t ticks() const { return ticks_; }
+    // Counters the HEALTH message reports (SPEC section 6): see fill_health.
+    uint32_t loop_overruns() const { return loop_overruns_; }
+    uint32_t outbox_dropped() const { return outbox_dropped_; }
+    uint32_t heartbeat_max_gap_ms() const { return hb_max_gap_ms_; }
+    void fill_health(tg_msg_health_t &m) const;
     uint32_t tick_period_us() const { return period_us_; }
     const StrutWiring *wiring() const { return wiring_; }
 
@@ -107,6 +114,7 @@ private:
     void post(const tg_frame_t &f, bool command);
     bool flush_one(uint32_t now_ms);
     void send_hello();
+    void send_health();
     void service_console();
     void run_failsafes(uint32_t now_ms);
     void hold_here();
@@ -143,6 +151,9 @@ private:
     uint32_t loop_max_us_ = 0, loop_sum_us_ = 0, loop_n_ = 0, loop_max_all_us_ = 0;
     uint32_t next_telemetry_ms_ = 0;
     uint32_t next_hello_ms_ = 0;
+    uint32_t next_health_ms_ = 0;
+    uint32_t loop_overruns_ = 0;
+    uint32_t hb_max_gap_ms_ = 0;  // longest gap between valid heartbeats while armed
     bool link_was_up_ = false;
     // the last command per destination kind (0: this strut, 1: all struts), for retries
     bool dup_valid_[2] = {false, false};

@@ -74,7 +74,8 @@ def main() -> int:
                     got = {e.src for e in base.of("STEP_REACHED") if e.msg["exec_id"] == exec_id and e.msg["step"] == step}
                     if got == {1, 2, 3}:
                         step += 1
-                        base.command(15, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": 0, "step": step})
+                        base.command(15, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": 0, "step": step,
+                                                           "start_time_ms": base.base_ms() + 120})
             phases["running"] = (t0, time.monotonic())
         finally:
             sb.stop_struts(procs)

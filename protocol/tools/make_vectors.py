@@ -87,7 +87,7 @@ def valid_frames() -> list[tuple[str, Frame]]:
         ("STEP_REACHED timed out", Frame(h("STEP_REACHED", 2, 0, 41, 78, ACK_REQ | ACK_VALID, 17), {
             "exec_id": 301, "primitive_id": 10, "step": 3, "status": 1, "error_dmm": [-250, 180]})),
         ("STEP_ADVANCE broadcast", Frame(h("STEP_ADVANCE", 0, 15, 18, 29, ACK_REQ), {
-            "exec_id": 301, "primitive_id": 10, "step": 3})),
+            "exec_id": 301, "primitive_id": 10, "step": 3, "start_time_ms": 123456})),
         ("CONFIG set", Frame(h("CONFIG", 0, 1, 19, 30, ACK_REQ), {"op": 0, "entries": [
             {"param": 1, "index": 0, "value": 0.5}, {"param": 3, "index": 1, "value": -3.0},
             {"param": 12, "index": 0, "value": 0.703125}, {"param": 5, "index": 2, "value": 96.5}]})),
@@ -106,6 +106,10 @@ def valid_frames() -> list[tuple[str, Frame]]:
         ("LOG with 64 bytes (maximum)", Frame(h("LOG", 2, 0, 47, 84), {"level": 3, "code": 65535,
                                                                          "text": bytes(range(64))})),
         ("seq wrap: 0 after 65535", Frame(h("HEARTBEAT", 0, 15, 0, 901), {"base_time_ms": 0})),
+        ("HEALTH from strut 1", Frame(h("HEALTH", 2, 0, 48, 85), {
+            "rx_ok": 70000, "rx_errors": [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 65535], "rx_oversized": 12,
+            "rx_not_for_us": 0, "tx_failed": 1, "retries": 30, "gave_up": 2, "outbox_dropped": 0,
+            "loop_overruns": 4, "heartbeat_max_gap_ms": 61})),
     ]
 
 
@@ -132,7 +136,7 @@ def invalid_frames(frames: dict[str, Frame], valid: dict[str, bytes]) -> list[di
     magic = bytearray(tele)
     magic[0] ^= 0xFF
     version = body_of(tele)
-    version[2] = 2
+    version[2] = t.protocol_version + 1  # a version this codec does not speak
     plen_short = body_of(hb)
     plen_short[13] = 3
     reserved = body_of(arm)
@@ -165,7 +169,7 @@ def invalid_frames(frames: dict[str, Frame], valid: dict[str, bytes]) -> list[di
         ("TELEMETRY cut inside the payload", tele[:40], "TRUNCATED"),
         ("TELEMETRY missing its last MAC byte", tele[:-1], "TRUNCATED"),
         ("bad magic", bytes(magic), "BAD_MAGIC"),
-        ("version 2", remac(bytes(version)), "BAD_VERSION"),
+        (f"version {t.protocol_version + 1}", remac(bytes(version)), "BAD_VERSION"),
         ("one byte appended to a valid frame", tele + b"\x00", "LENGTH_MISMATCH"),
         ("HEARTBEAT with payload_len 3 (fixed message of 4 bytes)",
          remac(bytes(plen_short[:HEADER_BYTES + 3])), "LENGTH_MISMATCH"),

@@ -283,7 +283,8 @@ def run_on_firmware(name: str, face: str, sim: Simulator | None = None, start: S
             while step < nsteps and reached[step] == {0, 1, 2}:
                 end_lengths[step] = lengths_mm()[:6]
                 step += 1
-                command(ALL_STRUTS, "STEP_ADVANCE", {"exec_id": 1, "primitive_id": 1, "step": step})
+                command(ALL_STRUTS, "STEP_ADVANCE", {"exec_id": 1, "primitive_id": 1, "step": step,
+                                                      "start_time_ms": base.base_ms() & 0xFFFFFFFF})  # at once
                 step_since = now
                 if step == nsteps:
                     done_t = now - t_start

@@ -1,7 +1,8 @@
 """Run one loaded primitive on the three struts: EXECUTE with a synchronised start, then step
 synchronisation (protocol SPEC section 7): each strut reports STEP_REACHED; when all three reached
-step k the base sends STEP_ADVANCE k+1 to all struts; STEP_ADVANCE with the step count ends the
-primitive (the struts go to HOLDING).
+step k the base sends STEP_ADVANCE k+1 to all struts, with a start time (base clock) far enough
+ahead that its retries arrive before it (`advance_lead_s`), so every strut begins the step at the
+same moment; STEP_ADVANCE with the step count ends the primitive (the struts go to HOLDING).
 
 A strut's TELEMETRY (20 Hz while running) carries its step and its two tendon errors; a strut
 whose telemetry shows the current step within tolerance counts as having reached it even if its
@@ -79,6 +80,25 @@ def _telemetry_reached(link: StrutLink, s: int, primitive_id: int, step: int, to
     age_ms = (m["time_ms"] - since_ms) & 0xFFFFFFFF
     return (30 <= age_ms < 0x80000000 and h.state == "RUNNING" and m["primitive_id"] == primitive_id
             and m["step"] == step and all(abs(e) <= tol_dmm for e in m["error_dmm"]))
+
+
+#: a STEP_ADVANCE's start time lies far enough ahead that its retries (every retry_s) still arrive
+#: in time, so that every strut begins the step at the same moment (SPEC section 7): enough sends
+#: that all of them are lost with probability at most this, never more than MAX_ADVANCE_SENDS
+ADVANCE_MISS = 2e-3
+MAX_ADVANCE_SENDS = 6
+ADVANCE_BASE_LEAD_S = 0.02
+
+
+def advance_lead_s(link: StrutLink) -> float:
+    """How far ahead of now a STEP_ADVANCE's start time is set: 20 ms on a clean link, plus one
+    retry period for each further send needed at the worst loss seen (the link's own loss setting
+    or a strut's measured loss): 120 ms at 5 %, 170 ms at 20 %."""
+    loss = max([float(getattr(link, "loss", 0.0))] + [h.loss_rate for h in link.health.values()])
+    sends = 1
+    while sends < MAX_ADVANCE_SENDS and loss ** sends > ADVANCE_MISS:
+        sends += 1
+    return ADVANCE_BASE_LEAD_S + (sends - 1) * link.retry_s
 
 
 def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_timeout_s: float,
@@ -162,13 +182,18 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
                         res.steps_timed_out.append((s, k))
         while step < steps and set(struts) <= reached[step]:
             step += 1
+            lead = advance_lead_s(link)
+            begin_ms = (link.base_time_ms() + int(round(lead * 1000.0))) & 0xFFFFFFFF
+            begin_t = time.monotonic() + lead
             try:
-                link.command(struts, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": primitive_id, "step": step},
-                             watch=silent)
+                link.command(struts, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": primitive_id, "step": step,
+                                                      "start_time_ms": begin_ms}, watch=silent)
             except LinkError as exc:
                 return _end(res, "lost", lost[0]) if lost else _end(res, "link", str(exc))
-            step_since = time.monotonic()
-            step_since_ms = link.base_time_ms()
+            step_since = begin_t
+            step_since_ms = begin_ms
+            if step >= steps:  # the struts end the primitive at the start time: it is over then
+                time.sleep(max(0.0, begin_t - time.monotonic()))
             if on_step is not None:
                 on_step(step)
         if step >= steps:

@@ -33,6 +33,8 @@ class StrutHealth:
     motor_on_frames: int = 0
     motor_without_heartbeat: int = 0
     max_motor_heartbeat_gap_s: float = 0.0
+    #: the strut's own link and loop counters, from its latest HEALTH frame (SPEC section 6)
+    counters: dict[str, Any] | None = None
 
     def frame(self, boot_id: int, counter: int, now: float | None = None) -> None:
         """Count one accepted frame."""
@@ -62,4 +64,5 @@ class StrutHealth:
                 "loop_mean_us": self.loop_mean_us, "frames_ok": self.frames_ok,
                 "rejected": dict(self.rejected), "telemetry_frames": self.telemetry_count,
                 "motor_on_frames": self.motor_on_frames, "motor_without_heartbeat": self.motor_without_heartbeat,
-                "max_motor_heartbeat_gap_s": round(self.max_motor_heartbeat_gap_s, 4)}
+                "max_motor_heartbeat_gap_s": round(self.max_motor_heartbeat_gap_s, 4),
+                "strut_counters": self.counters}

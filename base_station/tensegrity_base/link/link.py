@@ -351,6 +351,8 @@ class StrutLink:
                     health.fault_flags |= frame.message["fault_flags"]
                 self._record("strut_" + t.lower(), strut=strut, message=_loggable(frame.message))
                 self.events.put((strut, frame))
+        elif t == "HEALTH":
+            self._on_health(strut, health, frame)
         elif t == "LOG":
             self._record("strut_log", strut=strut, level=frame.message["level"], code=frame.message["code"],
                          text=frame.message["text"].decode("utf-8", "replace"))
@@ -409,6 +411,17 @@ class StrutLink:
         if health.telemetry_t is None or now - health.telemetry_t >= self._telemetry_period:
             health.telemetry_t = now
             self._record("telemetry", strut=strut, **{**_loggable(m), "state": health.state})
+
+    def _on_health(self, strut: int, health: StrutHealth, frame: Frame) -> None:
+        """The strut's own counters (HEALTH, 1 Hz): kept, and logged with codec error names."""
+        health.counters = self.strut_counters(frame.message)
+        self._record("strut_health", strut=strut, **health.counters)
+
+    def strut_counters(self, m: dict[str, Any]) -> dict[str, Any]:
+        """A HEALTH message with its rx_errors array as {codec error name: count} (non-zero only)."""
+        names = {c.value: c.name for c in self.table.CodecError}
+        errors = {names.get(i, str(i)): n for i, n in enumerate(m["rx_errors"]) if i and n}
+        return {**{k: v for k, v in m.items() if k != "rx_errors"}, "rx_errors": errors}
 
     def _on_answer(self, strut: int, frame: Frame) -> None:
         acked_type = self.table.by_id.get(frame.message["acked_type"])

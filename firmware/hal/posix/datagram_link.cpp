@@ -87,7 +87,10 @@ size_t UdpDatagram::hook_recv(uint8_t *buf, size_t cap)
     Held *h = next_due(false, now);
     if (h != nullptr) {
         h->used = false;
-        if (h->len > cap) return 0;
+        if (h->len > cap) {
+            count_oversized();
+            return 0;
+        }
         memcpy(buf, h->data, h->len);
         return h->len;
     }
@@ -95,7 +98,10 @@ size_t UdpDatagram::hook_recv(uint8_t *buf, size_t cap)
         uint8_t tmp[kMaxDatagram + 1];
         ssize_t n = ::recv(fd_, tmp, sizeof tmp, 0);
         if (n <= 0) return 0;
-        if ((size_t)n > kMaxDatagram || (size_t)n > cap) continue;  // oversize: dropped
+        if ((size_t)n > kMaxDatagram || (size_t)n > cap) {  // oversize: dropped, counted
+            count_oversized();
+            continue;
+        }
         if (drop()) {
             dropped_++;
             continue;
@@ -130,7 +136,11 @@ void UdpDatagram::hook_service(uint32_t)
 
 void MemoryDatagram::push(const uint8_t *buf, size_t len)
 {
-    if (in_n_ >= kSlots || len > kMaxDatagram) return;
+    if (len > kMaxDatagram) {  // as a socket would deliver it: dropped by the receiver, counted
+        count_oversized();
+        return;
+    }
+    if (in_n_ >= kSlots) return;
     int slot = (in_head_ + in_n_) % kSlots;
     memcpy(in_[slot], buf, len);
     in_len_[slot] = len;
@@ -163,7 +173,10 @@ size_t MemoryDatagram::hook_recv(uint8_t *buf, size_t cap)
     int slot = in_head_;
     in_head_ = (in_head_ + 1) % kSlots;
     in_n_--;
-    if (in_len_[slot] > cap) return 0;
+    if (in_len_[slot] > cap) {
+        count_oversized();
+        return 0;
+    }
     memcpy(buf, in_[slot], in_len_[slot]);
     return in_len_[slot];
 }

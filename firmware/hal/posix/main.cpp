@@ -281,13 +281,26 @@ int main(int argc, char **argv)
     motors.standby();
     if (plant.external()) plant.send_commands(clock.now64_us());
     const tg::Link::Stats &st = strut.link().stats();
-    char line[400];
-    snprintf(line, sizeof line,
-             "strut-sil: strut %d exit: ticks %u loop_max_us %u rx_ok %u rx_bad_mac %u rx_replay %u tx_frames %u "
-             "tx_bytes %u retries %u gave_up %u\n",
-             strut_id, (unsigned)strut.ticks(), (unsigned)strut.loop_max_us_total(), (unsigned)st.rx_status[0],
-             (unsigned)st.rx_status[TG_ERR_BAD_MAC], (unsigned)st.rx_status[TG_ERR_REPLAY], (unsigned)st.tx_frames,
-             (unsigned)st.tx_bytes, (unsigned)st.retries, (unsigned)st.gave_up);
+    // Every receive outcome by its codec_errors name (rx_ok, rx_truncated, ..., rx_bad_mac,
+    // rx_replay), then the HAL's and the strut's own counters: the same numbers HEALTH reports.
+    char line[900];
+    tg::TextBuf tb(line, sizeof line);
+    tb.str("strut-sil: strut ").u32((uint32_t)strut_id).str(" exit: ticks ").u32(strut.ticks());
+    tb.str(" loop_max_us ").u32(strut.loop_max_us_total()).str(" rx_ok ").u32(st.rx_status[TG_OK]);
+    for (unsigned c = 1; c < TG_STATUS_COUNT; ++c) {
+        char name[32];
+        const char *n = tg_status_name((tg_status_t)c);
+        if (n == nullptr) continue;
+        size_t k = 0;
+        for (; n[k] != '\0' && k + 1 < sizeof name; ++k) name[k] = (char)((n[k] >= 'A' && n[k] <= 'Z') ? n[k] + 32 : n[k]);
+        name[k] = '\0';
+        tb.str(" rx_").str(name).str(" ").u32(st.rx_status[c]);
+    }
+    tb.str(" rx_oversized ").u32(net.oversized()).str(" rx_not_for_us ").u32(st.rx_not_for_us);
+    tb.str(" tx_frames ").u32(st.tx_frames).str(" tx_bytes ").u32(st.tx_bytes).str(" tx_failed ").u32(st.tx_failed);
+    tb.str(" retries ").u32(st.retries).str(" gave_up ").u32(st.gave_up);
+    tb.str(" outbox_dropped ").u32(strut.outbox_dropped()).str(" loop_overruns ").u32(strut.loop_overruns());
+    tb.str(" heartbeat_max_gap_ms ").u32(strut.heartbeat_max_gap_ms()).str("\n");
     fputs(line, stderr);
     if (status_file != nullptr) {
         FILE *f = fopen(status_file, "w");

@@ -10,10 +10,10 @@ extern "C" {
 #endif
 
 /* SPEC section 3: BLAKE2s-256 of messages.json's canonical doc-less JSON, first 4 bytes LE. */
-#define TG_TABLE_HASH 0x3608c7deu
-#define TG_TABLE_TAG 0xc7deu
+#define TG_TABLE_HASH 0x424e5bf3u
+#define TG_TABLE_TAG 0x5bf3u
 #define TG_MAGIC 0x4754u
-#define TG_PROTOCOL_VERSION 1u
+#define TG_PROTOCOL_VERSION 2u
 #define TG_HEADER_BYTES 22u
 #define TG_MAC_BYTES 8u
 #define TG_KEY_BYTES 32u
@@ -68,8 +68,9 @@ typedef enum tg_msg_type {
     TG_MSG_NACK = 14,
     TG_MSG_FAULT = 15,
     TG_MSG_LOG = 16,
+    TG_MSG_HEALTH = 17,
 } tg_msg_type_t;
-#define TG_MSG_COUNT 16u
+#define TG_MSG_COUNT 17u
 
 /* nack_codes */
 #define TG_NACK_NOT_ARMED 1u
@@ -257,14 +258,15 @@ typedef struct tg_msg_step_reached {
 #define TG_STEP_REACHED_MAX_FRAME_BYTES 39u
 
 /* STEP_ADVANCE (id 11, from base, command)
- * payload 4..4 B, frame at most 34 B */
+ * payload 8..8 B, frame at most 38 B */
 typedef struct tg_msg_step_advance {
     uint16_t exec_id;
     uint8_t primitive_id;
     uint8_t step; /* step to go to; the step count means the primitive is done */
+    uint32_t start_time_ms; /* base station clock at which every strut begins the step (or ends the primitive); a strut that receives it later begins at once; the same in every retry */
 } tg_msg_step_advance_t;
-#define TG_STEP_ADVANCE_MAX_PAYLOAD_BYTES 4u
-#define TG_STEP_ADVANCE_MAX_FRAME_BYTES 34u
+#define TG_STEP_ADVANCE_MAX_PAYLOAD_BYTES 8u
+#define TG_STEP_ADVANCE_MAX_FRAME_BYTES 38u
 
 typedef struct tg_config_entries {
     uint8_t param; /* config_params */
@@ -326,6 +328,24 @@ typedef struct tg_msg_log {
 #define TG_LOG_MAX_PAYLOAD_BYTES 68u
 #define TG_LOG_MAX_FRAME_BYTES 98u
 
+/* HEALTH (id 17, from strut, stream): the strut's link and loop counters since boot, every second (counters saturate)
+ * payload 42..42 B, frame at most 72 B */
+typedef struct tg_msg_health {
+    uint32_t rx_ok; /* frames accepted */
+    uint16_t rx_errors[11]; /* frames rejected, per codec_errors code (index 0 unused) */
+    uint16_t rx_oversized; /* datagrams longer than max_frame_bytes, dropped before decoding */
+    uint16_t rx_not_for_us; /* valid frames addressed to another node */
+    uint16_t tx_failed; /* frames the network interface refused */
+    uint16_t retries; /* command frames re-sent */
+    uint16_t gave_up; /* commands never acknowledged */
+    uint16_t outbox_dropped; /* event frames dropped because the outbox was full */
+    uint16_t loop_overruns; /* control ticks more than two periods late */
+    uint16_t heartbeat_max_gap_ms; /* longest gap between valid heartbeats while armed */
+} tg_msg_health_t;
+#define TG_HEALTH_RX_ERRORS_COUNT 11u
+#define TG_HEALTH_MAX_PAYLOAD_BYTES 42u
+#define TG_HEALTH_MAX_FRAME_BYTES 72u
+
 /* the message of a frame, selected by its header's type */
 typedef union tg_msg {
     tg_msg_hello_t hello;
@@ -344,6 +364,7 @@ typedef union tg_msg {
     tg_msg_nack_t nack;
     tg_msg_fault_t fault;
     tg_msg_log_t log;
+    tg_msg_health_t health;
 } tg_msg_t;
 
 #ifdef __cplusplus

@@ -265,12 +265,37 @@ void test_no_hello_while_heartbeats_arrive_on_a_moving_clock(void)
     TEST_ASSERT_TRUE(o.base.count_type(TG_MSG_HELLO) >= 1);
 }
 
+// HEALTH (issue 20 item 6): every receive error is counted per codec error code, and oversized
+// datagrams (dropped before decoding) are counted too; the strut reports them once a second.
+void test_health_reports_every_receive_error_and_oversized_datagrams(void)
+{
+    One o;
+    uint8_t big[Datagram::kMaxDatagram + 44] = {};
+    o.base.send_raw(0, big, sizeof big);  // oversized
+    uint8_t junk[40];
+    for (int i = 0; i < 40; ++i) junk[i] = (uint8_t)(i * 7 + 1);
+    o.base.send_raw(0, junk, sizeof junk);  // not a frame: BAD_MAGIC
+    o.base.send_raw(0, junk, 5);            // shorter than a header: TRUNCATED
+    o.base.clear();
+    o.base.run_ms(1100);
+    int hi = o.base.last(TG_MSG_HEALTH);
+    TEST_ASSERT_TRUE_MESSAGE(hi >= 0, "no HEALTH within 1.1 s");
+    const tg_msg_health_t &h = o.base.frame(hi).msg.health;
+    TEST_ASSERT_EQUAL_UINT16(1, h.rx_oversized);
+    TEST_ASSERT_EQUAL_UINT16(1, h.rx_errors[TG_ERR_BAD_MAGIC]);
+    TEST_ASSERT_EQUAL_UINT16(1, h.rx_errors[TG_ERR_TRUNCATED]);
+    TEST_ASSERT_EQUAL_UINT16(0, h.rx_errors[TG_ERR_BAD_MAC]);
+    TEST_ASSERT_TRUE(h.rx_ok > 10);  // the heartbeats
+    TEST_ASSERT_TRUE(h.heartbeat_max_gap_ms >= 99 && h.heartbeat_max_gap_ms <= 101);  // every 100 ms here
+}
+
 int main(void)
 {
     UNITY_BEGIN();
     RUN_TEST(test_heartbeat_loss_stops_motors_within_250ms);
     RUN_TEST(test_heartbeat_is_judged_when_the_receive_queue_was_last_read);
     RUN_TEST(test_no_hello_while_heartbeats_arrive_on_a_moving_clock);
+    RUN_TEST(test_health_reports_every_receive_error_and_oversized_datagrams);
     RUN_TEST(test_arm_refused_without_heartbeat);
     RUN_TEST(test_hard_limits_hold_under_hostile_targets);
     RUN_TEST(test_stall_stops_that_motor_and_reports);

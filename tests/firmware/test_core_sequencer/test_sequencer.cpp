@@ -271,6 +271,58 @@ void test_execute_unknown_primitive_is_refused(void)
     for (SilRig *r : rb.rigs) TEST_ASSERT_EQUAL_UINT8(TG_STATE_ARMED_IDLE, r->strut.state());
 }
 
+// Protocol version 2 (issue 20 item 3): STEP_ADVANCE carries the base-clock start time, so a strut
+// that receives it only on a retry (its first copy lost) still begins the step with the others;
+// one that receives it after the start time begins at once; a start time over 1 s ahead is refused.
+void test_step_advance_start_time_aligns_a_late_strut(void)
+{
+    Robot rb;
+    rb.load(3, 2, kRoll, 30, 8000);
+    rb.cmd(TG_MSG_ARM);
+    rb.base.run_ms(20);
+    rb.execute(3, 43, 100);
+    rb.base.run_ms(2500);  // every strut holds step 0 (no advance yet)
+    for (SilRig *r : rb.rigs) TEST_ASSERT_EQUAL_UINT8(0, r->strut.sequencer().step());
+    tg_frame_t f;
+    tg_frame_clear(&f, TG_MSG_STEP_ADVANCE);
+    f.msg.step_advance.exec_id = 43;
+    f.msg.step_advance.primitive_id = 3;
+    f.msg.step_advance.step = 1;
+    f.msg.step_advance.start_time_ms = rb.base.base_ms + 2000;  // too far ahead
+    rb.base.clear();
+    rb.base.send(&f, TG_NODE_ALL_STRUTS);
+    rb.base.run_ms(20);
+    TEST_ASSERT_EQUAL_INT(3, rb.base.count_type(TG_MSG_NACK));
+    uint32_t start = rb.base.base_ms + 120;
+    f.msg.step_advance.start_time_ms = start;
+    rb.base.send(&f, TG_NODE_STRUT0);
+    rb.base.send(&f, TG_NODE_STRUT1);
+    uint32_t began[3] = {0, 0, 0};
+    for (int ms = 0; ms < 300; ++ms) {
+        if (ms == 70) rb.base.send(&f, TG_NODE_STRUT2);  // strut 2 gets it only on a "retry"
+        rb.base.run_ms(1);
+        for (int i = 0; i < 3; ++i) {
+            if (!began[i] && rb.rigs[i]->strut.sequencer().step() == 1) began[i] = rb.base.base_ms;
+        }
+    }
+    for (int i = 0; i < 3; ++i) {
+        TEST_ASSERT_TRUE_MESSAGE(began[i] != 0, "a strut never began step 1");
+        TEST_ASSERT_INT_WITHIN_MESSAGE(3, (int)start, (int)began[i], "step 1 not begun at its start time");
+    }
+    // the final advance reaches strut 2 after its start time: it ends the primitive at once
+    f.msg.step_advance.step = 2;
+    f.msg.step_advance.start_time_ms = rb.base.base_ms + 30;
+    rb.base.run_ms(3000);  // let step 1 be reached
+    f.msg.step_advance.start_time_ms = rb.base.base_ms + 30;
+    rb.base.send(&f, TG_NODE_STRUT0);
+    rb.base.send(&f, TG_NODE_STRUT1);
+    rb.base.run_ms(60);
+    TEST_ASSERT_EQUAL_UINT8(TG_STATE_RUNNING, rb.r2.strut.state());
+    rb.base.send(&f, TG_NODE_STRUT2);
+    rb.base.run_ms(10);
+    for (SilRig *r : rb.rigs) TEST_ASSERT_EQUAL_UINT8(TG_STATE_HOLDING, r->strut.state());
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -280,5 +332,6 @@ int main(void)
     RUN_TEST(test_estop_latches_until_arm);
     RUN_TEST(test_retried_execute_is_not_refused_as_busy);
     RUN_TEST(test_execute_unknown_primitive_is_refused);
+    RUN_TEST(test_step_advance_start_time_aligns_a_late_strut);
     return UNITY_END();
 }

@@ -27,6 +27,9 @@ DONE_RE = re.compile(rb"primitive_done exec=(\d+) prim=(\d+) t_ms=(\d+)")
 # jitter: jitter reorders a sender's datagrams and the replay guard then drops the older one by
 # design (SPEC section 4), which loses stream frames such as the LOG events this test reads.
 LINKS = {"clean": [], "lossy": ["--loss", "0.05", "--delay-ms", "8", "--seed", "3"]}
+# STEP_ADVANCE start time ahead of now: three sends (0, 50, 100 ms) plus the 8 ms delay fit in it, so
+# at 5 % loss a strut begins late only when all three are lost (about 1e-4 per strut and step)
+ADVANCE_LEAD_MS = 120
 
 
 @pytest.fixture(params=sorted(LINKS))
@@ -70,7 +73,9 @@ def run_primitive(base, exec_id: int, prim: int, nsteps: int, timeout_s: float =
                             f"heartbeats so far: {1e3 * base.max_hb_gap_s:.0f} ms")
         if reached == {1, 2, 3}:
             step += 1
-            base.command(15, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": prim, "step": step})
+            # every strut begins the step at this base-clock time, a retried one included (SPEC section 7)
+            base.command(15, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": prim, "step": step,
+                                              "start_time_ms": base.base_ms() + ADVANCE_LEAD_MS})
 
 
 def test_three_struts_roll_in_lockstep_then_stop_when_base_dies(robot, sil_base):
@@ -112,9 +117,9 @@ def test_three_struts_roll_in_lockstep_then_stop_when_base_dies(robot, sil_base)
     # two of a step's three LOGs are lost about once in 140 steps, which made a ">= 2 loggers per
     # step" assertion fail about 2 % of CI runs. That every strut ran every step is checked below
     # from STEP_REACHED (a command, retried until ACKed); here the LOGs that did arrive must agree.
-    # Step 0 starts at the EXECUTE's start time on each strut's synchronised clock; later steps
-    # start when the broadcast STEP_ADVANCE arrives, so a lost one costs a 50 ms retry on that
-    # strut (SPEC section 8).
+    # Step 0 starts at the EXECUTE's start time on each strut's synchronised clock, later steps at
+    # the STEP_ADVANCE's start time (protocol version 2), so a lost STEP_ADVANCE no longer costs
+    # that strut a 50 ms retry (SPEC sections 7-8).
     lossy = link == "lossy"
     assert set(starts) <= {0, 1, 2}
     if not lossy:
@@ -125,10 +130,9 @@ def test_three_struts_roll_in_lockstep_then_stop_when_base_dies(robot, sil_base)
     # all three steps logged by at most one strut each: about 4e-7 at 5 % loss
     assert compared, f"no step start was logged by two struts: {starts}"
     for step, by in compared.items():
-        bound = 20 if (step == 0 or not lossy) else 20 + 3 * 50
-        assert max(by.values()) - min(by.values()) <= bound, f"step {step} starts spread {by}"
+        assert max(by.values()) - min(by.values()) <= 20, f"step {step} starts spread {by}"
     if len(done) >= 2:
-        assert max(done.values()) - min(done.values()) <= (20 + 3 * 50 if lossy else 20), f"finish spread {done}"
+        assert max(done.values()) - min(done.values()) <= 20, f"finish spread {done}"
     # every strut reported every step (commands: retried until ACKed, so none may be missing)
     for step in range(3):
         assert {e.src for e in base.of("STEP_REACHED") if e.msg["exec_id"] == 1 and e.msg["step"] == step} == {1, 2, 3}

@@ -80,7 +80,7 @@ def test_retries_give_up_after_max_retries_and_report_timeout():
 def test_broadcast_waits_for_every_strut_and_retries_only_until_all_answered():
     clock = Clock()
     base, struts = make(clock)
-    out = base.send(ALL_STRUTS, "STEP_ADVANCE", {"exec_id": 1, "primitive_id": 2, "step": 1})
+    out = base.send(ALL_STRUTS, "STEP_ADVANCE", {"exec_id": 1, "primitive_id": 2, "step": 1, "start_time_ms": 0})
     got = deliver(out, struts, drop=lambda n, w: n == 3)
     for n in (1, 2):
         res = deliver(struts[n].reply(got[n][0].frame), {0: base})[0][0]

@@ -30,4 +30,4 @@ def test_wheel_ships_an_identical_table_and_uses_it(tmp_path):
     assert r.returncode == 0, r.stderr
     path, digest = r.stdout.split()
     assert Path(path) == site / "tensegrity_protocol" / "messages.json"
-    assert digest == "0x3608c7de"
+    assert digest == "0x424e5bf3"

@@ -12,8 +12,8 @@ T = default_table()
 
 
 def test_table_hash_is_the_published_value():
-    assert T.hash == 0x3608C7DE
-    assert T.tag == 0xC7DE
+    assert T.hash == 0x424E5BF3
+    assert T.tag == 0x5BF3
     assert table_path().resolve() == (ROOT / "protocol" / "messages.json").resolve()
 
 
@@ -21,9 +21,9 @@ def test_doc_text_does_not_change_the_hash_but_a_field_does():
     raw = json.loads((ROOT / "protocol" / "messages.json").read_text())
     raw["messages"][0]["doc"] = "rewritten commentary"
     raw["doc"] = "other words"
-    assert compute_table_hash(raw) == 0x3608C7DE
+    assert compute_table_hash(raw) == 0x424E5BF3
     raw["messages"][2]["fields"][0]["type"] = "u16"
-    assert compute_table_hash(raw) != 0x3608C7DE
+    assert compute_table_hash(raw) != 0x424E5BF3
 
 
 def test_packaged_copy_if_any_is_identical():

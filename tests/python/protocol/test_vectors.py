@@ -17,7 +17,7 @@ ERROR_NAMES = {e["name"] for e in default_table().raw["codec_errors"]}
 def test_schema_and_coverage():
     assert VECTORS["version"] == 1
     assert KEY == bytes(range(32))
-    assert VECTORS["table_hash"] == default_table().hash == 0x3608C7DE
+    assert VECTORS["table_hash"] == default_table().hash == 0x424E5BF3
     types = {v["frame"]["header"]["type"] for v in VECTORS["valid"]}
     assert types == {m.name for m in default_table().messages}, "a message type has no valid vector"
     errors = {v["error"] for v in VECTORS["invalid"]}

@@ -1,5 +1,5 @@
 """The C codec's generated files are what protocol/tools/gen_c.py writes now, and its table hash
-is the one SPEC section 3 defines (the Python codec's, 0x3608c7de for this session's table)."""
+is the one SPEC section 3 defines (the Python codec's, 0x424e5bf3 for this session's table)."""
 from __future__ import annotations
 
 import re
