@@ -27,13 +27,15 @@ bool UdpDatagram::open(uint16_t local_port, const char *base_host, uint16_t base
     return true;
 }
 
-bool UdpDatagram::drop()
+bool UdpDatagram::chance(float p)
 {
-    if (imp_.loss <= 0.0f) return false;
+    if (p <= 0.0f) return false;
     rng_ = rng_ * 1664525u + 1013904223u;
     float u = (float)(rng_ >> 8) * (1.0f / 16777216.0f);
-    return u < imp_.loss;
+    return u < p;
 }
+
+bool UdpDatagram::drop() { return chance(imp_.loss); }
 
 uint64_t UdpDatagram::due()
 {
@@ -73,6 +75,10 @@ bool UdpDatagram::hook_send(const uint8_t *buf, size_t len)
         dropped_++;
         return true;  // lost on the way, as far as the sender can tell it went out
     }
+    if (chance(imp_.duplicate)) {  // a second copy, delayed like any held datagram
+        duplicated_++;
+        (void)hold(true, buf, len);
+    }
     if (imp_.delay_ms == 0 && imp_.jitter_ms == 0) {
         raw_send(buf, len);
         return true;
@@ -105,6 +111,10 @@ size_t UdpDatagram::hook_recv(uint8_t *buf, size_t cap)
         if (drop()) {
             dropped_++;
             continue;
+        }
+        if (chance(imp_.duplicate)) {
+            duplicated_++;
+            (void)hold(false, tmp, (size_t)n);
         }
         if (imp_.delay_ms == 0 && imp_.jitter_ms == 0) {
             memcpy(buf, tmp, (size_t)n);

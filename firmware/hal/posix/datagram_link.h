@@ -14,6 +14,7 @@ struct LinkImpairment {
     float loss = 0.0f;         // probability 0..1 that a datagram is dropped (each direction)
     uint32_t delay_ms = 0;     // added one-way delay
     uint32_t jitter_ms = 0;    // + uniform 0..jitter_ms
+    float duplicate = 0.0f;    // probability 0..1 that a datagram is delivered twice (each direction)
     uint32_t seed = 1;
 };
 
@@ -25,6 +26,7 @@ public:
     int fd() const { return fd_; }
     uint16_t bound_port() const { return bound_port_; }
     uint32_t dropped() const { return dropped_; }
+    uint32_t duplicated() const { return duplicated_; }
 
 protected:
     bool hook_send(const uint8_t *buf, size_t len) override;
@@ -43,6 +45,7 @@ private:
         uint8_t data[kMaxDatagram];
     };
     bool drop();
+    bool chance(float p);
     uint64_t due();
     bool hold(bool outgoing, const uint8_t *buf, size_t len);
     Held *next_due(bool outgoing, uint64_t now);
@@ -56,6 +59,7 @@ private:
     unsigned char base_[32] = {};  // struct sockaddr_in
     Held q_[kQueue] = {};
     uint32_t dropped_ = 0;
+    uint32_t duplicated_ = 0;
     uint32_t order_ = 0;
 };
 

@@ -49,7 +49,8 @@ const char kUsage[] =
     "  --plant-polarity A,B built-in plant: motor wiring polarity, +1 or -1 each (1,1)\n"
     "  --loss P             drop each datagram with probability P (both directions, default 0)\n"
     "  --delay-ms D         add D ms one-way delay (both directions, default 0)\n"
-    "  --jitter-ms J        add a uniform 0..J ms to the delay (default 0)\n"
+    "  --jitter-ms J        add a uniform 0..J ms to the delay (default 0; reorders datagrams)\n"
+    "  --duplicate P        deliver each datagram twice with probability P (both directions, default 0)\n"
     "  --seed S             seed of the loss / delay generator (default 1)\n"
     "  --console            read provisioning console commands from stdin (see firmware/README.md)\n"
     "  --duration-s T       exit after T seconds of strut time (default: run until SIGINT/SIGTERM)\n"
@@ -118,6 +119,7 @@ int main(int argc, char **argv)
         {"jitter-ms", required_argument, nullptr, 'j'}, {"seed", required_argument, nullptr, 'S'},
         {"console", no_argument, nullptr, 'C'},        {"duration-s", required_argument, nullptr, 'D'},
         {"status-file", required_argument, nullptr, 'F'}, {"plant-speed", required_argument, nullptr, 'V'}, {"help", no_argument, nullptr, 'h'},
+        {"duplicate", required_argument, nullptr, 'U'},
         {nullptr, 0, nullptr, 0}};
     float plant_speed = 1.0f;  // built-in plant motor speed multiplier (--plant-speed)
     int o;
@@ -173,6 +175,10 @@ int main(int argc, char **argv)
         case 'l':
             if (!tg::parse_float(optarg, &f) || f < 0.0f || f > 1.0f) return fail("--loss must be 0..1, got", optarg);
             imp.loss = f;
+            break;
+        case 'U':
+            if (!tg::parse_float(optarg, &f) || f < 0.0f || f > 1.0f) return fail("--duplicate must be 0..1, got", optarg);
+            imp.duplicate = f;
             break;
         case 'd':
             if (!tg::parse_uint(optarg, &u) || u > 10000) return fail("--delay-ms must be 0..10000, got", optarg);
@@ -300,7 +306,8 @@ int main(int argc, char **argv)
     tb.str(" tx_frames ").u32(st.tx_frames).str(" tx_bytes ").u32(st.tx_bytes).str(" tx_failed ").u32(st.tx_failed);
     tb.str(" retries ").u32(st.retries).str(" gave_up ").u32(st.gave_up);
     tb.str(" outbox_dropped ").u32(strut.outbox_dropped()).str(" loop_overruns ").u32(strut.loop_overruns());
-    tb.str(" heartbeat_max_gap_ms ").u32(strut.heartbeat_max_gap_ms()).str("\n");
+    tb.str(" heartbeat_max_gap_ms ").u32(strut.heartbeat_max_gap_ms());
+    tb.str(" sim_dropped ").u32(net.dropped()).str(" sim_duplicated ").u32(net.duplicated()).str("\n");
     fputs(line, stderr);
     if (status_file != nullptr) {
         FILE *f = fopen(status_file, "w");
