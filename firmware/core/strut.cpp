@@ -152,6 +152,9 @@ void Strut::poll()
     // The heartbeat is judged as of this receive pass (failsafe.h). Marked even after a full pass of
     // 8, so that a flood of datagrams can only make the watchdog fire early, never hold it off.
     hb_.drained(hal_.clock->now_ms());
+    // The heartbeat stop is judged on every pass, not only in control ticks: a late tick (a loaded
+    // host descheduling strut-sil, LOOP_OVERRUN) must not delay the brake (issue 20 item 4).
+    check_heartbeat(hal_.clock->now_ms());
     service_console();
 
     if (!tick_started_) {
@@ -311,12 +314,21 @@ void Strut::tick()
     ++loop_n_;
 }
 
-void Strut::run_failsafes(uint32_t now_ms)
+void Strut::check_heartbeat(uint32_t now_ms)
 {
     if (armed() && hb_.expired(now_ms)) {
         uint32_t age = hb_.age_ms(now_ms);
         stop_all(TG_STATE_DISARMED, TG_FAULT_HEARTBEAT_LOST_BIT, kNoTendon, (int16_t)(age > 32767u ? 32767 : age));
     }
+    if (standby_pending_ && (uint32_t)(now_ms - brake_ms_) >= HeartbeatWatch::kStandbyAfterMs) {
+        hal_.motors->standby();
+        standby_pending_ = false;
+    }
+}
+
+void Strut::run_failsafes(uint32_t now_ms)
+{
+    check_heartbeat(now_ms);
     if (armed() && wiring_ != nullptr) {
         for (uint8_t m = 0; m < 2; ++m) {
             uint16_t f = sense_.faults(wiring_->motor_sensor[m]);
@@ -324,10 +336,6 @@ void Strut::run_failsafes(uint32_t now_ms)
                 fault_motor(m, lowest_bit(f), to_i16(sense_.length_mm(wiring_->motor_sensor[m]) * 10.0f));
             }
         }
-    }
-    if (standby_pending_ && (uint32_t)(now_ms - brake_ms_) >= HeartbeatWatch::kStandbyAfterMs) {
-        hal_.motors->standby();
-        standby_pending_ = false;
     }
 }
 

@@ -117,6 +117,8 @@ private:
     void send_health();
     void service_console();
     void run_failsafes(uint32_t now_ms);
+    // Heartbeat loss: brake now, standby kStandbyAfterMs later (every poll() pass and every tick).
+    void check_heartbeat(uint32_t now_ms);
     void hold_here();
     void on_base_restart();
     bool armed() const;

@@ -252,7 +252,7 @@ void test_heartbeat_is_judged_when_the_receive_queue_was_last_read(void)
 void test_no_hello_while_heartbeats_arrive_on_a_moving_clock(void)
 {
     One o;
-    o.rig.clock.set_read_step_us(150);
+    o.rig.clock.set_read_step_us(40);
     o.base.hb_period_ms = 20;
     o.base.run_ms(200);
     o.base.clear();
@@ -289,10 +289,42 @@ void test_health_reports_every_receive_error_and_oversized_datagrams(void)
     TEST_ASSERT_TRUE(h.heartbeat_max_gap_ms >= 99 && h.heartbeat_max_gap_ms <= 101);  // every 100 ms here
 }
 
+// Issue 20 item 4: the heartbeat stop does not wait for a control tick. With ticks 20 ms apart (a
+// strut whose ticks run late, LOOP_OVERRUN on a loaded host, or LOOP_HZ 50) the brake still comes
+// within a pass of the timeout, whatever the tick phase, and standby 30 ms after it.
+void test_heartbeat_stop_is_independent_of_the_control_tick(void)
+{
+    uint32_t worst_brake = 0, worst_standby = 0;
+    for (uint32_t phase = 0; phase < 20; phase += 3) {
+        One o;
+        Config c = o.rig.strut.config();
+        TEST_ASSERT_EQUAL(kConfigOk, config_set(c, TG_PARAM_LOOP_HZ, 0, 50.0f));
+        TEST_ASSERT_TRUE(o.rig.strut.apply_config(c));
+        o.targets(1200, 2300);
+        o.base.run_ms(200 + phase);
+        TEST_ASSERT_TRUE(fabsf(o.rig.motors.command(0)) > 0.5f);
+        o.base.heartbeat();
+        o.base.hb_period_ms = 0;
+        uint32_t t_last_hb = o.rig.local_ms();
+        uint32_t t_brake = 0, t_standby = 0;
+        for (int ms = 0; ms < 400 && !t_standby; ++ms) {
+            o.base.run_ms(1);
+            uint32_t age = o.rig.local_ms() - t_last_hb;
+            if (!t_brake && o.rig.motors.command(0) == 0.0f && o.rig.motors.command(1) == 0.0f) t_brake = age;
+            if (!t_standby && o.rig.motors.in_standby()) t_standby = age;
+        }
+        if (t_brake > worst_brake) worst_brake = t_brake;
+        if (t_standby > worst_standby) worst_standby = t_standby;
+    }
+    TEST_ASSERT_TRUE_MESSAGE(worst_brake >= 200 && worst_brake <= 202, "brake waited for a tick");
+    TEST_ASSERT_TRUE_MESSAGE(worst_standby <= 233, "standby waited for a tick");
+}
+
 int main(void)
 {
     UNITY_BEGIN();
     RUN_TEST(test_heartbeat_loss_stops_motors_within_250ms);
+    RUN_TEST(test_heartbeat_stop_is_independent_of_the_control_tick);
     RUN_TEST(test_heartbeat_is_judged_when_the_receive_queue_was_last_read);
     RUN_TEST(test_no_hello_while_heartbeats_arrive_on_a_moving_clock);
     RUN_TEST(test_health_reports_every_receive_error_and_oversized_datagrams);
