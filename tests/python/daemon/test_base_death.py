@@ -1,5 +1,6 @@
 """The base station dies mid-primitive (kill -9, as a crash or the OOM killer would): its heartbeat
-process dies with it, so every strut brakes within 250 ms of its last heartbeat (issue 20 item 1).
+process dies with it, so every strut brakes within 250 ms of its last heartbeat (issue 20 item 1),
+in fact within 220 ms (item 4: 201-202 ms measured at a load average of 7 on 2 cores).
 
 Three real strut-sil processes (started here, so they outlive the killed base station) and a base
 station process running the real link (base_that_dies.py). After the kill a passive listener on
@@ -91,7 +92,9 @@ def test_kill_9_of_the_base_station_mid_primitive_stops_every_strut(strut_sil, t
     assert set(faults) == {1, 2, 3}, f"HEARTBEAT_LOST from {sorted(faults)} only"
     ages = {s - 1: m["value"] for s, m in sorted(faults.items())}
     print(f"\nheartbeat age at the stop, ms: {ages}; heartbeat process gone {1e3 * hb_gone_at:.0f} ms after the kill")
-    assert all(v <= 250 for v in ages.values()), ages
+    # the limit is 250 ms; the stop is judged on every pass of the strut's loop (not only in its
+    # control ticks), so it comes within a few ms of the 200 ms timeout even on a loaded host
+    assert all(v <= 220 for v in ages.values()), ages
     for src, tel in after.items():
         assert tel, f"no telemetry from strut {src - 1} after the stop"
         assert all(t["state"] == 0 and t["motor_cmd"] == [0, 0] for t in tel), tel[-1]
