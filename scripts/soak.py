@@ -4,7 +4,8 @@ runs over random courses, back to back until the time budget is spent, on an imp
 summary of every run's log.
 
 Each run is a full `tensegrity-base run --robot sil` (three strut-sil processes, the plant, the
-SIL truth camera) on a fresh random 2.4 m x 1.2 m course with two boxes, with datagram loss at the
+SIL truth camera) on a fresh random 2.4 m x 1.2 m course with two boxes (redrawn until the robot
+can pass), start facing the goal, goal tolerance 0.3 m, with datagram loss at the
 base station (`--loss`, each way) and, on the struts' side, jitter (`--jitter-ms`: 0..J ms of
 delay, which reorders datagrams) and duplication (`--duplicate`).
 
@@ -42,10 +43,13 @@ STEP_RE = re.compile(r"step_start exec=(\d+) prim=(\d+) step=(\d+) t_ms=(\d+)")
 
 
 def make_course(seed: int, folder: Path) -> Path:
-    from tensegrity_base.planner.random_courses import random_course
+    from tensegrity_base.planner.random_courses import disc_can_pass, random_course
 
     rng = np.random.default_rng(seed)
-    course = random_course(rng, 2.4, 1.2, (0.3, 0.6), (2.1, 0.6), 2, f"soak{seed}")
+    while True:  # redrawn until the robot's footprint can pass (planner.random_courses)
+        course = random_course(rng, 2.4, 1.2, (0.3, 0.6), (2.1, 0.6), 2, f"soak{seed}")
+        if disc_can_pass(course):
+            break
     data = course.to_dict()
     data["goal"]["tolerance"] = 0.3  # a reachable target for a 20-primitive budget
     data["start"][2] = 0.0  # facing the goal: a random heading often leaves the planner no first move
@@ -68,6 +72,14 @@ def one_run(seed: int, args: argparse.Namespace, folder: Path) -> dict[str, Any]
     records = [json.loads(x) for x in log.read_text().splitlines() if x.strip()] if log.is_file() else []
     return {"seed": seed, "status": r.returncode, "wall_s": time.monotonic() - t0, "records": records,
             "stderr": r.stderr[-400:], "traceback": "Traceback" in r.stderr}
+
+
+def _cause(bit: Any) -> str:
+    """A FAULT's cause bit by its fault_bits name."""
+    from tensegrity_protocol.table import default_table
+
+    names = {f.value.bit_length() - 1: f.name for f in default_table().FaultBit}
+    return names.get(bit, str(bit))
 
 
 def analyse(run: dict[str, Any]) -> dict[str, Any]:
@@ -100,7 +112,7 @@ def analyse(run: dict[str, Any]) -> dict[str, Any]:
         "commands": len(commands), "commands_retried": sum(1 for c in commands if c.get("tries", 1) > 1),
         "sends": sum(c.get("tries", 1) for c in commands), "link_timeouts": kinds["link_timeout"],
         "dropped": health.get("dropped", {}),
-        "faults": Counter(str(r.get("message", {}).get("cause")) for r in recs if r["kind"] == "strut_fault"),
+        "faults": Counter(_cause(r.get("message", {}).get("cause")) for r in recs if r["kind"] == "strut_fault"),
         "recoveries": sum(1 for r in recs if r["kind"] == "recovery" and r.get("step") == "start"),
         "strut_lost": kinds["strut_lost"], "reboots": kinds["strut_reboot"],
         "motor_without_heartbeat": sum(h.get("motor_without_heartbeat", 0) for h in struts.values()),
@@ -138,7 +150,7 @@ def summary(rows: list[dict[str, Any]], wall_s: float, args: argparse.Namespace)
         "frames_dropped_by_link": dict(dropped), "commands": total("commands"), "command_sends": total("sends"),
         "commands_recovered_by_retry": total("commands_retried"), "commands_lost": total("link_timeouts"),
         "strut_retries": total("strut_retries"), "strut_commands_lost": total("strut_gave_up"),
-        "strut_rx_errors": dict(errors), "faults_by_cause_bit": dict(faults), "recoveries": total("recoveries"),
+        "strut_rx_errors": dict(errors), "faults_by_cause": dict(faults), "recoveries": total("recoveries"),
         "strut_lost_events": total("strut_lost"), "reboots": total("reboots"),
         "motor_without_heartbeat": total("motor_without_heartbeat"),
         "max_motor_heartbeat_gap_s": max([r["max_motor_heartbeat_gap_s"] for r in rows] or [0]),
