@@ -74,6 +74,13 @@ def one_run(seed: int, args: argparse.Namespace, folder: Path) -> dict[str, Any]
             "stderr": r.stderr[-400:], "traceback": "Traceback" in r.stderr}
 
 
+def _exec_id(message: dict[str, Any]) -> Any:
+    """exec_id of a logged EXECUTE command: one message, or one per strut ({strut: message})."""
+    if "exec_id" in message:
+        return message["exec_id"]
+    return next(iter(message.values()))["exec_id"]
+
+
 def _cause(bit: Any) -> str:
     """A FAULT's cause bit by its fault_bits name."""
     from tensegrity_protocol.table import default_table
@@ -87,7 +94,7 @@ def analyse(run: dict[str, Any]) -> dict[str, Any]:
     kinds = Counter(r["kind"] for r in recs)
     end = recs[-1] if recs and recs[-1]["kind"] == "end" else {}
     # primitives the struts accepted: distinct exec ids of acknowledged EXECUTEs (a BUSY retry repeats one)
-    accepted = len({r["message"]["exec_id"] for r in recs if r["kind"] == "command" and r.get("type") == "EXECUTE"})
+    accepted = len({_exec_id(r["message"]) for r in recs if r["kind"] == "command" and r.get("type") == "EXECUTE"})
     prims = [r for r in recs if r["kind"] == "primitive"]
     done = [p for p in prims if p.get("completed")]
     commands = [r for r in recs if r["kind"] == "command"]
