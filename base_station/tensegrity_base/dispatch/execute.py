@@ -110,7 +110,10 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
     it through. tolerances_dmm: per strut, the tolerance of each step (from LOAD_PRIMITIVE).
     on_started() runs once every strut has accepted EXECUTE; on_step(k) after each STEP_ADVANCE."""
     boots_each = dict(link.reboots)
-    start_ms = (link.base_time_ms() + int(start_lead_s * 1000.0)) & 0xFFFFFFFF
+    # step 0 begins at EXECUTE's start time: as far ahead as a STEP_ADVANCE's, so that its retries
+    # arrive in time too (at 20 % loss a 40 ms lead let one strut begin up to 113 ms late)
+    start_lead_s = max(start_lead_s, advance_lead_s(link))
+    start_ms = (link.base_time_ms() + int(round(start_lead_s * 1000.0))) & 0xFFFFFFFF
     t_execute = time.monotonic()
     try:
         link.command_when_free(struts, "EXECUTE", {"primitive_id": primitive_id, "exec_id": exec_id,
