@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import signal
 import subprocess
 import sys
 import tempfile
@@ -67,7 +68,14 @@ def one_run(seed: int, args: argparse.Namespace, folder: Path) -> dict[str, Any]
            f"--strut-arg=--jitter-ms={args.jitter_ms}", f"--strut-arg=--duplicate={args.duplicate}",
            f"--strut-arg=--seed={seed + 1}", f"--strut-arg=--status-file={run_dir}/status.txt"]
     t0 = time.monotonic()
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=1800, cwd=ROOT)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    try:
+        out, err = proc.communicate(timeout=1800)
+    except BaseException:  # Ctrl-C or a hung run: stop the daemon as a user would, so it ESTOPs and closes
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+        raise
+    r = subprocess.CompletedProcess(cmd, proc.returncode, out, err)
     log = run_dir / "log.jsonl"
     records = [json.loads(x) for x in log.read_text().splitlines() if x.strip()] if log.is_file() else []
     return {"seed": seed, "status": r.returncode, "wall_s": time.monotonic() - t0, "records": records,

@@ -2,9 +2,11 @@
 //
 // Every HEARTBEAT carries the base's time when it was sent; on arrival, offset = base - local is
 // the true offset minus the one-way delay. The delay is never negative, so the largest offset in
-// a short window (the least-delayed heartbeat) is the best estimate. A window of kWindow
-// heartbeats (0.8 s at 10 Hz) keeps crystal drift (< 100 ppm, 0.08 ms) negligible and rides out
-// delay spikes. Resolution 1 ms; the three struts agree to within a few ms on a quiet link.
+// a window (the least-delayed heartbeat) is the best estimate. kWindow heartbeats: 0.64 s at the
+// base's 50 Hz (3.2 s at the 10 Hz minimum) keeps crystal drift (< 100 ppm, 0.3 ms) negligible,
+// and on a jittery link (0-50 ms of delay, issue 20's soak) the least-delayed of 32 is within
+// 15 ms of the true delay but with probability 0.7^32 = 1e-5 (the 8 of before: 6e-2), so the
+// struts' clocks, and the steps they begin at one base time, agree to a few ms. Resolution 1 ms.
 #pragma once
 #include <stdint.h>
 
@@ -12,7 +14,7 @@ namespace tg {
 
 class ClockSync {
 public:
-    static constexpr uint8_t kWindow = 8;
+    static constexpr uint8_t kWindow = 32;
 
     void reset() { n_ = 0; }
     void on_heartbeat(uint32_t base_ms, uint32_t local_ms);

@@ -91,14 +91,16 @@ ADVANCE_BASE_LEAD_S = 0.02
 
 
 def advance_lead_s(link: StrutLink) -> float:
-    """How far ahead of now a STEP_ADVANCE's start time is set: 20 ms on a clean link, plus one
-    retry period for each further send needed at the worst loss seen (the link's own loss setting
-    or a strut's measured loss): 120 ms at 5 %, 170 ms at 20 %."""
+    """How far ahead of now a STEP_ADVANCE's start time is set: 20 ms, plus one retry period for
+    each further send needed at the worst loss seen (the link's own loss setting or a strut's
+    measured loss; 120 ms at 5 %, 170 ms at 20 %), plus the longest recent command round trip (the
+    last send must still arrive: a link with 0-50 ms of jitter each way adds up to 100 ms)."""
     loss = max([float(getattr(link, "loss", 0.0))] + [h.loss_rate for h in link.health.values()])
     sends = 1
     while sends < MAX_ADVANCE_SENDS and loss ** sends > ADVANCE_MISS:
         sends += 1
-    return ADVANCE_BASE_LEAD_S + (sends - 1) * link.retry_s
+    rtt = min(float(getattr(link, "recent_rtt_s", 0.0)), 0.3)
+    return ADVANCE_BASE_LEAD_S + (sends - 1) * link.retry_s + rtt
 
 
 def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_timeout_s: float,

@@ -22,6 +22,7 @@ Node ids: base 0, strut k is node k + 1, 15 = all struts. Times: time.monotonic(
 """
 from __future__ import annotations
 
+import collections
 import queue
 import random
 import socket
@@ -100,6 +101,8 @@ class StrutLink:
         self._pending: list[_Pending] = []
         self.events: queue.Queue[tuple[int, Frame]] = queue.Queue()
         self.dropped = {"tx": 0, "rx": 0}
+        #: round trips (s) of recent commands answered by every strut on their first send
+        self._rtts: collections.deque[float] = collections.deque(maxlen=32)
         self._stop = threading.Event()
         self._hb_proc, self._shared = start_heartbeat_process(self._sock, key, boot_id, self._t0, heartbeat_hz,
                                                               self.loss, None if seed is None else seed + 1)
@@ -232,6 +235,7 @@ class StrutLink:
         deadline = time.monotonic() + timeout_s
         next_send = 0.0
         tries = 0
+        t_first = time.monotonic()
         try:
             while True:
                 with self._lock:
@@ -263,6 +267,8 @@ class StrutLink:
         finally:
             with self._lock:
                 self._pending.remove(pend)
+        if tries == 1:
+            self._rtts.append(time.monotonic() - t_first)
         self._record("command", type=type_, struts=sorted(messages), seq=seqs, tries=tries,
                      message={s: _loggable(m) for s, m in messages.items()} if shared_dst is None
                      else _loggable(next(iter(messages.values()))))
@@ -284,6 +290,12 @@ class StrutLink:
     def last_heartbeat_t(self) -> dict[int, float]:
         """Per strut: when its last heartbeat left the base (time.monotonic(), not dropped)."""
         return {s: self._shared.last_sent[s] for s in range(3) if self._shared.last_sent[s] > 0}
+
+    @property
+    def recent_rtt_s(self) -> float:
+        """The longest round trip of the last 32 commands answered on their first send (0 before
+        any): how long a frame and its answer may take on this link, jitter included."""
+        return max(self._rtts, default=0.0)
 
     @property
     def heartbeats_dropped(self) -> int:

@@ -25,8 +25,8 @@ def test_silence_limit_is_three_frames_on_a_clean_link_and_grows_with_loss(loss,
 class FakeLink:
     """Records commands; the struts in `deaf` never acknowledge."""
 
-    def __init__(self, deaf=(), loss=0.0, health=None):
-        self.deaf, self.sent, self.loss, self.retry_s = set(deaf), [], loss, 0.05
+    def __init__(self, deaf=(), loss=0.0, health=None, rtt=0.0):
+        self.deaf, self.sent, self.loss, self.retry_s, self.recent_rtt_s = set(deaf), [], loss, 0.05, rtt
         self.health = health or {}
 
     def command(self, struts, type_, message, timeout_s=1.5, raise_on_nack=True, watch=None):
@@ -58,3 +58,8 @@ def test_step_advance_lead_covers_the_retries_the_loss_needs(loss, lead):
     assert advance_lead_s(FakeLink(loss=loss)) == pytest.approx(lead)
     # a strut's measured loss counts as much as the link's own setting
     assert advance_lead_s(FakeLink(health={1: _health(loss)})) == pytest.approx(lead, abs=1e-9)
+
+
+def test_step_advance_lead_adds_the_links_round_trip():
+    assert advance_lead_s(FakeLink(loss=0.2, rtt=0.09)) == pytest.approx(0.17 + 0.09)
+    assert advance_lead_s(FakeLink(rtt=5.0)) == pytest.approx(0.02 + 0.3)  # capped: the struts refuse > 1 s
