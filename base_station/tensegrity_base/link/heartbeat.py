@@ -85,9 +85,11 @@ def _ask_parent_death_signal(sig: int) -> bool:
 
 def _watch_parent(parent_pid: int) -> None:
     """In the child: exit at once when the parent process is gone (module docstring). Ctrl-C in
-    a terminal reaches the whole process group: the child ignores it and keeps the heartbeats up
-    while the parent sends ESTOP and closes the session (which stops the child)."""
+    a terminal (or a SIGTERM to the process group) reaches the child too: it ignores both and keeps
+    the heartbeats up while the parent sends ESTOP and closes the session (which stops the child;
+    the parent's own handlers, inherited by the fork, would print a traceback here)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     def on_parent_death(signum: int, frame: object) -> None:
         if os.getppid() != parent_pid:
             os._exit(0)
