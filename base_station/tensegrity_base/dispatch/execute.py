@@ -88,6 +88,7 @@ def _telemetry_reached(link: StrutLink, s: int, primitive_id: int, step: int, to
 ADVANCE_MISS = 2e-3
 MAX_ADVANCE_SENDS = 6
 ADVANCE_BASE_LEAD_S = 0.02
+END_MARGIN_S = 0.03
 
 
 def advance_lead_s(link: StrutLink) -> float:
@@ -197,8 +198,10 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
                 return _end(res, "lost", lost[0]) if lost else _end(res, "link", str(exc))
             step_since = begin_t
             step_since_ms = begin_ms
-            if step >= steps:  # the struts end the primitive at the start time: it is over then
-                time.sleep(max(0.0, begin_t - time.monotonic()))
+            if step >= steps:  # the struts end the primitive at the start time (on their next tick, within
+                # their clock error): it is over 30 ms later, and the next EXECUTE is not refused BUSY
+                # (a BUSY retry started two struts 40 ms after the third at 20 % loss)
+                time.sleep(max(0.0, begin_t + END_MARGIN_S - time.monotonic()))
             if on_step is not None:
                 on_step(step)
         if step >= steps:
