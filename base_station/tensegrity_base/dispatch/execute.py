@@ -84,8 +84,9 @@ def _telemetry_reached(link: StrutLink, s: int, primitive_id: int, step: int, to
 
 #: a STEP_ADVANCE's start time lies far enough ahead that its retries (every retry_s) still arrive
 #: in time, so that every strut begins the step at the same moment (SPEC section 7): enough sends
-#: that all of them are lost with probability at most this, never more than MAX_ADVANCE_SENDS
-ADVANCE_MISS = 2e-3
+#: that all of them are lost with probability at most this, never more than MAX_ADVANCE_SENDS (at
+#: 2e-3, four sends at 20 % loss, one step in 166 began 30 ms late on one strut: its fifth send)
+ADVANCE_MISS = 5e-4
 MAX_ADVANCE_SENDS = 6
 ADVANCE_BASE_LEAD_S = 0.02
 END_MARGIN_S = 0.03
@@ -94,7 +95,7 @@ END_MARGIN_S = 0.03
 def advance_lead_s(link: StrutLink) -> float:
     """How far ahead of now a STEP_ADVANCE's start time is set: 20 ms, plus one retry period for
     each further send needed at the worst loss seen (the link's own loss setting or a strut's
-    measured loss; 120 ms at 5 %, 170 ms at 20 %), plus the longest recent command round trip (the
+    measured loss; 120 ms at 5 %, 220 ms at 20 %), plus the longest recent command round trip (the
     last send must still arrive: a link with 0-50 ms of jitter each way adds up to 100 ms)."""
     loss = max([float(getattr(link, "loss", 0.0))] + [h.loss_rate for h in link.health.values()])
     sends = 1

@@ -53,7 +53,7 @@ def test_survivors_are_disarmed_and_an_unacknowledged_one_gets_an_estop():
     assert link.sent == [("DISARM", [0, 2]), ("ESTOP", [2])]
 
 
-@pytest.mark.parametrize("loss, lead", [(0.0, 0.02), (0.05, 0.12), (0.2, 0.17)])
+@pytest.mark.parametrize("loss, lead", [(0.0, 0.02), (0.05, 0.12), (0.2, 0.22)])
 def test_step_advance_lead_covers_the_retries_the_loss_needs(loss, lead):
     assert advance_lead_s(FakeLink(loss=loss)) == pytest.approx(lead)
     # a strut's measured loss counts as much as the link's own setting
@@ -61,5 +61,5 @@ def test_step_advance_lead_covers_the_retries_the_loss_needs(loss, lead):
 
 
 def test_step_advance_lead_adds_the_links_round_trip():
-    assert advance_lead_s(FakeLink(loss=0.2, rtt=0.09)) == pytest.approx(0.17 + 0.09)
+    assert advance_lead_s(FakeLink(loss=0.2, rtt=0.09)) == pytest.approx(0.22 + 0.09)
     assert advance_lead_s(FakeLink(rtt=5.0)) == pytest.approx(0.02 + 0.3)  # capped: the struts refuse > 1 s
