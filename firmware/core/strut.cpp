@@ -155,6 +155,9 @@ void Strut::poll()
     // The heartbeat is judged as of this receive pass (failsafe.h). Marked even after a full pass of
     // 8, so that a flood of datagrams can only make the watchdog fire early, never hold it off.
     hb_.drained(hal_.clock->now_ms());
+    // The heartbeat stop is judged on every pass, not only in control ticks: a late tick (a loaded
+    // host descheduling strut-sil, LOOP_OVERRUN) must not delay the brake (issue 20 item 4).
+    check_heartbeat(hal_.clock->now_ms());
     service_console();
 
     if (!tick_started_) {
@@ -165,11 +168,15 @@ void Strut::poll()
     if (late >= 0) {
         if (late > (int32_t)(2u * period_us_)) {
             latched_ |= TG_FAULT_LOOP_OVERRUN;  // a warning: the schedule restarts from now
+            ++loop_overruns_;
             next_tick_us_ = now_us;
         }
         next_tick_us_ += period_us_;
         tick();
     }
+    // Frames received above were stamped with later clock readings than now_ms: judge what to send
+    // at a fresh reading (the heartbeat age below must not compare a newer stamp with an older now).
+    now_ms = hal_.clock->now_ms();
     if (flush_one(now_ms)) {
         // one event frame per pass; telemetry and HELLO wait for the next pass
     } else if (time_diff(now_ms, next_telemetry_ms_) >= 0) {
@@ -178,6 +185,9 @@ void Strut::poll()
     } else if ((!hb_.seen() || hb_.age_ms(now_ms) > kHelloSilenceMs) && time_diff(now_ms, next_hello_ms_) >= 0) {
         next_hello_ms_ = now_ms + kHelloMs;
         send_hello();
+    } else if (time_diff(now_ms, next_health_ms_) >= 0) {
+        next_health_ms_ = now_ms + kHealthMs;
+        send_health();
     }
     link_.service(now_ms);
 }
@@ -308,12 +318,21 @@ void Strut::tick()
     ++loop_n_;
 }
 
-void Strut::run_failsafes(uint32_t now_ms)
+void Strut::check_heartbeat(uint32_t now_ms)
 {
     if (armed() && hb_.expired(now_ms)) {
         uint32_t age = hb_.age_ms(now_ms);
         stop_all(TG_STATE_DISARMED, TG_FAULT_HEARTBEAT_LOST_BIT, kNoTendon, (int16_t)(age > 32767u ? 32767 : age));
     }
+    if (standby_pending_ && (uint32_t)(now_ms - brake_ms_) >= HeartbeatWatch::kStandbyAfterMs) {
+        hal_.motors->standby();
+        standby_pending_ = false;
+    }
+}
+
+void Strut::run_failsafes(uint32_t now_ms)
+{
+    check_heartbeat(now_ms);
     if (armed() && wiring_ != nullptr) {
         for (uint8_t m = 0; m < 2; ++m) {
             uint16_t f = sense_.faults(wiring_->motor_sensor[m]);
@@ -325,10 +344,6 @@ void Strut::run_failsafes(uint32_t now_ms)
     // Low pack (battery.h): both motors brake, FAULT BATTERY_LOW once per low spell.
     if (armed() && battery_.low() && !(latched_ & TG_FAULT_BATTERY_LOW)) {
         stop_all(TG_STATE_FAULT, TG_FAULT_BATTERY_LOW_BIT, kNoTendon, (int16_t)(battery_.decivolts() * 10));
-    }
-    if (standby_pending_ && (uint32_t)(now_ms - brake_ms_) >= HeartbeatWatch::kStandbyAfterMs) {
-        hal_.motors->standby();
-        standby_pending_ = false;
     }
 }
 
@@ -492,6 +507,32 @@ void Strut::send_hello()
     (void)link_.send(&f);
 }
 
+static uint16_t sat16(uint32_t v) { return (uint16_t)(v > 65535u ? 65535u : v); }
+
+void Strut::fill_health(tg_msg_health_t &m) const
+{
+    const Link::Stats &st = link_.stats();
+    m.rx_ok = st.rx_status[TG_OK];
+    for (uint8_t i = 0; i < TG_STATUS_COUNT && i < 11; ++i) m.rx_errors[i] = i == TG_OK ? 0 : sat16(st.rx_status[i]);
+    m.rx_oversized = hal_.net != nullptr ? sat16(hal_.net->oversized()) : 0;
+    m.rx_not_for_us = sat16(st.rx_not_for_us);
+    m.tx_failed = sat16(st.tx_failed);
+    m.retries = sat16(st.retries);
+    m.gave_up = sat16(st.gave_up);
+    m.outbox_dropped = sat16(outbox_dropped_);
+    m.loop_overruns = sat16(loop_overruns_);
+    m.heartbeat_max_gap_ms = sat16(hb_max_gap_ms_);
+}
+
+void Strut::send_health()
+{
+    if (!link_.ready()) return;
+    tg_frame_t f;
+    tg_frame_clear(&f, TG_MSG_HEALTH);
+    fill_health(f.msg.health);
+    (void)link_.send(&f);
+}
+
 void Strut::handle_datagram(const uint8_t *buf, size_t len)
 {
     if (!link_.ready()) return;
@@ -510,6 +551,10 @@ void Strut::on_frame(const tg_frame_t &f)
     base_boot_ = h.boot_id;
     switch (h.type) {
     case TG_MSG_HEARTBEAT:
+        if (armed() && hb_.seen()) {
+            uint32_t gap = hb_.age_ms(now_ms);
+            if (gap > hb_max_gap_ms_) hb_max_gap_ms_ = gap;
+        }
         hb_.feed(now_ms);
         sync_.on_heartbeat(f.msg.heartbeat.base_time_ms, now_ms);
         return;
@@ -714,7 +759,10 @@ void Strut::cmd_advance(const tg_header_t &h, const tg_msg_step_advance_t &m)
 {
     (void)h;
     uint32_t now_ms = hal_.clock->now_ms();
-    if (!seq_.advance(m.exec_id, m.primitive_id, m.step, now_ms, sync_.base_now(now_ms))) {
+    // SPEC section 7: the step begins at start_time_ms (base clock) on every strut; one that got the
+    // frame late (a retry) begins at once. A start time far ahead is a bad frame, not a wait.
+    int32_t lead = time_diff(m.start_time_ms, sync_.base_now(now_ms));
+    if (lead > (int32_t)kAdvanceMaxLeadMs || !seq_.advance(m.exec_id, m.primitive_id, m.step, m.start_time_ms)) {
         reply_error_ = TG_NACK_BAD_ARGUMENT;
         reply_detail_ = m.step;
     }

@@ -58,6 +58,9 @@ def add_link_options(p: argparse.ArgumentParser, default_robot: str) -> None:
     p.add_argument("--key-file", default=None, help="robot key file (64 hex digits); needed with --robot udp")
     p.add_argument("--bind", default=None, help="base station UDP address HOST:PORT (default: 0.0.0.0:9750 for "
                    "--robot udp, the port the struts send to; a free loopback port for --robot sil)")
+    p.add_argument("--discover-timeout-s", type=float, default=5.0,
+                   help="give up (exit 2, naming the missing struts) when they have not all said HELLO within "
+                        "this many seconds (default 5)")
 
 
 def add_common_options(p: argparse.ArgumentParser) -> None:
@@ -267,6 +270,17 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(end))
     else:
-        verdict = "SUCCESS" if end.get("success") else "FAILURE"
+        verdict = "SUCCESS" if end.get("success") else ("INTERRUPTED" if end.get("signal") else "FAILURE")
         print(f"{verdict}: {end.get('reason')}; {end.get('primitives', 0)} primitives; run folder {run_dir}")
-    return 0 if end.get("success") else 1
+    return exit_status(end)
+
+
+#: exit status of a run stopped by a signal: 128 + the signal number, as a shell reports it
+SIGNAL_EXIT = {"SIGINT": 130, "SIGTERM": 143}
+
+
+def exit_status(end: dict[str, Any]) -> int:
+    """0 on success, 130 after Ctrl-C, 143 after SIGTERM, 1 for any other failed run."""
+    if end.get("success"):
+        return 0
+    return SIGNAL_EXIT.get(str(end.get("signal")), 1)

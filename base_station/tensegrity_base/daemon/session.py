@@ -4,7 +4,9 @@ exception, Ctrl-C, SIGTERM) send ESTOP to the struts before closing the log and 
 """
 from __future__ import annotations
 
+import shutil
 import signal
+import tempfile
 import time
 import traceback
 from dataclasses import asdict, dataclass, field
@@ -79,6 +81,8 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
     log.save_json("library.json", library_to_dict(spec.library))
     robot = None
     link: StrutLink | None = None
+    nav: Navigator | None = None
+    private: Path | None = None
     end: dict[str, Any] = {"success": False, "reason": "not started", "ended_by": "setup"}
     old_term = signal.signal(signal.SIGTERM, _sigterm) if _main_thread() else None
     # Ctrl-C must stop the robot even when the daemon was started with SIGINT ignored (a shell's
@@ -88,13 +92,16 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
         if spec.robot == "sil":
             from tensegrity_base.sil.robot import SilRobot
 
-            work = run_dir / "sil"
+            work = run_dir / "sil"  # the struts' logs
             work.mkdir(exist_ok=True)
-            key_file = spec.key_file or work / "robot.key"
+            # the key and the struts' stored configs (which hold it) live in a private folder (0700),
+            # removed at the end: run folders are what people share
+            private = Path(tempfile.mkdtemp(prefix="tg-sil-"))
+            key_file = spec.key_file or private / "robot.key"
             key = load_key(key_file) if spec.key_file else write_key(key_file)
             link = StrutLink(key, next_boot_id(), bind=spec.bind, heartbeat_hz=spec.heartbeat_hz, loss=spec.loss,
                              seed=spec.sil.seed + 2, on_record=log.write)
-            robot = SilRobot(spec.course, spec.library, key_file, work, spec.sil)
+            robot = SilRobot(spec.course, spec.library, key_file, work, spec.sil, state_root=private)
             from tensegrity_base.view.frames import attach_frames
 
             attach_frames(robot.camera, log, spec.frame_hz)
@@ -133,15 +140,20 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
         end = {"success": False, "reason": f"input: {exc}", "ended_by": "input"}
         raise
     except KeyboardInterrupt:
-        end = {"success": False, "reason": "interrupted (Ctrl-C)", "ended_by": "interrupt"}
+        end = {"success": False, "reason": "interrupted (Ctrl-C)", "ended_by": "interrupt", "signal": "SIGINT",
+               **_so_far(nav)}
     except _Terminated:
-        end = {"success": False, "reason": "terminated (SIGTERM)", "ended_by": "interrupt"}
+        end = {"success": False, "reason": "terminated (SIGTERM)", "ended_by": "interrupt", "signal": "SIGTERM",
+               **_so_far(nav)}
     except LinkError as exc:
         end = {"success": False, "reason": f"link: {exc}", "ended_by": "link"}
     except Exception as exc:  # noqa: BLE001 - any failure must still stop the motors and close the log
         log.write("exception", error=repr(exc), traceback=traceback.format_exc())
         end = {"success": False, "reason": f"exception: {exc!r}", "ended_by": "exception"}
     finally:
+        if _main_thread():  # a second Ctrl-C or SIGTERM must not cut the ESTOP and the records short
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
         try:
             if link is not None and link.struts:
                 t0 = time.monotonic()
@@ -164,6 +176,8 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
                 link.close()
             if robot is not None:
                 robot.close()
+            if private is not None:
+                shutil.rmtree(private, ignore_errors=True)
             if old_term is not None:
                 signal.signal(signal.SIGTERM, old_term)
             if old_int is not None:
@@ -171,6 +185,18 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
     if spec.plot:
         end["plot"] = str(plot_run(run_dir))
     return end
+
+
+def _so_far(nav: Navigator | None) -> dict[str, Any]:
+    """An interrupted run's end fields: what the loop had done (records of completed primitives
+    written first), or zeros when it never started."""
+    if nav is None:
+        return {"primitives": 0, "collisions": 0, "distance_to_goal_m": None}
+    try:
+        nav.finish_records()
+    except Exception as exc:  # noqa: BLE001 - the end record matters more than one primitive's
+        nav.log.write("exception", error=repr(exc), where="finish_records")
+    return nav.summary()
 
 
 def _repush(link: StrutLink, cal: dict[str, list[float]], log: RunLog, source: str) -> Any:

@@ -1,7 +1,8 @@
 """Run one loaded primitive on the three struts: EXECUTE with a synchronised start, then step
 synchronisation (protocol SPEC section 7): each strut reports STEP_REACHED; when all three reached
-step k the base sends STEP_ADVANCE k+1 to all struts; STEP_ADVANCE with the step count ends the
-primitive (the struts go to HOLDING).
+step k the base sends STEP_ADVANCE k+1 to all struts, with a start time (base clock) far enough
+ahead that its retries arrive before it (`advance_lead_s`), so every strut begins the step at the
+same moment; STEP_ADVANCE with the step count ends the primitive (the struts go to HOLDING).
 
 A strut's TELEMETRY (20 Hz while running) carries its step and its two tendon errors; a strut
 whose telemetry shows the current step within tolerance counts as having reached it even if its
@@ -10,9 +11,11 @@ once in 10^4). A timed-out step (status 1) counts as reached, as SPEC section 7 
 
 The run ends early, with the reason, when a strut reboots (status "reboot": the link saw a new
 boot id), reports a FAULT, shows FAULT or ESTOP in its telemetry (or DISARMED: heartbeat loss),
-goes silent for longer than `lost_after_s` (status "lost"; SPEC: link down after 1 s without
-telemetry), or no step completes within the step's timeout plus 1 s. The caller decides what
-follows (daemon.loop: recovery after a reboot or a lost strut, else ESTOP).
+stops sending telemetry (status "lost": three missed 20 Hz frames on a clean link, more on a lossy
+one, dispatch.stop; `lost_after_s` overrides it), or no step completes within the step's timeout
+plus 1 s. A silent strut's partners are DISARMed at once (ESTOP if a DISARM is not acknowledged),
+before the run returns, so that they stop within 300 ms of the lost strut's last telemetry. The
+caller decides what follows (daemon.loop: recovery after a reboot or a lost strut, else ESTOP).
 """
 from __future__ import annotations
 
@@ -22,6 +25,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from tensegrity_base.dispatch.stop import silence_limit_s, stop_the_others, telemetry_age_s
 from tensegrity_base.link.link import LinkError, StrutLink
 
 STRUTS = (0, 1, 2)
@@ -78,16 +82,42 @@ def _telemetry_reached(link: StrutLink, s: int, primitive_id: int, step: int, to
             and m["step"] == step and all(abs(e) <= tol_dmm for e in m["error_dmm"]))
 
 
+#: a STEP_ADVANCE's start time lies far enough ahead that its retries (every retry_s) still arrive
+#: in time, so that every strut begins the step at the same moment (SPEC section 7): enough sends
+#: that all of them are lost with probability at most this, never more than MAX_ADVANCE_SENDS (at
+#: 2e-3, four sends at 20 % loss, one step in 166 began 30 ms late on one strut: its fifth send)
+ADVANCE_MISS = 5e-4
+MAX_ADVANCE_SENDS = 6
+ADVANCE_BASE_LEAD_S = 0.02
+END_MARGIN_S = 0.03
+
+
+def advance_lead_s(link: StrutLink) -> float:
+    """How far ahead of now a STEP_ADVANCE's start time is set: 20 ms, plus one retry period for
+    each further send needed at the worst loss seen (the link's own loss setting or a strut's
+    measured loss; 120 ms at 5 %, 220 ms at 20 %), plus the longest recent command round trip (the
+    last send must still arrive: a link with 0-50 ms of jitter each way adds up to 100 ms)."""
+    loss = max([float(getattr(link, "loss", 0.0))] + [h.loss_rate for h in link.health.values()])
+    sends = 1
+    while sends < MAX_ADVANCE_SENDS and loss ** sends > ADVANCE_MISS:
+        sends += 1
+    rtt = min(float(getattr(link, "recent_rtt_s", 0.0)), 0.3)
+    return ADVANCE_BASE_LEAD_S + (sends - 1) * link.retry_s + rtt
+
+
 def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_timeout_s: float,
             tolerances_dmm: dict[int, list[int]] | None = None, start_lead_s: float = 0.04,
-            lost_after_s: float = 1.0, struts: tuple[int, ...] = STRUTS,
+            lost_after_s: float | None = None, struts: tuple[int, ...] = STRUTS,
             on_step: Callable[[int], Any] | None = None,
             on_started: Callable[[], Any] | None = None) -> ExecResult:
     """Start primitive `primitive_id` (already loaded on every strut, `steps` target shapes) and see
     it through. tolerances_dmm: per strut, the tolerance of each step (from LOAD_PRIMITIVE).
     on_started() runs once every strut has accepted EXECUTE; on_step(k) after each STEP_ADVANCE."""
     boots_each = dict(link.reboots)
-    start_ms = (link.base_time_ms() + int(start_lead_s * 1000.0)) & 0xFFFFFFFF
+    # step 0 begins at EXECUTE's start time: as far ahead as a STEP_ADVANCE's, so that its retries
+    # arrive in time too (at 20 % loss a 40 ms lead let one strut begin up to 113 ms late)
+    start_lead_s = max(start_lead_s, advance_lead_s(link))
+    start_ms = (link.base_time_ms() + int(round(start_lead_s * 1000.0))) & 0xFFFFFFFF
     t_execute = time.monotonic()
     try:
         link.command_when_free(struts, "EXECUTE", {"primitive_id": primitive_id, "exec_id": exec_id,
@@ -97,6 +127,23 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
     res = ExecResult("running", "", exec_id, t_execute)
     if on_started is not None:
         on_started()
+    lost: list[str] = []
+
+    def silent() -> str | None:
+        """Text naming a strut that stopped sending telemetry (its partners are stopped first)."""
+        if lost:
+            return lost[0]
+        now = time.monotonic()
+        for s in struts:
+            h = link.health.get(s)
+            limit = lost_after_s if lost_after_s is not None else silence_limit_s(h)
+            age = telemetry_age_s(h, now)
+            if age > limit:
+                stop_the_others(link, s, struts, age)
+                lost.append(f"strut {s} silent for more than {limit:.2f} s (no telemetry)")
+                return lost[0]
+        return None
+
     reached: dict[int, set[int]] = {k: set() for k in range(steps)}
     step = 0
     step_since = time.monotonic() + start_lead_s
@@ -106,10 +153,11 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
         if link.reboots != boots_each:
             again = [s for s in struts if link.reboots.get(s, 0) != boots_each.get(s, 0)]
             return _end(res, "reboot", f"strut {', '.join(map(str, again))} rebooted (new boot id)")
+        gone = silent()
+        if gone:
+            return _end(res, "lost", gone)
         for s in struts:
             h = link.health.get(s)
-            if h is None or h.age_s(now) > lost_after_s:
-                return _end(res, "lost", f"strut {s} silent for more than {lost_after_s:.2f} s")
             if h.state in FAULT_STATES and h.telemetry_rx_t is not None and h.telemetry_rx_t > t_execute:
                 return _end(res, "fault", f"strut {s} in state {h.state} (faults {fault_names(link, h.fault_flags)})")
         if now > step_since + step_timeout_s + 1.0:
@@ -141,12 +189,20 @@ def execute(link: StrutLink, primitive_id: int, steps: int, exec_id: int, step_t
                         res.steps_timed_out.append((s, k))
         while step < steps and set(struts) <= reached[step]:
             step += 1
+            lead = advance_lead_s(link)
+            begin_ms = (link.base_time_ms() + int(round(lead * 1000.0))) & 0xFFFFFFFF
+            begin_t = time.monotonic() + lead
             try:
-                link.command(struts, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": primitive_id, "step": step})
+                link.command(struts, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": primitive_id, "step": step,
+                                                      "start_time_ms": begin_ms}, watch=silent)
             except LinkError as exc:
-                return _end(res, "link", str(exc))
-            step_since = time.monotonic()
-            step_since_ms = link.base_time_ms()
+                return _end(res, "lost", lost[0]) if lost else _end(res, "link", str(exc))
+            step_since = begin_t
+            step_since_ms = begin_ms
+            if step >= steps:  # the struts end the primitive at the start time (on their next tick, within
+                # their clock error): it is over 30 ms later, and the next EXECUTE is not refused BUSY
+                # (a BUSY retry started two struts 40 ms after the third at 20 % loss)
+                time.sleep(max(0.0, begin_t + END_MARGIN_S - time.monotonic()))
             if on_step is not None:
                 on_step(step)
         if step >= steps:

@@ -22,6 +22,7 @@ Node ids: base 0, strut k is node k + 1, 15 = all struts. Times: time.monotonic(
 """
 from __future__ import annotations
 
+import collections
 import queue
 import random
 import socket
@@ -100,16 +101,27 @@ class StrutLink:
         self._pending: list[_Pending] = []
         self.events: queue.Queue[tuple[int, Frame]] = queue.Queue()
         self.dropped = {"tx": 0, "rx": 0}
+        #: round trips (s) of recent commands answered by every strut on their first send
+        self._rtts: collections.deque[float] = collections.deque(maxlen=32)
         self._stop = threading.Event()
         self._hb_proc, self._shared = start_heartbeat_process(self._sock, key, boot_id, self._t0, heartbeat_hz,
                                                               self.loss, None if seed is None else seed + 1)
         self._rx = threading.Thread(target=self._rx_loop, name="link-rx", daemon=True)
         self._rx.start()
 
+    @property
+    def heartbeat_pid(self) -> int:
+        """Process id of the heartbeat sender (it dies with this process: link.heartbeat)."""
+        return self._hb_proc.pid
+
     # ------------------------------------------------------------------ basics
     def base_time_ms(self) -> int:
         """The base station clock the struts follow (ms since the link started, u32)."""
         return int((time.monotonic() - self._t0) * 1000.0) & 0xFFFFFFFF
+
+    def record(self, kind: str, **fields: Any) -> None:
+        """Write one record to the run log (the on_record callback)."""
+        self._record(kind, **fields)
 
     def __enter__(self) -> StrutLink:
         return self
@@ -121,6 +133,7 @@ class StrutLink:
         self._shared.enabled.clear()
         self._shared.stop.set()
         self._stop.set()
+        self._hb_proc.close_pipe()
         self._hb_proc.join(timeout=1.0)
         if self._hb_proc.is_alive():
             self._hb_proc.kill()
@@ -158,14 +171,15 @@ class StrutLink:
 
     # ------------------------------------------------------------------ commands
     def command(self, struts: Iterable[int], type_: str, message: dict[str, Any], timeout_s: float = 1.5,
-                raise_on_nack: bool = True) -> dict[int, Frame]:
+                raise_on_nack: bool = True, watch: Callable[[], str | None] | None = None) -> dict[int, Frame]:
         """Send one command with ACK_REQ to `struts` (dst 15 when more than one) and wait for each
-        one's ACK or NACK; see command_each."""
+        one's ACK or NACK; see command_each. `watch()`, called between sends, may end the wait
+        early: a text it returns is raised as LinkError (dispatch: a strut went silent)."""
         targets = sorted(set(struts))
         if not targets:
             return {}
         return self._command({s: message for s in targets}, type_, timeout_s, raise_on_nack,
-                             shared_dst=ALL_STRUTS if len(targets) > 1 else None)
+                             shared_dst=ALL_STRUTS if len(targets) > 1 else None, watch=watch)
 
     def command_each(self, messages: dict[int, dict[str, Any]], type_: str, timeout_s: float = 1.5,
                      raise_on_nack: bool = True) -> dict[int, Frame]:
@@ -202,7 +216,7 @@ class StrutLink:
         return self.table.NackCode(err).name if err in self.table.NackCode._value2member_map_ else str(err)
 
     def _command(self, messages: dict[int, dict[str, Any]], type_: str, timeout_s: float, raise_on_nack: bool,
-                 shared_dst: int | None) -> dict[int, Frame]:
+                 shared_dst: int | None, watch: Callable[[], str | None] | None = None) -> dict[int, Frame]:
         """Re-sent with RETRY to the struts still silent every retry_s. Returns the answer frame per
         strut. Raises LinkError naming the struts that never answered, CommandRejected on a NACK."""
         for s in messages:
@@ -221,12 +235,18 @@ class StrutLink:
         deadline = time.monotonic() + timeout_s
         next_send = 0.0
         tries = 0
+        t_first = time.monotonic()
         try:
             while True:
                 with self._lock:
                     missing = sorted(pend.waiting)
                 if not missing:
                     break
+                why = watch() if watch is not None else None
+                if why:
+                    err = LinkError(why)
+                    err.struts = missing
+                    raise err
                 if time.monotonic() >= deadline:
                     self._record("link_timeout", command=type_, struts=missing, tries=tries)
                     err = LinkError(f"strut {', '.join(map(str, missing))} did not acknowledge {type_} within "
@@ -241,11 +261,14 @@ class StrutLink:
                     tries += 1
                     next_send = now + self.retry_s
                 # an answer wakes us early; the next re-send still waits for its time
-                pend.event.wait(max(0.0, min(next_send, deadline) - time.monotonic()))
+                pend.event.wait(max(0.0, min(next_send, deadline, time.monotonic() + 0.01 if watch else deadline)
+                                    - time.monotonic()))
                 pend.event.clear()
         finally:
             with self._lock:
                 self._pending.remove(pend)
+        if tries == 1:
+            self._rtts.append(time.monotonic() - t_first)
         self._record("command", type=type_, struts=sorted(messages), seq=seqs, tries=tries,
                      message={s: _loggable(m) for s, m in messages.items()} if shared_dst is None
                      else _loggable(next(iter(messages.values()))))
@@ -267,6 +290,12 @@ class StrutLink:
     def last_heartbeat_t(self) -> dict[int, float]:
         """Per strut: when its last heartbeat left the base (time.monotonic(), not dropped)."""
         return {s: self._shared.last_sent[s] for s in range(3) if self._shared.last_sent[s] > 0}
+
+    @property
+    def recent_rtt_s(self) -> float:
+        """The longest round trip of the last 32 commands answered on their first send (0 before
+        any): how long a frame and its answer may take on this link, jitter included."""
+        return max(self._rtts, default=0.0)
 
     @property
     def heartbeats_dropped(self) -> int:
@@ -334,6 +363,8 @@ class StrutLink:
                     health.fault_flags |= frame.message["fault_flags"]
                 self._record("strut_" + t.lower(), strut=strut, message=_loggable(frame.message))
                 self.events.put((strut, frame))
+        elif t == "HEALTH":
+            self._on_health(strut, health, frame)
         elif t == "LOG":
             self._record("strut_log", strut=strut, level=frame.message["level"], code=frame.message["code"],
                          text=frame.message["text"].decode("utf-8", "replace"))
@@ -392,6 +423,17 @@ class StrutLink:
         if health.telemetry_t is None or now - health.telemetry_t >= self._telemetry_period:
             health.telemetry_t = now
             self._record("telemetry", strut=strut, **{**_loggable(m), "state": health.state})
+
+    def _on_health(self, strut: int, health: StrutHealth, frame: Frame) -> None:
+        """The strut's own counters (HEALTH, 1 Hz): kept, and logged with codec error names."""
+        health.counters = self.strut_counters(frame.message)
+        self._record("strut_health", strut=strut, **health.counters)
+
+    def strut_counters(self, m: dict[str, Any]) -> dict[str, Any]:
+        """A HEALTH message with its rx_errors array as {codec error name: count} (non-zero only)."""
+        names = {c.value: c.name for c in self.table.CodecError}
+        errors = {names.get(i, str(i)): n for i, n in enumerate(m["rx_errors"]) if i and n}
+        return {**{k: v for k, v in m.items() if k != "rx_errors"}, "rx_errors": errors}
 
     def _on_answer(self, strut: int, frame: Frame) -> None:
         acked_type = self.table.by_id.get(frame.message["acked_type"])

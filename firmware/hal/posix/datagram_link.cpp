@@ -27,13 +27,15 @@ bool UdpDatagram::open(uint16_t local_port, const char *base_host, uint16_t base
     return true;
 }
 
-bool UdpDatagram::drop()
+bool UdpDatagram::chance(float p)
 {
-    if (imp_.loss <= 0.0f) return false;
+    if (p <= 0.0f) return false;
     rng_ = rng_ * 1664525u + 1013904223u;
     float u = (float)(rng_ >> 8) * (1.0f / 16777216.0f);
-    return u < imp_.loss;
+    return u < p;
 }
+
+bool UdpDatagram::drop() { return chance(imp_.loss); }
 
 uint64_t UdpDatagram::due()
 {
@@ -73,6 +75,10 @@ bool UdpDatagram::hook_send(const uint8_t *buf, size_t len)
         dropped_++;
         return true;  // lost on the way, as far as the sender can tell it went out
     }
+    if (chance(imp_.duplicate)) {  // a second copy, delayed like any held datagram
+        duplicated_++;
+        (void)hold(true, buf, len);
+    }
     if (imp_.delay_ms == 0 && imp_.jitter_ms == 0) {
         raw_send(buf, len);
         return true;
@@ -87,7 +93,10 @@ size_t UdpDatagram::hook_recv(uint8_t *buf, size_t cap)
     Held *h = next_due(false, now);
     if (h != nullptr) {
         h->used = false;
-        if (h->len > cap) return 0;
+        if (h->len > cap) {
+            count_oversized();
+            return 0;
+        }
         memcpy(buf, h->data, h->len);
         return h->len;
     }
@@ -95,10 +104,17 @@ size_t UdpDatagram::hook_recv(uint8_t *buf, size_t cap)
         uint8_t tmp[kMaxDatagram + 1];
         ssize_t n = ::recv(fd_, tmp, sizeof tmp, 0);
         if (n <= 0) return 0;
-        if ((size_t)n > kMaxDatagram || (size_t)n > cap) continue;  // oversize: dropped
+        if ((size_t)n > kMaxDatagram || (size_t)n > cap) {  // oversize: dropped, counted
+            count_oversized();
+            continue;
+        }
         if (drop()) {
             dropped_++;
             continue;
+        }
+        if (chance(imp_.duplicate)) {
+            duplicated_++;
+            (void)hold(false, tmp, (size_t)n);
         }
         if (imp_.delay_ms == 0 && imp_.jitter_ms == 0) {
             memcpy(buf, tmp, (size_t)n);
@@ -130,7 +146,11 @@ void UdpDatagram::hook_service(uint32_t)
 
 void MemoryDatagram::push(const uint8_t *buf, size_t len)
 {
-    if (in_n_ >= kSlots || len > kMaxDatagram) return;
+    if (len > kMaxDatagram) {  // as a socket would deliver it: dropped by the receiver, counted
+        count_oversized();
+        return;
+    }
+    if (in_n_ >= kSlots) return;
     int slot = (in_head_ + in_n_) % kSlots;
     memcpy(in_[slot], buf, len);
     in_len_[slot] = len;
@@ -163,7 +183,10 @@ size_t MemoryDatagram::hook_recv(uint8_t *buf, size_t cap)
     int slot = in_head_;
     in_head_ = (in_head_ + 1) % kSlots;
     in_n_--;
-    if (in_len_[slot] > cap) return 0;
+    if (in_len_[slot] > cap) {
+        count_oversized();
+        return 0;
+    }
     memcpy(buf, in_[slot], in_len_[slot]);
     return in_len_[slot];
 }

@@ -244,11 +244,90 @@ void test_heartbeat_is_judged_when_the_receive_queue_was_last_read(void)
     TEST_ASSERT_EQUAL_UINT32(202, w.age_ms(1652));
 }
 
+// Regression (issue 20, "spurious HELLOs"): an armed strut that receives heartbeats sent HELLO every
+// 1.0-1.5 s. poll() read now_ms at the start of the pass, the heartbeat was stamped with a later
+// reading, and the unsigned age (stale now - newer stamp) wrapped past the 3 s HELLO silence. On a
+// stepped clock that only moves between passes it never showed; here the clock moves with every
+// read, as a real one does.
+void test_no_hello_while_heartbeats_arrive_on_a_moving_clock(void)
+{
+    One o;
+    o.rig.clock.set_read_step_us(40);
+    o.base.hb_period_ms = 20;
+    o.base.run_ms(200);
+    o.base.clear();
+    o.base.run_ms(5000);
+    TEST_ASSERT_EQUAL_UINT8(TG_STATE_ARMED_IDLE, o.rig.strut.state());
+    TEST_ASSERT_EQUAL_INT_MESSAGE(0, o.base.count_type(TG_MSG_HELLO), "HELLO sent while heartbeats arrive");
+    // and HELLO does resume once the heartbeats stop for longer than the silence (3 s)
+    o.base.hb_period_ms = 0;
+    o.base.run_ms(4500);
+    TEST_ASSERT_TRUE(o.base.count_type(TG_MSG_HELLO) >= 1);
+}
+
+// HEALTH (issue 20 item 6): every receive error is counted per codec error code, and oversized
+// datagrams (dropped before decoding) are counted too; the strut reports them once a second.
+void test_health_reports_every_receive_error_and_oversized_datagrams(void)
+{
+    One o;
+    uint8_t big[Datagram::kMaxDatagram + 44] = {};
+    o.base.send_raw(0, big, sizeof big);  // oversized
+    uint8_t junk[40];
+    for (int i = 0; i < 40; ++i) junk[i] = (uint8_t)(i * 7 + 1);
+    o.base.send_raw(0, junk, sizeof junk);  // not a frame: BAD_MAGIC
+    o.base.send_raw(0, junk, 5);            // shorter than a header: TRUNCATED
+    o.base.clear();
+    o.base.run_ms(1100);
+    int hi = o.base.last(TG_MSG_HEALTH);
+    TEST_ASSERT_TRUE_MESSAGE(hi >= 0, "no HEALTH within 1.1 s");
+    const tg_msg_health_t &h = o.base.frame(hi).msg.health;
+    TEST_ASSERT_EQUAL_UINT16(1, h.rx_oversized);
+    TEST_ASSERT_EQUAL_UINT16(1, h.rx_errors[TG_ERR_BAD_MAGIC]);
+    TEST_ASSERT_EQUAL_UINT16(1, h.rx_errors[TG_ERR_TRUNCATED]);
+    TEST_ASSERT_EQUAL_UINT16(0, h.rx_errors[TG_ERR_BAD_MAC]);
+    TEST_ASSERT_TRUE(h.rx_ok > 10);  // the heartbeats
+    TEST_ASSERT_TRUE(h.heartbeat_max_gap_ms >= 99 && h.heartbeat_max_gap_ms <= 101);  // every 100 ms here
+}
+
+// Issue 20 item 4: the heartbeat stop does not wait for a control tick. With ticks 20 ms apart (a
+// strut whose ticks run late, LOOP_OVERRUN on a loaded host, or LOOP_HZ 50) the brake still comes
+// within a pass of the timeout, whatever the tick phase, and standby 30 ms after it.
+void test_heartbeat_stop_is_independent_of_the_control_tick(void)
+{
+    uint32_t worst_brake = 0, worst_standby = 0;
+    for (uint32_t phase = 0; phase < 20; phase += 3) {
+        One o;
+        Config c = o.rig.strut.config();
+        TEST_ASSERT_EQUAL(kConfigOk, config_set(c, TG_PARAM_LOOP_HZ, 0, 50.0f));
+        TEST_ASSERT_TRUE(o.rig.strut.apply_config(c));
+        o.targets(1200, 2300);
+        o.base.run_ms(200 + phase);
+        TEST_ASSERT_TRUE(fabsf(o.rig.motors.command(0)) > 0.5f);
+        o.base.heartbeat();
+        o.base.hb_period_ms = 0;
+        uint32_t t_last_hb = o.rig.local_ms();
+        uint32_t t_brake = 0, t_standby = 0;
+        for (int ms = 0; ms < 400 && !t_standby; ++ms) {
+            o.base.run_ms(1);
+            uint32_t age = o.rig.local_ms() - t_last_hb;
+            if (!t_brake && o.rig.motors.command(0) == 0.0f && o.rig.motors.command(1) == 0.0f) t_brake = age;
+            if (!t_standby && o.rig.motors.in_standby()) t_standby = age;
+        }
+        if (t_brake > worst_brake) worst_brake = t_brake;
+        if (t_standby > worst_standby) worst_standby = t_standby;
+    }
+    TEST_ASSERT_TRUE_MESSAGE(worst_brake >= 200 && worst_brake <= 202, "brake waited for a tick");
+    TEST_ASSERT_TRUE_MESSAGE(worst_standby <= 233, "standby waited for a tick");
+}
+
 int main(void)
 {
     UNITY_BEGIN();
     RUN_TEST(test_heartbeat_loss_stops_motors_within_250ms);
+    RUN_TEST(test_heartbeat_stop_is_independent_of_the_control_tick);
     RUN_TEST(test_heartbeat_is_judged_when_the_receive_queue_was_last_read);
+    RUN_TEST(test_no_hello_while_heartbeats_arrive_on_a_moving_clock);
+    RUN_TEST(test_health_reports_every_receive_error_and_oversized_datagrams);
     RUN_TEST(test_arm_refused_without_heartbeat);
     RUN_TEST(test_hard_limits_hold_under_hostile_targets);
     RUN_TEST(test_stall_stops_that_motor_and_reports);
