@@ -97,7 +97,6 @@ public:
     uint32_t ticks() const { return ticks_; }
     // Counters the HEALTH message reports (SPEC section 6): see fill_health.
     uint32_t loop_overruns() const { return loop_overruns_; }
-    uint32_t outbox_dropped() const { return outbox_dropped_; }
     uint32_t heartbeat_max_gap_ms() const { return hb_max_gap_ms_; }
     void fill_health(tg_msg_health_t &m) const;
     uint32_t tick_period_us() const { return period_us_; }

@@ -95,8 +95,9 @@ size_t ArduinoDatagram::hook_recv(uint8_t *buf, size_t cap)
     if (!up_) return 0;  // an unbound WiFiUDP would query socket 255
     int n = udp_.parsePacket();
     if (n <= 0) return 0;
-    if ((size_t)n > cap) {  // oversize: not a frame of ours; drain it
+    if ((size_t)n > cap) {  // oversize: not a frame of ours; drain it, count it (HEALTH rx_oversized)
         while (udp_.available() > 0) (void)udp_.read();
+        count_oversized();
         return 0;
     }
     return (size_t)udp_.read(buf, (size_t)n);
