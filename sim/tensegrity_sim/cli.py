@@ -1,4 +1,4 @@
-"""`tensegrity-sim`: the offline tool (primitives, validate, sysid, import-runs, synth-runs, rollout).
+"""`tensegrity-sim`: the offline tool (primitives, validate, sysid, import-runs, synth-runs, rollout, twin).
 
 Bad user input raises InputError; the command line prints it plainly and exits 2.
 
@@ -23,8 +23,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "import-runs": ("cli_sysid", "convert the authors' processed runs to our dataset format"),
     "synth-runs": ("cli_sysid", "write synthetic drop-test runs made with given (hidden) parameters"),
     "rollout": ("cli_rollout", "simulate one primitive from rest and report its SE(2) change"),
+    "twin": ("cli_twin", "run the navigation daemon on the physics twin (real firmware, torch physics)"),
 }
-MODULES = ("cli_primitives", "cli_sysid", "cli_rollout")
+MODULES = ("cli_primitives", "cli_sysid", "cli_rollout", "cli_twin")
 
 
 def _parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:

@@ -1,0 +1,63 @@
+"""`tensegrity-sim twin`: the whole stack on the physics (three strut-sil processes on the torch
+simulator, the navigation daemon of `tensegrity-base run` over real UDP); see tensegrity_sim/twin/."""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from tensegrity_base.errors import InputError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from tensegrity_sim.twin.run import DEFAULT_LIBRARY
+
+    p = subparsers.add_parser("twin", help="run the navigation daemon on the physics twin (real firmware, torch physics)",
+                              description=__doc__)
+    p.add_argument("--course", required=True, help="course file (YAML or JSON, shared/DESIGN.md)")
+    p.add_argument("--log", required=True, help="run folder to write (log.jsonl, summary.json, trajectory.png)")
+    p.add_argument("--mode", choices=["closed", "open"], default="closed",
+                   help="closed: re-plan after every primitive (default); open: plan once, execute it all")
+    p.add_argument("--robot-file", default="open_source_platform",
+                   help="robot file (path, or a built-in platform name) the physics simulates "
+                        "(default open_source_platform)")
+    p.add_argument("--library", default=str(DEFAULT_LIBRARY),
+                   help="primitive library the daemon plans with (default: sim/libraries/open_source_platform_sim.json, "
+                        "made by `tensegrity-sim primitives` with the firmware's controller); or "
+                        "shared/reference/primitive_tables.json with --platform")
+    p.add_argument("--platform", default=None, help="platform inside primitive_tables.json")
+    p.add_argument("--seed", type=int, default=0, help="camera noise seed")
+    p.add_argument("--max-primitives", type=int, default=40, help="end the run after this many primitives")
+    p.add_argument("--step-timeout-s", type=float, default=8.0, help="per-step timeout loaded into the struts (s)")
+    p.add_argument("--plan-budget-s", type=float, default=2.0, help="planning time budget per plan (s)")
+    p.add_argument("--jam-tendon", type=int, default=None, metavar="T",
+                   help="fault injection: the winch of actuated tendon T (0-5) jams (its rest length no longer "
+                        "changes) after --jam-after-s; the struts should report MOTOR_STALL")
+    p.add_argument("--jam-after-s", type=float, default=0.0, help="simulated seconds before the winch jams")
+    p.add_argument("--strut-sil", default=None, help="path of the strut-sil binary (default: build/host/firmware)")
+    p.add_argument("--no-plot", action="store_true", help="do not draw trajectory.png")
+    p.add_argument("--json", action="store_true", help="print the end record as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from tensegrity_sim.twin.run import TwinOptions, run_twin
+
+    for name in ("course", "library"):
+        if not Path(getattr(args, name)).is_file():
+            raise InputError(f"--{name} {getattr(args, name)}: no such file")
+    if args.max_primitives < 1 or args.step_timeout_s <= 0 or args.plan_budget_s <= 0 or args.jam_after_s < 0:
+        raise InputError("--max-primitives must be >= 1, --step-timeout-s and --plan-budget-s > 0, "
+                         "--jam-after-s >= 0")
+    end = run_twin(TwinOptions(course=args.course, log=args.log, mode=args.mode, robot_file=args.robot_file,
+                               library=args.library, platform=args.platform, seed=args.seed,
+                               strut_sil=args.strut_sil, max_primitives=args.max_primitives,
+                               step_timeout_s=args.step_timeout_s, plan_budget_s=args.plan_budget_s,
+                               jam_tendon=args.jam_tendon, jam_after_s=args.jam_after_s, plot=not args.no_plot))
+    if args.json:
+        print(json.dumps(end))
+    else:
+        verdict = "success" if end.get("success") else "failure"
+        print(f"twin {verdict}: {end.get('reason')}; {end.get('primitives', 0)} primitives; "
+              f"real-time factor {end.get('real_time_factor')}; run folder {args.log}")
+    return 0 if end.get("success") else 1

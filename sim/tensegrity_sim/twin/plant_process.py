@@ -1,0 +1,176 @@
+"""The twin's plant: torch physics + three strut-sil processes, in a process of its own.
+
+`start_plant(settings)` spawns a child process (multiprocessing "spawn": the base station side never
+imports torch) that
+  - builds the `Simulator` from the robot file and rests it on the start face at the course's start
+    pose;
+  - launches three `strut-sil --clock stepped --plant udp:PORT` processes pointed at the base
+    station's UDP port (firmware_rig.StrutProcs);
+  - every 5 ms of simulated time (one control tick of the struts at LOOP_HZ 200) sends each strut its
+    three electrodes' MPR121 counts, made from the simulated tendon lengths with the reference strain
+    calibration (firmware_rig.Wiring.counts), takes back its M line, and steps the physics with the
+    six winch commands;
+  - paces simulated time to the wall clock (the navigation daemon and its heartbeats run on the wall
+    clock): it sleeps when ahead, and when the machine cannot keep up it falls behind and counts it;
+  - publishes the robot's true SE(2) pose and ground face after every tick (`SharedTruth`).
+
+A jammed winch (`PlantSettings.jam_tendon`): from `jam_after_s` of simulated time on, that tendon's
+winch no longer turns whatever the strut commands (its rest length is frozen), as a winch whose
+gearbox seized.
+
+Times are seconds; `sim_t` is simulated time since the plant started, `wall` is time.monotonic().
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+SUBSTEP_S = 0.005            # the struts' control period (LOOP_HZ 200)
+STRUT_T0_US = 1_000_000      # strut-sil's stepped clock starts here
+FACES = ("0,2,5", "0,3,4", "1,2,4", "1,3,5")  # index 4.. : any other face string is sent as -1
+
+# shared slots (doubles): seq, sim_t, wall, x, y, heading, face a, b, c, behind_s,
+#                         physics_cpu_s, exchange_wall_s, loop_wall_s, ticks, error
+_N = 15
+
+
+@dataclass(frozen=True)
+class PlantSettings:
+    """What the plant process needs (picklable).
+
+    robot: robot file path or platform name; start: (x, y, heading) planner frame; start_face;
+    strut_sil: the binary; key_file: the robot key the struts load; base_port: the base station's
+    UDP port on 127.0.0.1; workdir: strut state folders and logs; jam_tendon: tendon index 0-5 whose
+    winch jams (None: none) after jam_after_s of simulated time.
+    """
+
+    robot: str
+    start: tuple[float, float, float]
+    start_face: str
+    strut_sil: str
+    key_file: str
+    base_port: int
+    workdir: str
+    jam_tendon: int | None = None
+    jam_after_s: float = 0.0
+    reply_timeout_s: float = 20.0
+
+
+class SharedTruth:
+    """The plant's latest state as the base-station process reads it (a lock-protected array)."""
+
+    def __init__(self, ctx: mp.context.BaseContext) -> None:
+        self.arr = ctx.Array("d", _N)
+        self.ready = ctx.Event()
+        self.stop = ctx.Event()
+        self.error = ctx.Queue()
+
+    def snapshot(self) -> dict:
+        with self.arr.get_lock():
+            v = list(self.arr)
+        face = ",".join(str(int(c)) for c in v[6:9]) if v[6] >= 0 else None
+        return {"seq": int(v[0]), "sim_t": v[1], "wall": v[2], "pose": (v[3], v[4], v[5]), "face": face,
+                "behind_s": v[9], "physics_cpu_s": v[10], "exchange_wall_s": v[11], "loop_wall_s": v[12],
+                "ticks": int(v[13])}
+
+
+def _face_triplet(face: str) -> tuple[float, float, float]:
+    try:
+        a, b, c = (int(p) for p in face.split(","))
+        return float(a), float(b), float(c)
+    except ValueError:
+        return -1.0, -1.0, -1.0
+
+
+def plant_main(settings: PlantSettings, shared: SharedTruth) -> None:
+    """The child process: see the module docstring. Errors go to shared.error as plain text."""
+    struts = None
+    try:
+        import torch
+
+        from tensegrity_sim.firmware_rig import StrutProcs, Wiring
+        from tensegrity_sim.simulator import Simulator
+
+        torch.set_num_threads(1)  # one core for the physics; the other runs the base station
+        sim = Simulator(settings.robot, dt=SUBSTEP_S, dtype=torch.float64, substeps=2)  # 2.5 ms physics steps
+        out = sim.reset(face=settings.start_face, pose=settings.start)
+        wiring = Wiring.reference()
+        dir_flip = sim.model.dir_flip.cpu().numpy()
+        work = Path(settings.workdir)
+        work.mkdir(parents=True, exist_ok=True)
+        struts = StrutProcs(Path(settings.strut_sil), Path(settings.key_file), settings.base_port, work,
+                            settings.reply_timeout_s)
+        sim_t = 0.0
+        struts.connect(STRUT_T0_US)
+        phys_cpu = exch_wall = 0.0
+        ticks = 0
+        wall0 = time.monotonic()
+        loop_wall0 = wall0
+        shared.ready.set()
+        while not shared.stop.is_set():
+            counts = wiring.counts(np.asarray(out.tendon_lengths_m) * 1000.0)
+            sim_t = round(sim_t + SUBSTEP_S, 9)
+            t_us = STRUT_T0_US + round(sim_t * 1e6)
+            # pace: the struts' tick at sim_t happens no earlier than wall0 + sim_t
+            ahead = wall0 + sim_t - time.monotonic()
+            if ahead > 0:
+                time.sleep(ahead)
+            w = time.monotonic()
+            cmds, standby = struts.exchange(t_us, counts)
+            exch_wall += time.monotonic() - w
+            u = wiring.tendon_commands(cmds, standby, dir_flip)
+            if settings.jam_tendon is not None and sim_t >= settings.jam_after_s:
+                u[settings.jam_tendon] = 0.0
+            c = time.process_time()
+            out = sim.step(u)
+            phys_cpu += time.process_time() - c
+            ticks += 1
+            now = time.monotonic()
+            x, y, h = (float(v) for v in out.pose)
+            with shared.arr.get_lock():
+                shared.arr[0] += 1
+                shared.arr[1] = sim_t
+                shared.arr[2] = now
+                shared.arr[3:6] = [x, y, h]
+                shared.arr[6:9] = list(_face_triplet(out.ground_face))
+                shared.arr[9] = max(0.0, now - (wall0 + sim_t))
+                shared.arr[10] = phys_cpu
+                shared.arr[11] = exch_wall
+                shared.arr[12] = now - loop_wall0
+                shared.arr[13] = ticks
+    except Exception as exc:  # noqa: BLE001 - reported to the parent in plain words
+        shared.error.put(f"{exc}\n{traceback.format_exc()}")
+        shared.ready.set()
+    finally:
+        if struts is not None:
+            struts.stop()
+
+
+def start_plant(settings: PlantSettings, ready_timeout_s: float = 120.0) -> tuple[mp.Process, SharedTruth]:
+    """Spawn the plant process and wait until its struts answer on their plant ports."""
+    ctx = mp.get_context("spawn")
+    shared = SharedTruth(ctx)
+    proc = ctx.Process(target=plant_main, args=(settings, shared), name="tensegrity-twin-plant", daemon=True)
+    proc.start()
+    if not shared.ready.wait(ready_timeout_s):
+        stop_plant(proc, shared)
+        raise RuntimeError(f"the twin's plant did not start within {ready_timeout_s} s")
+    if not shared.error.empty():
+        msg = shared.error.get()
+        stop_plant(proc, shared)
+        raise RuntimeError(f"the twin's plant failed to start: {msg}")
+    return proc, shared
+
+
+def stop_plant(proc: mp.Process, shared: SharedTruth, timeout_s: float = 10.0) -> None:
+    """Ask the plant to stop (it stops its struts), then make sure it has."""
+    shared.stop.set()
+    proc.join(timeout_s)
+    if proc.is_alive():
+        proc.terminate()
+        proc.join(5)

@@ -1,0 +1,106 @@
+"""The base-station side of the twin: its camera and the loop's hooks, read from the plant process.
+
+`TwinCamera` is a `PoseSource` (daemon/pose_source.py): the plant's true SE(2) pose and ground face
+from its latest tick, plus Gaussian noise (sigma 3 mm and 0.3 deg by default, the published tracker's
+accuracy on rendered frames, as the SIL truth camera), stamped with the wall time of that tick.
+Rendering the simulated end caps through the pose estimator is not wired in yet.
+
+`TwinHooks` fills the loop's RobotHooks: on_start remembers the true pose, on_done waits until the
+physics has come to rest (the robot may still roll after the struts reach their last step), then
+reports the true poses, faces and whether the robot's outline touched an obstacle.
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+from tensegrity_base.daemon.pose_source import PoseReading
+from tensegrity_base.sil.contact import contact
+from tensegrity_base.sil.plant import wrap_angle
+
+from tensegrity_sim.twin.plant_process import SharedTruth
+
+
+class TwinCamera:
+    """Truth + noise from the plant process (see module docstring)."""
+
+    name = "twin-truth"
+
+    def __init__(self, shared: SharedTruth, seed: int, pos_sigma_m: float = 0.003,
+                 ang_sigma_rad: float = math.radians(0.3), stall_s: float = 2.0, poll_s: float = 0.005):
+        self.shared, self.rng = shared, np.random.default_rng(seed)
+        self.pos_sigma_m, self.ang_sigma_rad = pos_sigma_m, ang_sigma_rad
+        self.stall_s, self.poll_s = stall_s, poll_s
+
+    def read(self, not_before: float | None = None) -> PoseReading:
+        since = time.monotonic() if not_before is None else float(not_before)
+        deadline = time.monotonic() + self.stall_s
+        while True:
+            snap = self.shared.snapshot()
+            if snap["seq"] > 0 and snap["wall"] >= since:
+                break
+            if time.monotonic() > deadline:
+                return PoseReading(time.monotonic(), False, None,
+                                   reason=f"twin plant: no new tick for {self.stall_s:.1f} s")
+            time.sleep(self.poll_s)
+        x, y, h = snap["pose"]
+        ex, ey = self.rng.normal(0.0, self.pos_sigma_m, 2)
+        eh = self.rng.normal(0.0, self.ang_sigma_rad)
+        return PoseReading(snap["wall"], True, (x + float(ex), y + float(ey), wrap_angle(h + float(eh))),
+                           snap["face"], 1.0, (x, y, h))
+
+
+class TwinHooks:
+    """on_start / on_done / on_aborted of the navigation loop for the twin (see module docstring).
+
+    rest_speed_mps, rest_turn_rps: the robot is at rest when its pose moved less than this over
+    `rest_window_s` of simulated time; settle_limit_s: give up waiting (simulated seconds).
+    """
+
+    def __init__(self, shared: SharedTruth, course: Any, rest_window_s: float = 0.2, rest_speed_mps: float = 0.01,
+                 rest_turn_rps: float = math.radians(3.0), settle_limit_s: float = 3.0):
+        self.shared, self.course = shared, course
+        self.rest_window_s, self.rest_speed_mps, self.rest_turn_rps = rest_window_s, rest_speed_mps, rest_turn_rps
+        self.settle_limit_s = settle_limit_s
+        self.before: dict[str, Any] | None = None
+        self.settle_sim_s: list[float] = []
+
+    def on_start(self, name: str) -> None:
+        self.before = self.shared.snapshot()
+
+    def on_aborted(self, name: str) -> None:
+        self.before = None
+
+    def wait_rest(self) -> dict[str, Any]:
+        """The first snapshot at which the pose moved less than the rest thresholds over the window."""
+        first = prev = self.shared.snapshot()
+        while True:
+            time.sleep(self.rest_window_s / 4)
+            snap = self.shared.snapshot()
+            dt = snap["sim_t"] - prev["sim_t"]
+            if dt >= self.rest_window_s:
+                (x0, y0, h0), (x1, y1, h1) = prev["pose"], snap["pose"]
+                if (math.hypot(x1 - x0, y1 - y0) <= self.rest_speed_mps * dt and
+                        abs(wrap_angle(h1 - h0)) <= self.rest_turn_rps * dt):
+                    break
+                prev = snap
+            if snap["sim_t"] - first["sim_t"] > self.settle_limit_s:
+                break
+        self.settle_sim_s.append(snap["sim_t"] - first["sim_t"])
+        return snap
+
+    def on_done(self, name: str) -> dict[str, Any]:
+        after = self.wait_rest()
+        face = after["face"]
+        try:
+            collided = bool(face and contact(self.course, after["pose"], face))
+        except (KeyError, ValueError):  # not a resting face (mid-roll): judge on the start face's outline
+            collided = bool(contact(self.course, after["pose"], "0,2,5"))
+        out: dict[str, Any] = {"collided": collided, "face_after": face, "truth_after": list(after["pose"]),
+                               "settle_sim_s": self.settle_sim_s[-1]}
+        if self.before is not None:
+            out.update(face_before=self.before["face"], truth_before=list(self.before["pose"]))
+        self.before = None
+        return out

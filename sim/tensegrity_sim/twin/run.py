@@ -1,0 +1,131 @@
+"""One twin run: the plant process (physics + three strut-sil) and the navigation daemon of
+`tensegrity-base run`, talking real UDP on 127.0.0.1.
+
+The daemon is `tensegrity_base.daemon.session.run_session` with robot "twin": its own StrutLink
+(discover, calibration CONFIG, ARM, heartbeats), planner and Navigator loop, exactly as on the robot;
+only its pose source is the twin's camera and its hooks read the plant's true pose. It runs in this
+process, which never imports torch; the physics runs in the spawned plant process.
+
+Clock: the daemon runs on the wall clock, so the plant paces simulated time to it (real time). When
+the machine cannot keep up the plant falls behind; `real_time_factor` in summary.json says by how
+much (simulated seconds per wall second), and its parts say where the time went.
+"""
+from __future__ import annotations
+
+import json
+import secrets
+import socket
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from tensegrity_sim.twin.plant_process import PlantSettings, start_plant, stop_plant
+from tensegrity_sim.twin.robot import TwinCamera, TwinHooks
+
+REPO = Path(__file__).resolve().parents[3]
+DEFAULT_LIBRARY = REPO / "sim" / "libraries" / "open_source_platform_sim.json"
+
+
+@dataclass
+class TwinOptions:
+    """Options of `tensegrity-sim twin` (see cli_twin for their meaning)."""
+
+    course: str
+    log: str
+    mode: str = "closed"
+    robot_file: str = "open_source_platform"
+    library: str = str(DEFAULT_LIBRARY)
+    platform: str | None = None
+    seed: int = 0
+    strut_sil: str | None = None
+    max_primitives: int = 40
+    step_timeout_s: float = 8.0
+    plan_budget_s: float = 2.0
+    jam_tendon: int | None = None
+    jam_after_s: float = 0.0
+    plot: bool = True
+
+
+def _free_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def run_twin(opts: TwinOptions) -> dict[str, Any]:
+    """Run once; returns the end record (as summary.json holds it, with real_time_factor)."""
+    from tensegrity_base.course import load_course
+    from tensegrity_base.daemon.loop import LoopConfig
+    from tensegrity_base.daemon.session import RunSpec, run_session
+    from tensegrity_base.errors import InputError
+    from tensegrity_base.link.provision import default_calibration_path
+    from tensegrity_base.planner.library import load_library
+    from tensegrity_base.sil.launcher import find_strut_sil
+
+    if opts.jam_tendon is not None and not 0 <= opts.jam_tendon <= 5:
+        raise InputError(f"--jam-tendon {opts.jam_tendon}: the actuated tendons are 0 to 5")
+    course = load_course(opts.course)
+    library = load_library(opts.library, opts.platform)
+    exe = find_strut_sil(opts.strut_sil)
+    run_dir = Path(opts.log)
+    work = run_dir / "twin"
+    work.mkdir(parents=True, exist_ok=True)
+    key_file = work / "robot.key"
+    key_file.write_text(secrets.token_bytes(32).hex() + "\n")
+    port = _free_port()
+    settings = PlantSettings(robot=opts.robot_file, start=tuple(course.start), start_face="0,2,5",
+                             strut_sil=str(exe), key_file=str(key_file), base_port=port, workdir=str(work),
+                             jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s)
+    wall0 = time.monotonic()
+    proc, shared = start_plant(settings)
+    startup_s = time.monotonic() - wall0
+    hooks = TwinHooks(shared, course)
+
+    def started(ctx: dict) -> None:
+        nav = ctx["navigator"]
+        nav.hooks.on_start, nav.hooks.on_aborted = hooks.on_start, hooks.on_aborted
+        nav.hooks.on_done = nav.on_done = hooks.on_done
+        nav.log.write("twin", plant="torch physics + 3 strut-sil (stepped clock, paced to the wall clock)",
+                      robot_file=opts.robot_file, camera="truth+noise", seed=opts.seed,
+                      jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s, startup_s=startup_s)
+
+    loop = LoopConfig(mode=opts.mode, max_primitives=opts.max_primitives, step_timeout_s=opts.step_timeout_s,
+                      plan_budget_s=opts.plan_budget_s)
+    spec = RunSpec(course=course, course_path=str(opts.course), library=library, library_path=str(opts.library),
+                   run_dir=run_dir, robot="twin", loop=loop, key_file=key_file, bind=("127.0.0.1", port),
+                   camera=TwinCamera(shared, opts.seed), calibration=default_calibration_path(),
+                   plot=opts.plot, on_started=started)
+    try:
+        end = run_session(spec)
+    finally:
+        snap = shared.snapshot()
+        stop_plant(proc, shared)
+    err = None if shared.error.empty() else shared.error.get()
+    loop_wall = snap["loop_wall_s"]
+    sim_t = snap["sim_t"]
+    rtf = {
+        "real_time_factor": round(sim_t / loop_wall, 4) if loop_wall > 0 else None,
+        "real_time_factor_parts": {
+            "sim_s": round(sim_t, 3), "wall_s": round(loop_wall, 3), "behind_s": round(snap["behind_s"], 3),
+            "physics_cpu_s": round(snap["physics_cpu_s"], 3),
+            "physics_rtf": round(sim_t / snap["physics_cpu_s"], 3) if snap["physics_cpu_s"] > 0 else None,
+            "struts_exchange_wall_s": round(snap["exchange_wall_s"], 3),
+            "struts_rtf": round(sim_t / snap["exchange_wall_s"], 3) if snap["exchange_wall_s"] > 0 else None,
+            "plant_capacity_rtf": round(sim_t / (snap["physics_cpu_s"] + snap["exchange_wall_s"]), 3)
+            if sim_t > 0 else None,
+            "startup_s": round(startup_s, 3), "ticks": snap["ticks"]},
+        "truth_pose": list(snap["pose"]),
+        "truth_distance_to_goal_m": float(((snap["pose"][0] - course.goal[0]) ** 2 +
+                                           (snap["pose"][1] - course.goal[1]) ** 2) ** 0.5),
+    }
+    if err:
+        rtf["plant_error"] = err.splitlines()[0]
+    end.update(rtf)
+    summary_path = run_dir / "summary.json"
+    summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
+    summary.update(rtf)
+    summary_path.write_text(json.dumps(summary, indent=1))
+    return end
