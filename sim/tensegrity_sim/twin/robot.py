@@ -17,10 +17,19 @@ from typing import Any
 
 import numpy as np
 from tensegrity_base.daemon.pose_source import PoseReading
+from tensegrity_base.errors import InputError
+from tensegrity_base.gaits import tables
 from tensegrity_base.sil.contact import contact
 from tensegrity_base.sil.plant import wrap_angle
 
 from tensegrity_sim.twin.plant_process import SharedTruth
+
+
+def resting_face(face: str | None) -> str | None:
+    """`face` if it is one of the robot's resting faces (gaits tables), else None: three touching caps
+    that are not a face triangle (e.g. both ends of one rod, "0,1,2") are a pose between faces, and
+    the overhead tracker reports no face for it."""
+    return face if face in tables.FACE_MAPPING else None
 
 
 class TwinCamera:
@@ -49,7 +58,7 @@ class TwinCamera:
         ex, ey = self.rng.normal(0.0, self.pos_sigma_m, 2)
         eh = self.rng.normal(0.0, self.ang_sigma_rad)
         return PoseReading(snap["wall"], True, (x + float(ex), y + float(ey), wrap_angle(h + float(eh))),
-                           snap["face"], 1.0, (x, y, h))
+                           resting_face(snap["face"]), 1.0, (x, y, h))
 
 
 class TwinHooks:
@@ -94,9 +103,9 @@ class TwinHooks:
     def on_done(self, name: str) -> dict[str, Any]:
         after = self.wait_rest()
         face = after["face"]
-        try:
-            collided = bool(face and contact(self.course, after["pose"], face))
-        except (KeyError, ValueError):  # not a resting face (mid-roll): judge on the start face's outline
+        try:  # between faces: judged on the start face's outline (the outlines differ by a few cm)
+            collided = bool(contact(self.course, after["pose"], resting_face(face) or "0,2,5"))
+        except (KeyError, ValueError, InputError):
             collided = bool(contact(self.course, after["pose"], "0,2,5"))
         out: dict[str, Any] = {"collided": collided, "face_after": face, "truth_after": list(after["pose"]),
                                "settle_sim_s": self.settle_sim_s[-1]}

@@ -1,0 +1,94 @@
+"""The physics twin end to end (`tensegrity-sim twin`): three real strut-sil processes on the torch
+physics, the daemon of `tensegrity-base run` over real UDP.
+
+- On a short flat course with no obstacles (three rolls to the goal) the closed loop reaches the
+  goal: the command says success, writes log.jsonl, summary.json (run's keys + real_time_factor) and
+  trajectory.png, the robot's TRUE position (from the physics) is within the goal's tolerance, and
+  all motors are stopped at the end.
+- A winch jammed in the plant makes a strut report MOTOR_STALL, which ends the run; the struts are in
+  ESTOP with their motors at 0.
+- Bad input stops with exit 2 and names the option.
+
+The twin paces simulated time to the wall clock; on a loaded machine it falls behind (a real-time
+factor below 1) and runs longer, but the struts' clock is the simulated one, so their control is the same.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.slow, pytest.mark.torch]
+
+REPO = Path(__file__).resolve().parents[3]
+COURSE = REPO / "sim" / "tensegrity_sim" / "twin" / "courses" / "short_flat.yaml"
+EXE = Path(os.environ.get("TG_STRUT_SIL") or REPO / "build" / "host" / "firmware" / "strut-sil")
+needs_strut_sil = pytest.mark.skipif(not EXE.exists(), reason=f"strut-sil is not built ({EXE}); build it with "
+                                     "`cmake --build build/host -j2 --target strut-sil`")
+RUN_KEYS = {"version", "success", "reason", "ended_by", "primitives", "collisions", "distance_to_goal_m"}
+
+
+def twin(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "tensegrity_sim.cli", "twin", *args], capture_output=True,
+                          text=True, timeout=timeout, cwd=REPO)
+
+
+def records(run_dir: Path) -> list[dict]:
+    return [json.loads(line) for line in (run_dir / "log.jsonl").read_text().splitlines() if line.strip()]
+
+
+def assert_all_stopped(recs: list[dict]) -> None:
+    stopped = [r for r in recs if r["kind"] == "stopped"]
+    assert stopped, "no 'stopped' record: the session did not confirm the motors stopped"
+    for s, st in stopped[-1]["struts"].items():
+        assert st is not None, f"strut {s} sent no telemetry after ESTOP"
+        assert st["motor_cmd"] == [0, 0], (s, st)
+
+
+@needs_strut_sil
+def test_the_twin_reaches_the_goal_of_a_short_flat_course(tmp_path):
+    run_dir = tmp_path / "run"
+    p = twin("--course", str(COURSE), "--log", str(run_dir), "--seed", "3", "--max-primitives", "8")
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "twin success: goal reached" in p.stdout
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert RUN_KEYS <= set(summary), summary
+    assert 0.0 < summary["real_time_factor"] <= 1.05
+    assert (run_dir / "trajectory.png").stat().st_size > 1000
+    # the goal is reached in the physics, not only in the camera's reading
+    assert summary["truth_distance_to_goal_m"] <= 0.33 + 0.02
+    recs = records(run_dir)
+    prims = [r for r in recs if r["kind"] == "primitive" and r.get("completed")]
+    assert 1 <= len(prims) == summary["primitives"]
+    # the robot moved by the physics: each primitive's true start and end differ
+    for r in prims:
+        (x0, y0, _), (x1, y1, _) = r["truth_before"], r["truth_after"]
+        assert abs(x1 - x0) + abs(y1 - y0) > 0.02, r
+    assert [r for r in recs if r["kind"] == "twin"][0]["robot_file"] == "open_source_platform"
+    assert_all_stopped(recs)
+
+
+@needs_strut_sil
+def test_a_jammed_winch_raises_motor_stall_and_the_run_ends_with_the_motors_stopped(tmp_path):
+    run_dir = tmp_path / "jam"
+    p = twin("--course", str(COURSE), "--log", str(run_dir), "--jam-tendon", "0", "--no-plot")
+    assert p.returncode == 1, p.stdout + p.stderr
+    assert "twin failure" in p.stdout and "MOTOR_STALL" in p.stdout
+    recs = records(run_dir)
+    faults = [r for r in recs if r["kind"] == "strut_fault"]
+    assert any(r["message"]["tendon"] == 0 for r in faults), faults
+    end = recs[-1]
+    assert end["kind"] == "end" and end["ended_by"] == "strut" and "MOTOR_STALL" in end["reason"]
+    assert_all_stopped(recs)
+
+
+def test_bad_input_names_the_option(tmp_path):
+    p = twin("--course", str(tmp_path / "missing.yaml"), "--log", str(tmp_path / "r"), timeout=120)
+    assert p.returncode == 2
+    assert "--course" in p.stderr and "missing.yaml" in p.stderr
+    p = twin("--course", str(COURSE), "--log", str(tmp_path / "r"), "--jam-tendon", "7", timeout=120)
+    assert p.returncode == 2 and "--jam-tendon 7" in p.stderr
