@@ -34,6 +34,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="fault injection: the winch of actuated tendon T (0-5) jams (its rest length no longer "
                         "changes) after --jam-after-s; the struts should report MOTOR_STALL")
     p.add_argument("--jam-after-s", type=float, default=0.0, help="simulated seconds before the winch jams")
+    p.add_argument("--exchange-ticks", type=int, default=1, metavar="K",
+                   help="strut control ticks (5 ms each) per sensor/motor exchange with the plant (default 1: "
+                        "every tick sees fresh tendon lengths; 2 halves the round trips on a loaded machine, "
+                        "with readings up to 5 ms old)")
     p.add_argument("--strut-sil", default=None, help="path of the strut-sil binary (default: build/host/firmware)")
     p.add_argument("--no-plot", action="store_true", help="do not draw trajectory.png")
     p.add_argument("--json", action="store_true", help="print the end record as JSON")
@@ -46,6 +50,8 @@ def run(args: argparse.Namespace) -> int:
     for name in ("course", "library"):
         if not Path(getattr(args, name)).is_file():
             raise InputError(f"--{name} {getattr(args, name)}: no such file")
+    if not 1 <= args.exchange_ticks <= 20:
+        raise InputError(f"--exchange-ticks {args.exchange_ticks}: must be 1 to 20")
     if args.max_primitives < 1 or args.step_timeout_s <= 0 or args.plan_budget_s <= 0 or args.jam_after_s < 0:
         raise InputError("--max-primitives must be >= 1, --step-timeout-s and --plan-budget-s > 0, "
                          "--jam-after-s >= 0")
@@ -53,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
                                library=args.library, platform=args.platform, seed=args.seed,
                                strut_sil=args.strut_sil, max_primitives=args.max_primitives,
                                step_timeout_s=args.step_timeout_s, plan_budget_s=args.plan_budget_s,
-                               jam_tendon=args.jam_tendon, jam_after_s=args.jam_after_s, plot=not args.no_plot))
+                               jam_tendon=args.jam_tendon, jam_after_s=args.jam_after_s,
+                               exchange_ticks=args.exchange_ticks, plot=not args.no_plot))
     if args.json:
         print(json.dumps(end))
     else:

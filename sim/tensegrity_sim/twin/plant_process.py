@@ -9,7 +9,11 @@ imports torch) that
   - every 5 ms of simulated time (one control tick of the struts at LOOP_HZ 200) sends each strut its
     three electrodes' MPR121 counts, made from the simulated tendon lengths with the reference strain
     calibration (firmware_rig.Wiring.counts), takes back its M line, and steps the physics with the
-    six winch commands;
+    six winch commands (2 physics steps of 2.5 ms, the step the primitive library was made at). With
+    `exchange_ticks` k > 1 one S line advances the struts k ticks (strut-sil runs every tick due by
+    the S line's time, all on the same counts) and the physics runs k * 5 ms on the last tick's
+    command: fewer round trips for a loaded machine, at the price of sensor readings up to
+    (k - 1) * 5 ms old and the earlier ticks' commands replaced by the last one;
   - paces simulated time to the wall clock (the navigation daemon and its heartbeats run on the wall
     clock): it sleeps when ahead, and when the machine cannot keep up it falls behind and counts it;
   - publishes the robot's true SE(2) pose and ground face after every tick (`SharedTruth`).
@@ -35,8 +39,9 @@ STRUT_T0_US = 1_000_000      # strut-sil's stepped clock starts here
 FACES = ("0,2,5", "0,3,4", "1,2,4", "1,3,5")  # index 4.. : any other face string is sent as -1
 
 # shared slots (doubles): seq, sim_t, wall, x, y, heading, face a, b, c, behind_s,
-#                         physics_cpu_s, exchange_wall_s, loop_wall_s, ticks, error
-_N = 15
+#                         physics_cpu_s, exchange_wall_s, loop_wall_s, ticks, loop_cpu_s,
+#                         struts_cpu_s (the three strut-sil processes, written when the loop ends)
+_N = 16
 
 
 @dataclass(frozen=True)
@@ -59,6 +64,7 @@ class PlantSettings:
     jam_tendon: int | None = None
     jam_after_s: float = 0.0
     reply_timeout_s: float = 20.0
+    exchange_ticks: int = 1  # strut control ticks per S/M exchange (see plant_main)
 
 
 class SharedTruth:
@@ -76,7 +82,7 @@ class SharedTruth:
         face = ",".join(str(int(c)) for c in v[6:9]) if v[6] >= 0 else None
         return {"seq": int(v[0]), "sim_t": v[1], "wall": v[2], "pose": (v[3], v[4], v[5]), "face": face,
                 "behind_s": v[9], "physics_cpu_s": v[10], "exchange_wall_s": v[11], "loop_wall_s": v[12],
-                "ticks": int(v[13])}
+                "ticks": int(v[13]), "loop_cpu_s": v[14], "struts_cpu_s": v[15]}
 
 
 def _face_triplet(face: str) -> tuple[float, float, float]:
@@ -85,6 +91,17 @@ def _face_triplet(face: str) -> tuple[float, float, float]:
         return float(a), float(b), float(c)
     except ValueError:
         return -1.0, -1.0, -1.0
+
+
+def process_cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process `pid` so far (Linux /proc; 0.0 where it cannot be read)."""
+    import os
+
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return 0.0
 
 
 def plant_main(settings: PlantSettings, shared: SharedTruth) -> None:
@@ -97,7 +114,9 @@ def plant_main(settings: PlantSettings, shared: SharedTruth) -> None:
         from tensegrity_sim.simulator import Simulator
 
         torch.set_num_threads(1)  # one core for the physics; the other runs the base station
-        sim = Simulator(settings.robot, dt=SUBSTEP_S, dtype=torch.float64, substeps=2)  # 2.5 ms physics steps
+        k = int(settings.exchange_ticks)
+        period_s = k * SUBSTEP_S
+        sim = Simulator(settings.robot, dt=period_s, dtype=torch.float64, substeps=2 * k)  # 2.5 ms physics steps
         out = sim.reset(face=settings.start_face, pose=settings.start)
         wiring = Wiring.reference()
         dir_flip = sim.model.dir_flip.cpu().numpy()
@@ -111,10 +130,11 @@ def plant_main(settings: PlantSettings, shared: SharedTruth) -> None:
         ticks = 0
         wall0 = time.monotonic()
         loop_wall0 = wall0
+        loop_cpu0 = time.process_time()
         shared.ready.set()
         while not shared.stop.is_set():
             counts = wiring.counts(np.asarray(out.tendon_lengths_m) * 1000.0)
-            sim_t = round(sim_t + SUBSTEP_S, 9)
+            sim_t = round(sim_t + period_s, 9)
             t_us = STRUT_T0_US + round(sim_t * 1e6)
             # pace: the struts' tick at sim_t happens no earlier than wall0 + sim_t
             ahead = wall0 + sim_t - time.monotonic()
@@ -143,11 +163,14 @@ def plant_main(settings: PlantSettings, shared: SharedTruth) -> None:
                 shared.arr[11] = exch_wall
                 shared.arr[12] = now - loop_wall0
                 shared.arr[13] = ticks
+                shared.arr[14] = time.process_time() - loop_cpu0
     except Exception as exc:  # noqa: BLE001 - reported to the parent in plain words
         shared.error.put(f"{exc}\n{traceback.format_exc()}")
         shared.ready.set()
     finally:
         if struts is not None:
+            with shared.arr.get_lock():
+                shared.arr[15] = sum(process_cpu_s(p.pid) for p in struts.procs)
             struts.stop()
 
 

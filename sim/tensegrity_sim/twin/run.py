@@ -44,6 +44,7 @@ class TwinOptions:
     plan_budget_s: float = 2.0
     jam_tendon: int | None = None
     jam_after_s: float = 0.0
+    exchange_ticks: int = 1
     plot: bool = True
 
 
@@ -78,7 +79,8 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
     port = _free_port()
     settings = PlantSettings(robot=opts.robot_file, start=tuple(course.start), start_face="0,2,5",
                              strut_sil=str(exe), key_file=str(key_file), base_port=port, workdir=str(work),
-                             jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s)
+                             jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s,
+                             exchange_ticks=opts.exchange_ticks)
     wall0 = time.monotonic()
     proc, shared = start_plant(settings)
     startup_s = time.monotonic() - wall0
@@ -90,7 +92,8 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
         nav.hooks.on_done = nav.on_done = hooks.on_done
         nav.log.write("twin", plant="torch physics + 3 strut-sil (stepped clock, paced to the wall clock)",
                       robot_file=opts.robot_file, camera="truth+noise", seed=opts.seed,
-                      jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s, startup_s=startup_s)
+                      jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s,
+                      exchange_ticks=opts.exchange_ticks, startup_s=startup_s)
 
     loop = LoopConfig(mode=opts.mode, max_primitives=opts.max_primitives, step_timeout_s=opts.step_timeout_s,
                       plan_budget_s=opts.plan_budget_s)
@@ -98,11 +101,13 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
                    run_dir=run_dir, robot="twin", loop=loop, key_file=key_file, bind=("127.0.0.1", port),
                    camera=TwinCamera(shared, opts.seed), calibration=default_calibration_path(),
                    plot=opts.plot, on_started=started)
+    cpu0 = time.process_time()
     try:
         end = run_session(spec)
     finally:
-        snap = shared.snapshot()
+        daemon_cpu_s = time.process_time() - cpu0
         stop_plant(proc, shared)
+        snap = shared.snapshot()
     err = None if shared.error.empty() else shared.error.get()
     loop_wall = snap["loop_wall_s"]
     sim_t = snap["sim_t"]
@@ -116,6 +121,14 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
             "struts_rtf": round(sim_t / snap["exchange_wall_s"], 3) if snap["exchange_wall_s"] > 0 else None,
             "plant_capacity_rtf": round(sim_t / (snap["physics_cpu_s"] + snap["exchange_wall_s"]), 3)
             if sim_t > 0 else None,
+            "plant_loop_cpu_s": round(snap["loop_cpu_s"], 3),
+            "struts_cpu_s": round(snap["struts_cpu_s"], 3),
+            "daemon_cpu_s": round(daemon_cpu_s, 3),
+            # CPU seconds per simulated second of each part: on an idle machine the twin keeps real
+            # time when each process's is below 1 and their sum below the number of cores
+            "cpu_per_sim_s": {k: round(v / sim_t, 3) if sim_t > 0 else None for k, v in (
+                ("physics", snap["physics_cpu_s"]), ("plant_loop", snap["loop_cpu_s"]),
+                ("struts", snap["struts_cpu_s"]), ("daemon", daemon_cpu_s))},
             "startup_s": round(startup_s, 3), "ticks": snap["ticks"]},
         "truth_pose": list(snap["pose"]),
         "truth_distance_to_goal_m": float(((snap["pose"][0] - course.goal[0]) ** 2 +
