@@ -27,6 +27,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "shared/reference/primitive_tables.json with --platform")
     p.add_argument("--platform", default=None, help="platform inside primitive_tables.json")
     p.add_argument("--seed", type=int, default=0, help="camera noise seed")
+    p.add_argument("--camera", choices=["render", "truth"], default="render",
+                   help="render (default): the simulated end caps rendered and measured by the robot's pose "
+                        "estimator, one frame per reading the loop asks for (0.1-0.7 s of CPU each here); "
+                        "truth: the physics' pose + Gaussian noise (3 mm, 0.3 deg)")
+    p.add_argument("--max-pose-age-s", type=float, default=None,
+                   help="never use a pose older than this (s); default 2.0 with --camera render (a reading is "
+                        "as old as its drawing took), 0.5 with --camera truth")
     p.add_argument("--max-primitives", type=int, default=40, help="end the run after this many primitives")
     p.add_argument("--step-timeout-s", type=float, default=8.0, help="per-step timeout loaded into the struts (s)")
     p.add_argument("--plan-budget-s", type=float, default=2.0, help="planning time budget per plan (s)")
@@ -52,15 +59,18 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--{name} {getattr(args, name)}: no such file")
     if not 1 <= args.exchange_ticks <= 20:
         raise InputError(f"--exchange-ticks {args.exchange_ticks}: must be 1 to 20")
-    if args.max_primitives < 1 or args.step_timeout_s <= 0 or args.plan_budget_s <= 0 or args.jam_after_s < 0:
+    if args.max_primitives < 1 or args.step_timeout_s <= 0 or args.plan_budget_s <= 0 or args.jam_after_s < 0 \
+            or (args.max_pose_age_s is not None and args.max_pose_age_s <= 0):
         raise InputError("--max-primitives must be >= 1, --step-timeout-s and --plan-budget-s > 0, "
-                         "--jam-after-s >= 0")
+                         "--jam-after-s >= 0, --max-pose-age-s > 0")
     end = run_twin(TwinOptions(course=args.course, log=args.log, mode=args.mode, robot_file=args.robot_file,
                                library=args.library, platform=args.platform, seed=args.seed,
                                strut_sil=args.strut_sil, max_primitives=args.max_primitives,
                                step_timeout_s=args.step_timeout_s, plan_budget_s=args.plan_budget_s,
                                jam_tendon=args.jam_tendon, jam_after_s=args.jam_after_s,
-                               exchange_ticks=args.exchange_ticks, plot=not args.no_plot))
+                               exchange_ticks=args.exchange_ticks, camera=args.camera,
+                               max_pose_age_s=args.max_pose_age_s if args.max_pose_age_s is not None else (
+                                   2.0 if args.camera == "render" else 0.5), plot=not args.no_plot))
     if args.json:
         print(json.dumps(end))
     else:

@@ -16,7 +16,8 @@ imports torch) that
     (k - 1) * 5 ms old and the earlier ticks' commands replaced by the last one;
   - paces simulated time to the wall clock (the navigation daemon and its heartbeats run on the wall
     clock): it sleeps when ahead, and when the machine cannot keep up it falls behind and counts it;
-  - publishes the robot's true SE(2) pose and ground face after every tick (`SharedTruth`).
+  - publishes the robot's true SE(2) pose, ground face, end caps and tendon lengths after every tick
+    (`SharedTruth`).
 
 A jammed winch (`PlantSettings.jam_tendon`): from `jam_after_s` of simulated time on, that tendon's
 winch no longer turns whatever the strut commands (its rest length is frozen), as a winch whose
@@ -40,8 +41,10 @@ FACES = ("0,2,5", "0,3,4", "1,2,4", "1,3,5")  # index 4.. : any other face strin
 
 # shared slots (doubles): seq, sim_t, wall, x, y, heading, face a, b, c, behind_s,
 #                         physics_cpu_s, exchange_wall_s, loop_wall_s, ticks, loop_cpu_s,
-#                         struts_cpu_s (the three strut-sil processes, written when the loop ends)
-_N = 16
+#                         struts_cpu_s (the three strut-sil processes, written when the loop ends),
+#                         then the end caps (18, world m) and the tendon lengths (9, m)
+_CAPS, _LENGTHS = 16, 34
+_N = 43
 
 
 @dataclass(frozen=True)
@@ -80,9 +83,12 @@ class SharedTruth:
         with self.arr.get_lock():
             v = list(self.arr)
         face = ",".join(str(int(c)) for c in v[6:9]) if v[6] >= 0 else None
+        caps = np.asarray(v[_CAPS:_CAPS + 18]).reshape(6, 3)
+        lengths = np.asarray(v[_LENGTHS:_LENGTHS + 9])
         return {"seq": int(v[0]), "sim_t": v[1], "wall": v[2], "pose": (v[3], v[4], v[5]), "face": face,
                 "behind_s": v[9], "physics_cpu_s": v[10], "exchange_wall_s": v[11], "loop_wall_s": v[12],
-                "ticks": int(v[13]), "loop_cpu_s": v[14], "struts_cpu_s": v[15]}
+                "ticks": int(v[13]), "loop_cpu_s": v[14], "struts_cpu_s": v[15],
+                "caps_m": caps, "tendon_lengths_m": lengths}
 
 
 def _face_triplet(face: str) -> tuple[float, float, float]:
@@ -164,6 +170,8 @@ def plant_main(settings: PlantSettings, shared: SharedTruth) -> None:
                 shared.arr[12] = now - loop_wall0
                 shared.arr[13] = ticks
                 shared.arr[14] = time.process_time() - loop_cpu0
+                shared.arr[_CAPS:_CAPS + 18] = np.asarray(out.endcaps_m, dtype=float).ravel().tolist()
+                shared.arr[_LENGTHS:_LENGTHS + 9] = [float(v) for v in out.tendon_lengths_m]
     except Exception as exc:  # noqa: BLE001 - reported to the parent in plain words
         shared.error.put(f"{exc}\n{traceback.format_exc()}")
         shared.ready.set()

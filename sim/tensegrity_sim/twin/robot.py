@@ -1,9 +1,10 @@
-"""The base-station side of the twin: its camera and the loop's hooks, read from the plant process.
+"""The base-station side of the twin: its cameras and the loop's hooks, read from the plant process.
 
-`TwinCamera` is a `PoseSource` (daemon/pose_source.py): the plant's true SE(2) pose and ground face
-from its latest tick, plus Gaussian noise (sigma 3 mm and 0.3 deg by default, the published tracker's
-accuracy on rendered frames, as the SIL truth camera), stamped with the wall time of that tick.
-Rendering the simulated end caps through the pose estimator is not wired in yet.
+Both cameras are `PoseSource`s (daemon/pose_source.py) stamped with the wall time of the plant tick
+they show. `TwinRenderCamera` (the default) renders the simulated end caps and runs the robot's pose
+estimator on the frame; `TwinCamera` is the plant's true SE(2) pose and ground face plus Gaussian
+noise (sigma 3 mm and 0.3 deg by default, the published tracker's accuracy on rendered frames, as
+the SIL truth camera).
 
 `TwinHooks` fills the loop's RobotHooks: on_start remembers the true pose, on_done waits until the
 physics has come to rest (the robot may still roll after the struts reach their last step), then
@@ -113,3 +114,53 @@ class TwinHooks:
             out.update(face_before=self.before["face"], truth_before=list(self.before["pose"]))
         self.before = None
         return out
+
+
+class TwinRenderCamera:
+    """The simulated end caps rendered and measured by the robot's pose estimator.
+
+    Each read() takes the plant's first tick at or after `not_before`, draws its six end caps (the
+    physics' shape, not a resting template) with the nearest overhead camera of the SIL camera grid
+    (sil/render_glue.py: renderer, obstacles, sensor noise), gives the estimator the strain sensors'
+    tendon lengths (the simulated caps' tendon lengths in the estimator's geometry + 2 mm noise) and
+    returns its estimate, stamped with the
+    tick's wall time. Drawing and estimating take 0.1-0.4 s of CPU, so the reading is that much old
+    when it arrives (the loop's --max-pose-age-s must allow for it).
+    """
+
+    name = "twin-render"
+
+    def __init__(self, shared: SharedTruth, course: Any, seed: int, stall_s: float = 2.0, poll_s: float = 0.005):
+        from tensegrity_base.render.renderer import render_frame
+        from tensegrity_base.sil.render_glue import Drawn, RenderEstimate
+
+        self.shared, self.stall_s, self.poll_s = shared, stall_s, poll_s
+        self.glue = RenderEstimate(course, seed=seed)
+        self._render_frame, self._drawn = render_frame, Drawn
+        self.frames_estimated = 0
+
+    def read(self, not_before: float | None = None) -> PoseReading:
+        since = time.monotonic() if not_before is None else float(not_before)
+        deadline = time.monotonic() + self.stall_s
+        while True:
+            snap = self.shared.snapshot()
+            if snap["seq"] > 0 and snap["wall"] >= since:
+                break
+            if time.monotonic() > deadline:
+                return PoseReading(time.monotonic(), False, None,
+                                   reason=f"twin plant: no new tick for {self.stall_s:.1f} s")
+            time.sleep(self.poll_s)
+        g = self.glue
+        t0 = time.monotonic()
+        x, y, h = snap["pose"]
+        k = int(np.argmin(np.hypot(g.centres[:, 0] - x, g.centres[:, 1] - y)))
+        rgb, depth = self._render_frame(g.cameras[k], snap["caps_m"], g.obstacles, rng=g.rng)
+        # The estimator's geometry measures a tendon from cap surface to cap surface (its tendon_offset,
+        # 35 mm less than the physics' centre-line length): the strain lengths it is given are the
+        # physics' caps measured its way, + 2 mm noise, as the SIL render camera does.
+        strain_mm = g.geometry.tendon_lengths(snap["caps_m"]) * 1000.0 + g.rng.normal(0.0, 2.0, 9)
+        drawn = self._drawn(k, rgb, depth, strain_mm, time.monotonic() - t0)
+        m = g.estimate(drawn)
+        self.frames_estimated += 1
+        return PoseReading(snap["wall"], m.valid, m.pose, resting_face(m.face), m.confidence, (x, y, h),
+                           m.estimate_s, sim_s=drawn.render_s, reason=m.reason)

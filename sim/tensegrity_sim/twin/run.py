@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from tensegrity_sim.twin.plant_process import PlantSettings, start_plant, stop_plant
-from tensegrity_sim.twin.robot import TwinCamera, TwinHooks
+from tensegrity_sim.twin.robot import TwinCamera, TwinHooks, TwinRenderCamera
 
 REPO = Path(__file__).resolve().parents[3]
 DEFAULT_LIBRARY = REPO / "sim" / "libraries" / "open_source_platform_sim.json"
@@ -45,6 +45,8 @@ class TwinOptions:
     jam_tendon: int | None = None
     jam_after_s: float = 0.0
     exchange_ticks: int = 1
+    camera: str = "render"  # or "truth"
+    max_pose_age_s: float = 2.0
     plot: bool = True
 
 
@@ -91,15 +93,16 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
         nav.hooks.on_start, nav.hooks.on_aborted = hooks.on_start, hooks.on_aborted
         nav.hooks.on_done = nav.on_done = hooks.on_done
         nav.log.write("twin", plant="torch physics + 3 strut-sil (stepped clock, paced to the wall clock)",
-                      robot_file=opts.robot_file, camera="truth+noise", seed=opts.seed,
+                      robot_file=opts.robot_file, camera=opts.camera, seed=opts.seed,
                       jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s,
                       exchange_ticks=opts.exchange_ticks, startup_s=startup_s)
 
     loop = LoopConfig(mode=opts.mode, max_primitives=opts.max_primitives, step_timeout_s=opts.step_timeout_s,
-                      plan_budget_s=opts.plan_budget_s)
+                      plan_budget_s=opts.plan_budget_s, max_pose_age_s=opts.max_pose_age_s)
+    camera = TwinRenderCamera(shared, course, opts.seed) if opts.camera == "render" else TwinCamera(shared, opts.seed)
     spec = RunSpec(course=course, course_path=str(opts.course), library=library, library_path=str(opts.library),
                    run_dir=run_dir, robot="twin", loop=loop, key_file=key_file, bind=("127.0.0.1", port),
-                   camera=TwinCamera(shared, opts.seed), calibration=default_calibration_path(),
+                   camera=camera, calibration=default_calibration_path(),
                    plot=opts.plot, on_started=started)
     cpu0 = time.process_time()
     try:

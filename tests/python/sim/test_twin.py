@@ -1,8 +1,8 @@
 """The physics twin end to end (`tensegrity-sim twin`): three real strut-sil processes on the torch
 physics, the daemon of `tensegrity-base run` over real UDP.
 
-- On a short flat course with no obstacles (three rolls to the goal) the closed loop reaches the
-  goal: the command says success, writes log.jsonl, summary.json (run's keys + real_time_factor) and
+- On a short flat course with no obstacles (three rolls to the goal) the closed loop, seeing the
+  robot through rendered frames of the simulated end caps and the pose estimator, reaches the goal: the command says success, writes log.jsonl, summary.json (run's keys + real_time_factor) and
   trajectory.png, the robot's TRUE position (from the physics) is within the goal's tolerance, and
   all motors are stopped at the end.
 - A winch jammed in the plant makes a strut report MOTOR_STALL, which ends the run; the struts are in
@@ -68,14 +68,18 @@ def test_the_twin_reaches_the_goal_of_a_short_flat_course(tmp_path):
     for r in prims:
         (x0, y0, _), (x1, y1, _) = r["truth_before"], r["truth_after"]
         assert abs(x1 - x0) + abs(y1 - y0) > 0.02, r
-    assert [r for r in recs if r["kind"] == "twin"][0]["robot_file"] == "open_source_platform"
+    twin_rec = [r for r in recs if r["kind"] == "twin"][0]
+    assert twin_rec["robot_file"] == "open_source_platform" and twin_rec["camera"] == "render"
+    # the poses the loop used were measured by the estimator on rendered frames, close to the physics
+    used = [r for r in recs if r["kind"] == "pose" and r["used"]]
+    assert used and all(abs(r["pose"][0] - r["truth"][0]) + abs(r["pose"][1] - r["truth"][1]) < 0.05 for r in used)
     assert_all_stopped(recs)
 
 
 @needs_strut_sil
 def test_a_jammed_winch_raises_motor_stall_and_the_run_ends_with_the_motors_stopped(tmp_path):
     run_dir = tmp_path / "jam"
-    p = twin("--course", str(COURSE), "--log", str(run_dir), "--jam-tendon", "0", "--no-plot")
+    p = twin("--course", str(COURSE), "--log", str(run_dir), "--jam-tendon", "0", "--camera", "truth", "--no-plot")
     assert p.returncode == 1, p.stdout + p.stderr
     assert "twin failure" in p.stdout and "MOTOR_STALL" in p.stdout
     recs = records(run_dir)
