@@ -37,6 +37,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--max-primitives", type=int, default=40, help="end the run after this many primitives")
     p.add_argument("--step-timeout-s", type=float, default=8.0, help="per-step timeout loaded into the struts (s)")
     p.add_argument("--plan-budget-s", type=float, default=2.0, help="planning time budget per plan (s)")
+    p.add_argument("--plan-margin-m", type=float, default=0.0,
+                   help="grow obstacles by this much for planning (contact is judged on the real course)")
     p.add_argument("--jam-tendon", type=int, default=None, metavar="T",
                    help="fault injection: the winch of actuated tendon T (0-5) jams (its rest length no longer "
                         "changes) after --jam-after-s; the struts should report MOTOR_STALL")
@@ -60,15 +62,15 @@ def run(args: argparse.Namespace) -> int:
     if not 1 <= args.exchange_ticks <= 20:
         raise InputError(f"--exchange-ticks {args.exchange_ticks}: must be 1 to 20")
     if args.max_primitives < 1 or args.step_timeout_s <= 0 or args.plan_budget_s <= 0 or args.jam_after_s < 0 \
-            or (args.max_pose_age_s is not None and args.max_pose_age_s <= 0):
+            or (args.max_pose_age_s is not None and args.max_pose_age_s <= 0) or args.plan_margin_m < 0:
         raise InputError("--max-primitives must be >= 1, --step-timeout-s and --plan-budget-s > 0, "
-                         "--jam-after-s >= 0, --max-pose-age-s > 0")
+                         "--jam-after-s >= 0, --max-pose-age-s > 0, --plan-margin-m >= 0")
     end = run_twin(TwinOptions(course=args.course, log=args.log, mode=args.mode, robot_file=args.robot_file,
                                library=args.library, platform=args.platform, seed=args.seed,
                                strut_sil=args.strut_sil, max_primitives=args.max_primitives,
                                step_timeout_s=args.step_timeout_s, plan_budget_s=args.plan_budget_s,
                                jam_tendon=args.jam_tendon, jam_after_s=args.jam_after_s,
-                               exchange_ticks=args.exchange_ticks, camera=args.camera,
+                               exchange_ticks=args.exchange_ticks, camera=args.camera, plan_margin_m=args.plan_margin_m,
                                max_pose_age_s=args.max_pose_age_s if args.max_pose_age_s is not None else (
                                    2.0 if args.camera == "render" else 0.5), plot=not args.no_plot))
     if args.json:

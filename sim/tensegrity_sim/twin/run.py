@@ -47,6 +47,7 @@ class TwinOptions:
     exchange_ticks: int = 1
     camera: str = "render"  # or "truth"
     max_pose_age_s: float = 2.0
+    plan_margin_m: float = 0.0
     plot: bool = True
 
 
@@ -103,7 +104,7 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
     spec = RunSpec(course=course, course_path=str(opts.course), library=library, library_path=str(opts.library),
                    run_dir=run_dir, robot="twin", loop=loop, key_file=key_file, bind=("127.0.0.1", port),
                    camera=camera, calibration=default_calibration_path(),
-                   plot=opts.plot, on_started=started)
+                   plan_margin_m=opts.plan_margin_m, plot=opts.plot, on_started=started)
     cpu0 = time.process_time()
     try:
         end = run_session(spec)
