@@ -37,10 +37,10 @@ def _parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:
     return parser, sub
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full parser: every sub-command with all its options (imports torch)."""
+def build_parser(modules: tuple[str, ...] = MODULES) -> argparse.ArgumentParser:
+    """The parser with the sub-commands of `modules` (default: every one, which imports torch)."""
     parser, sub = _parser()
-    for name in MODULES:
+    for name in modules:
         importlib.import_module(f"tensegrity_sim.{name}").register(sub)
     return parser
 
@@ -56,6 +56,8 @@ def build_light_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     named = next((a for a in args if not a.startswith("-")), None)
+    if named == "twin":  # only its own module: the twin's daemon process stays free of torch
+        return run_command(build_parser(("cli_twin",)), args)
     return run_command(build_parser() if named in COMMANDS else build_light_parser(), args)
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import secrets
 import socket
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -96,7 +97,8 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
         nav.log.write("twin", plant="torch physics + 3 strut-sil (stepped clock, paced to the wall clock)",
                       robot_file=opts.robot_file, camera=opts.camera, seed=opts.seed,
                       jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s,
-                      exchange_ticks=opts.exchange_ticks, startup_s=startup_s)
+                      exchange_ticks=opts.exchange_ticks, startup_s=startup_s,
+                      torch_in_daemon="torch" in sys.modules)
 
     loop = LoopConfig(mode=opts.mode, max_primitives=opts.max_primitives, step_timeout_s=opts.step_timeout_s,
                       plan_budget_s=opts.plan_budget_s, max_pose_age_s=opts.max_pose_age_s)

@@ -71,6 +71,7 @@ def test_the_twin_reaches_the_goal_of_a_short_flat_course(tmp_path):
         assert abs(x1 - x0) + abs(y1 - y0) > 0.02, r
     twin_rec = [r for r in recs if r["kind"] == "twin"][0]
     assert twin_rec["robot_file"] == "open_source_platform" and twin_rec["camera"] == "render"
+    assert twin_rec["torch_in_daemon"] is False  # the physics is in the plant process only
     # the poses the loop used were measured by the estimator on rendered frames, close to the physics
     used = [r for r in recs if r["kind"] == "pose" and r["used"]]
     assert used and all(abs(r["pose"][0] - r["truth"][0]) + abs(r["pose"][1] - r["truth"][1]) < 0.05 for r in used)
