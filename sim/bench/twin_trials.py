@@ -54,7 +54,7 @@ def table(trials: list[dict]) -> list[dict]:
         ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
         rtfs = [t["real_time_factor"] for t in ts if t["real_time_factor"] is not None]
         rows.append({"mode": mode, "trials": n, "successes": k, "rate": round(k / n, 3),
-                     "wilson95": [round(ci.low, 3), round(ci.high, 3)],
+                     "wilson95": [round(float(ci.low), 3), round(float(ci.high), 3)],
                      "median_primitives": statistics.median(t["primitives"] for t in ts),
                      "median_real_time_factor": round(statistics.median(rtfs), 3) if rtfs else None,
                      "wall_s": round(sum(t["wall_s"] for t in ts), 1)})
