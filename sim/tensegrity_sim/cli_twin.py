@@ -21,6 +21,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--robot-file", default="open_source_platform",
                    help="robot file (path, or a built-in platform name) the physics simulates "
                         "(default open_source_platform)")
+    p.add_argument("--terrain", default="flat", metavar="SPEC",
+                   help="ground the physics runs on (tensegrity_sim/terrain.py specs): flat (default), "
+                        "step:EDGE_X_M:DROP_M (a drop the robot rolls off), patches:MU_SCALE:XMIN:XMAX:YMIN:YMAX[,...] "
+                        "(friction patches on flat ground); incline is not offered yet (the start state is "
+                        "settled on flat ground)")
     p.add_argument("--library", default=str(DEFAULT_LIBRARY),
                    help="primitive library the daemon plans with (default: sim/libraries/open_source_platform_sim.json, "
                         "made by `tensegrity-sim primitives` with the firmware's controller); or "
@@ -59,6 +64,9 @@ def run(args: argparse.Namespace) -> int:
     for name in ("course", "library"):
         if not Path(getattr(args, name)).is_file():
             raise InputError(f"--{name} {getattr(args, name)}: no such file")
+    if args.terrain.partition(":")[0] not in ("flat", "step", "patches"):
+        raise InputError(f"--terrain {args.terrain}: kind must be flat, step or patches (incline is not offered: "
+                         "the twin's start state is settled on flat ground)")
     if not 1 <= args.exchange_ticks <= 20:
         raise InputError(f"--exchange-ticks {args.exchange_ticks}: must be 1 to 20")
     if args.max_primitives < 1 or args.step_timeout_s <= 0 or args.plan_budget_s <= 0 or args.jam_after_s < 0 \
@@ -71,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
                                step_timeout_s=args.step_timeout_s, plan_budget_s=args.plan_budget_s,
                                jam_tendon=args.jam_tendon, jam_after_s=args.jam_after_s,
                                exchange_ticks=args.exchange_ticks, camera=args.camera, plan_margin_m=args.plan_margin_m,
+                               terrain=args.terrain,
                                max_pose_age_s=args.max_pose_age_s if args.max_pose_age_s is not None else (
                                    2.0 if args.camera == "render" else 0.5), plot=not args.no_plot))
     if args.json:

@@ -68,6 +68,7 @@ class PlantSettings:
     jam_after_s: float = 0.0
     reply_timeout_s: float = 20.0
     exchange_ticks: int = 1  # strut control ticks per S/M exchange (see plant_main)
+    terrain: str = "flat"  # terrain.parse_terrain spec
 
 
 class SharedTruth:
@@ -78,6 +79,16 @@ class SharedTruth:
         self.ready = ctx.Event()
         self.stop = ctx.Event()
         self.error = ctx.Queue()
+        self.failed = ctx.Event()  # set after the error is queued (a Queue's empty() lags its put())
+
+    def error_text(self, timeout_s: float = 5.0) -> tuple[str, str, str] | None:
+        """(exception type, message, traceback) the plant failed with, or None."""
+        if not self.failed.is_set():
+            return None
+        try:
+            return self.error.get(timeout=timeout_s)
+        except Exception:  # noqa: BLE001 - queue.Empty: it failed but the message was lost
+            return ("Error", "the plant process failed without a message", "")
 
     def snapshot(self) -> dict:
         with self.arr.get_lock():
@@ -118,11 +129,13 @@ def plant_main(settings: PlantSettings, shared: SharedTruth) -> None:
 
         from tensegrity_sim.firmware_rig import StrutProcs, Wiring
         from tensegrity_sim.simulator import Simulator
+        from tensegrity_sim.terrain import parse_terrain
 
         torch.set_num_threads(1)  # one core for the physics; the other runs the base station
         k = int(settings.exchange_ticks)
         period_s = k * SUBSTEP_S
-        sim = Simulator(settings.robot, dt=period_s, dtype=torch.float64, substeps=2 * k)  # 2.5 ms physics steps
+        sim = Simulator(settings.robot, dt=period_s, dtype=torch.float64, substeps=2 * k,  # 2.5 ms physics steps
+                        terrain=parse_terrain(settings.terrain))
         out = sim.reset(face=settings.start_face, pose=settings.start)
         wiring = Wiring.reference()
         dir_flip = sim.model.dir_flip.cpu().numpy()
@@ -173,7 +186,8 @@ def plant_main(settings: PlantSettings, shared: SharedTruth) -> None:
                 shared.arr[_CAPS:_CAPS + 18] = np.asarray(out.endcaps_m, dtype=float).ravel().tolist()
                 shared.arr[_LENGTHS:_LENGTHS + 9] = [float(v) for v in out.tendon_lengths_m]
     except Exception as exc:  # noqa: BLE001 - reported to the parent in plain words
-        shared.error.put(f"{exc}\n{traceback.format_exc()}")
+        shared.error.put((type(exc).__name__, str(exc), traceback.format_exc()))
+        shared.failed.set()
         shared.ready.set()
     finally:
         if struts is not None:
@@ -191,10 +205,15 @@ def start_plant(settings: PlantSettings, ready_timeout_s: float = 120.0) -> tupl
     if not shared.ready.wait(ready_timeout_s):
         stop_plant(proc, shared)
         raise RuntimeError(f"the twin's plant did not start within {ready_timeout_s} s")
-    if not shared.error.empty():
-        msg = shared.error.get()
+    failure = shared.error_text()
+    if failure is not None:
+        kind, msg, trace = failure
         stop_plant(proc, shared)
-        raise RuntimeError(f"the twin's plant failed to start: {msg}")
+        if kind == "InputError":  # a bad robot file or terrain: the command line says so (exit 2)
+            from tensegrity_base.errors import InputError
+
+            raise InputError(msg)
+        raise RuntimeError(f"the twin's plant failed to start: {kind}: {msg}\n{trace}")
     return proc, shared
 
 

@@ -49,6 +49,7 @@ class TwinOptions:
     camera: str = "render"  # or "truth"
     max_pose_age_s: float = 2.0
     plan_margin_m: float = 0.0
+    terrain: str = "flat"
     plot: bool = True
 
 
@@ -84,7 +85,7 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
     settings = PlantSettings(robot=opts.robot_file, start=tuple(course.start), start_face="0,2,5",
                              strut_sil=str(exe), key_file=str(key_file), base_port=port, workdir=str(work),
                              jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s,
-                             exchange_ticks=opts.exchange_ticks)
+                             exchange_ticks=opts.exchange_ticks, terrain=opts.terrain)
     wall0 = time.monotonic()
     proc, shared = start_plant(settings)
     startup_s = time.monotonic() - wall0
@@ -95,7 +96,7 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
         nav.hooks.on_start, nav.hooks.on_aborted = hooks.on_start, hooks.on_aborted
         nav.hooks.on_done = nav.on_done = hooks.on_done
         nav.log.write("twin", plant="torch physics + 3 strut-sil (stepped clock, paced to the wall clock)",
-                      robot_file=opts.robot_file, camera=opts.camera, seed=opts.seed,
+                      robot_file=opts.robot_file, terrain=opts.terrain, camera=opts.camera, seed=opts.seed,
                       jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s,
                       exchange_ticks=opts.exchange_ticks, startup_s=startup_s,
                       torch_in_daemon="torch" in sys.modules)
@@ -114,7 +115,8 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
         daemon_cpu_s = time.process_time() - cpu0
         stop_plant(proc, shared)
         snap = shared.snapshot()
-    err = None if shared.error.empty() else shared.error.get()
+    failure = shared.error_text(timeout_s=1.0)
+    err = None if failure is None else f"{failure[0]}: {failure[1]}"
     loop_wall = snap["loop_wall_s"]
     sim_t = snap["sim_t"]
     rtf = {

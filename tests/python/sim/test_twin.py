@@ -98,3 +98,9 @@ def test_bad_input_names_the_option(tmp_path):
     assert "--course" in p.stderr and "missing.yaml" in p.stderr
     p = twin("--course", str(COURSE), "--log", str(tmp_path / "r"), "--jam-tendon", "7", timeout=120)
     assert p.returncode == 2 and "--jam-tendon 7" in p.stderr
+    p = twin("--course", str(COURSE), "--log", str(tmp_path / "r"), "--terrain", "incline:8", timeout=120)
+    assert p.returncode == 2 and "--terrain incline:8" in p.stderr
+    # an error found in the plant process (the terrain's numbers) reaches the command line the same way
+    p = twin("--course", str(COURSE), "--log", str(tmp_path / "r"), "--terrain", "step:abc", "--camera", "truth",
+             timeout=120)
+    assert p.returncode == 2 and "step:abc" in p.stderr, p.stdout + p.stderr
