@@ -26,6 +26,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "step:EDGE_X_M:DROP_M (a drop the robot rolls off), patches:MU_SCALE:XMIN:XMAX:YMIN:YMAX[,...] "
                         "(friction patches on flat ground); incline is not offered yet (the start state is "
                         "settled on flat ground)")
+    p.add_argument("--start-drop-m", type=float, default=0.0, metavar="H",
+                   help="the robot starts H metres above its rest pose and falls at t = 0 (the paper's drop "
+                        "test used 0.37 m); default 0")
     p.add_argument("--library", default=str(DEFAULT_LIBRARY),
                    help="primitive library the daemon plans with (default: sim/libraries/open_source_platform_sim.json, "
                         "made by `tensegrity-sim primitives` with the firmware's controller); or "
@@ -67,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
     if args.terrain.partition(":")[0] not in ("flat", "step", "patches"):
         raise InputError(f"--terrain {args.terrain}: kind must be flat, step or patches (incline is not offered: "
                          "the twin's start state is settled on flat ground)")
+    if not 0.0 <= args.start_drop_m <= 1.0:
+        raise InputError(f"--start-drop-m {args.start_drop_m}: must be 0 to 1 m")
     if not 1 <= args.exchange_ticks <= 20:
         raise InputError(f"--exchange-ticks {args.exchange_ticks}: must be 1 to 20")
     if args.max_primitives < 1 or args.step_timeout_s <= 0 or args.plan_budget_s <= 0 or args.jam_after_s < 0 \
@@ -79,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
                                step_timeout_s=args.step_timeout_s, plan_budget_s=args.plan_budget_s,
                                jam_tendon=args.jam_tendon, jam_after_s=args.jam_after_s,
                                exchange_ticks=args.exchange_ticks, camera=args.camera, plan_margin_m=args.plan_margin_m,
-                               terrain=args.terrain,
+                               terrain=args.terrain, start_drop_m=args.start_drop_m,
                                max_pose_age_s=args.max_pose_age_s if args.max_pose_age_s is not None else (
                                    2.0 if args.camera == "render" else 0.5), plot=not args.no_plot))
     if args.json:

@@ -19,6 +19,9 @@ imports torch) that
   - publishes the robot's true SE(2) pose, ground face, end caps and tendon lengths after every tick
     (`SharedTruth`).
 
+A start drop (`PlantSettings.start_drop_m`): the settled start shape is lifted that far and falls
+at t = 0, while the daemon discovers the struts (they are disarmed, motors in standby).
+
 A jammed winch (`PlantSettings.jam_tendon`): from `jam_after_s` of simulated time on, that tendon's
 winch no longer turns whatever the strut commands (its rest length is frozen), as a winch whose
 gearbox seized.
@@ -69,6 +72,7 @@ class PlantSettings:
     reply_timeout_s: float = 20.0
     exchange_ticks: int = 1  # strut control ticks per S/M exchange (see plant_main)
     terrain: str = "flat"  # terrain.parse_terrain spec
+    start_drop_m: float = 0.0  # the rest state is raised this much at the start and falls
 
 
 class SharedTruth:
@@ -137,6 +141,11 @@ def plant_main(settings: PlantSettings, shared: SharedTruth) -> None:
         sim = Simulator(settings.robot, dt=period_s, dtype=torch.float64, substeps=2 * k,  # 2.5 ms physics steps
                         terrain=parse_terrain(settings.terrain))
         out = sim.reset(face=settings.start_face, pose=settings.start)
+        if settings.start_drop_m > 0:  # the settled shape, held this high, let go at t = 0
+            import dataclasses
+
+            lift = torch.tensor([0.0, 0.0, settings.start_drop_m], dtype=sim.state.pos.dtype)
+            sim.state = dataclasses.replace(sim.state, pos=sim.state.pos + lift)
         wiring = Wiring.reference()
         dir_flip = sim.model.dir_flip.cpu().numpy()
         work = Path(settings.workdir)

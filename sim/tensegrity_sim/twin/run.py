@@ -50,6 +50,7 @@ class TwinOptions:
     max_pose_age_s: float = 2.0
     plan_margin_m: float = 0.0
     terrain: str = "flat"
+    start_drop_m: float = 0.0
     plot: bool = True
 
 
@@ -85,7 +86,8 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
     settings = PlantSettings(robot=opts.robot_file, start=tuple(course.start), start_face="0,2,5",
                              strut_sil=str(exe), key_file=str(key_file), base_port=port, workdir=str(work),
                              jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s,
-                             exchange_ticks=opts.exchange_ticks, terrain=opts.terrain)
+                             exchange_ticks=opts.exchange_ticks, terrain=opts.terrain,
+                             start_drop_m=opts.start_drop_m)
     wall0 = time.monotonic()
     proc, shared = start_plant(settings)
     startup_s = time.monotonic() - wall0
@@ -96,7 +98,8 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
         nav.hooks.on_start, nav.hooks.on_aborted = hooks.on_start, hooks.on_aborted
         nav.hooks.on_done = nav.on_done = hooks.on_done
         nav.log.write("twin", plant="torch physics + 3 strut-sil (stepped clock, paced to the wall clock)",
-                      robot_file=opts.robot_file, terrain=opts.terrain, camera=opts.camera, seed=opts.seed,
+                      robot_file=opts.robot_file, terrain=opts.terrain, start_drop_m=opts.start_drop_m,
+                      camera=opts.camera, seed=opts.seed,
                       jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s,
                       exchange_ticks=opts.exchange_ticks, startup_s=startup_s,
                       torch_in_daemon="torch" in sys.modules)

@@ -104,3 +104,32 @@ def test_bad_input_names_the_option(tmp_path):
     p = twin("--course", str(COURSE), "--log", str(tmp_path / "r"), "--terrain", "step:abc", "--camera", "truth",
              timeout=120)
     assert p.returncode == 2 and "step:abc" in p.stderr, p.stdout + p.stderr
+
+
+@needs_strut_sil
+def test_a_start_drop_lets_the_robot_fall_and_land(tmp_path):
+    """The plant alone (no daemon): raised 0.37 m at the start, the robot is first seen high and lands
+    on the floor within 2 s of simulated time."""
+    import secrets
+    import time
+
+    from tensegrity_sim.twin.plant_process import PlantSettings, start_plant, stop_plant
+
+    key = tmp_path / "robot.key"
+    key.write_text(secrets.token_bytes(32).hex() + "\n")
+    settings = PlantSettings(robot="open_source_platform", start=(0.3, 0.8, 0.0), start_face="0,2,5",
+                             strut_sil=str(EXE), key_file=str(key), base_port=9, workdir=str(tmp_path / "w"),
+                             start_drop_m=0.37)
+    proc, shared = start_plant(settings)
+    try:
+        while shared.snapshot()["seq"] == 0:
+            time.sleep(0.01)
+        first = shared.snapshot()
+        assert first["sim_t"] < 0.1 and first["caps_m"][:, 2].min() > 0.3, first["caps_m"]
+        while shared.snapshot()["sim_t"] < 2.0:
+            time.sleep(0.05)
+        landed = shared.snapshot()
+        assert landed["caps_m"][:, 2].min() < 0.03, landed["caps_m"]
+        assert abs(landed["pose"][0] - 0.3) < 0.2 and abs(landed["pose"][1] - 0.8) < 0.2
+    finally:
+        stop_plant(proc, shared)
