@@ -5,7 +5,9 @@
 
 Each trial is one `tensegrity-sim twin` process (mode, seed) writing its own run folder under OUT;
 the table (mode, trials, successes, rate, 95 % Wilson interval, median primitives, median real-time
-factor, wall time) is printed and written to OUT/table.json. A trial that crashes counts as a
+factor, wall time) and the per-primitive prediction error of the library against the physics (the
+first primitive of a run, from the settled start, apart from the later ones) are printed and written
+to OUT/table.json. A trial that crashes counts as a
 failure with its exit status. The twin paces to the wall clock (twin/README.md): with more workers
 than the machine has spare cores each run falls behind real time (see each run's real_time_factor).
 This is the local half of issue 16's experiment runner; there is no Ray option yet.
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 import subprocess
 import sys
@@ -44,6 +47,28 @@ def run_trial(course: str, mode: str, seed: int, out: Path, extra: list[str]) ->
     return {"mode": mode, "seed": seed, "exit": p.returncode, "success": bool(summary.get("success")),
             "reason": summary.get("reason") or p.stderr.strip()[-200:], "primitives": summary.get("primitives", 0),
             "real_time_factor": summary.get("real_time_factor"), "wall_s": round(wall, 1)}
+
+
+def primitive_errors(run_dirs: list[Path]) -> list[dict]:
+    """Per primitive and position in the run (the first, from the settled start, or a later one): how
+    far the physics' true end pose was from the library's prediction (the log's truth_error)."""
+    acc: dict[tuple[str, str], list[list[float]]] = {}
+    for d in run_dirs:
+        path = d / "log.jsonl"
+        if not path.is_file():
+            continue
+        first = True
+        for line in path.read_text().splitlines():
+            r = json.loads(line)
+            if r.get("kind") != "primitive" or not r.get("completed"):
+                continue
+            if r.get("truth_error"):
+                acc.setdefault((r["name"], "first" if first else "later"), []).append(r["truth_error"])
+            first = False
+    return [{"primitive": name, "when": when, "n": len(v),
+             "mean_position_error_m": round(sum(math.hypot(a, b) for a, b, _ in v) / len(v), 4),
+             "mean_abs_heading_error_deg": round(math.degrees(sum(abs(c) for *_, c in v) / len(v)), 2)}
+            for (name, when), v in sorted(acc.items())]
 
 
 def table(trials: list[dict]) -> list[dict]:
@@ -92,7 +117,9 @@ def main(argv: list[str] | None = None) -> int:
     with ThreadPoolExecutor(args.workers) as pool:
         trials = list(pool.map(lambda j: run_trial(args.course, j[0], j[1], out, extra), jobs))
     rows = table(trials)
+    errors = primitive_errors([out / f"{m}_seed{s}" for m, s in jobs])
     (out / "table.json").write_text(json.dumps({"course": args.course, "extra": extra, "rows": rows,
+                                                "primitive_errors": errors,
                                                 "trials": trials, "wall_s": round(time.monotonic() - t0, 1)},
                                                indent=1))
     for t in trials:
@@ -102,6 +129,10 @@ def main(argv: list[str] | None = None) -> int:
     for r in rows:
         print(f"{r['mode']:7} {r['trials']:6} {r['successes']:10} {r['rate']:6.3f} {str(r['wilson95']):15} "
               f"{r['median_primitives']:12} {r['median_real_time_factor']!s:11} {r['wall_s']}")
+    print("primitive      when   n   mean position error (m)  mean |heading error| (deg)")
+    for e in errors:
+        print(f"{e['primitive']:14} {e['when']:6} {e['n']:3} {e['mean_position_error_m']:24} "
+              f"{e['mean_abs_heading_error_deg']}")
     return 0
 
 

@@ -34,3 +34,20 @@ def test_seed_lists():
     m = load()
     assert m.seeds_of("0-3") == [0, 1, 2, 3]
     assert m.seeds_of("1,5,9") == [1, 5, 9]
+
+
+def test_primitive_errors_split_the_first_primitive_from_later_ones(tmp_path):
+    import json
+
+    m = load()
+    run = tmp_path / "closed_seed0"
+    run.mkdir()
+    recs = [{"kind": "start"},
+            {"kind": "primitive", "name": "roll_140_140", "completed": True, "truth_error": [0.003, 0.004, 0.01]},
+            {"kind": "primitive", "name": "roll_140_140", "completed": False},
+            {"kind": "primitive", "name": "roll_140_140", "completed": True, "truth_error": [0.06, 0.08, -0.2]}]
+    (run / "log.jsonl").write_text("".join(json.dumps(r) + "\n" for r in recs))
+    rows = {r["when"]: r for r in m.primitive_errors([run, tmp_path / "missing"])}
+    assert rows["first"]["n"] == 1 and rows["first"]["mean_position_error_m"] == pytest.approx(0.005)
+    assert rows["later"]["mean_position_error_m"] == pytest.approx(0.1)
+    assert rows["later"]["mean_abs_heading_error_deg"] == pytest.approx(11.46, abs=0.01)
