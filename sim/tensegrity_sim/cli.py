@@ -1,4 +1,4 @@
-"""`tensegrity-sim`: the offline tool (primitives, validate, sysid, import-runs, synth-runs, rollout, bench).
+"""`tensegrity-sim`: the offline tool (primitives, validate, sysid, import-runs, synth-runs, rollout, bench, twin).
 
 Bad user input raises InputError; the command line prints it plainly and exits 2.
 
@@ -24,8 +24,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "synth-runs": ("cli_sysid", "write synthetic drop-test runs made with given (hidden) parameters"),
     "rollout": ("cli_rollout", "simulate one primitive from rest and report its SE(2) change"),
     "bench": ("cli_bench", "time the physics step (steps/s by wall clock and CPU time)"),
+    "twin": ("cli_twin", "run the navigation daemon on the physics twin (real firmware, torch physics)"),
 }
-MODULES = ("cli_primitives", "cli_sysid", "cli_rollout", "cli_bench")
+MODULES = ("cli_primitives", "cli_sysid", "cli_rollout", "cli_bench", "cli_twin")
 
 
 def _parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:
@@ -37,10 +38,10 @@ def _parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:
     return parser, sub
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full parser: every sub-command with all its options (imports torch)."""
+def build_parser(modules: tuple[str, ...] = MODULES) -> argparse.ArgumentParser:
+    """The parser with the sub-commands of `modules` (default: every one, which imports torch)."""
     parser, sub = _parser()
-    for name in MODULES:
+    for name in modules:
         importlib.import_module(f"tensegrity_sim.{name}").register(sub)
     return parser
 
@@ -56,6 +57,8 @@ def build_light_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     named = next((a for a in args if not a.startswith("-")), None)
+    if named == "twin":  # only its own module: the twin's daemon process stays free of torch
+        return run_command(build_parser(("cli_twin",)), args)
     return run_command(build_parser() if named in COMMANDS else build_light_parser(), args)
 
 
