@@ -14,7 +14,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     p = subparsers.add_parser("twin", help="run the navigation daemon on the physics twin (real firmware, torch physics)",
                               description=__doc__)
-    p.add_argument("--course", required=True, help="course file (YAML or JSON, shared/DESIGN.md)")
+    p.add_argument("--course", required=True, help="course file (YAML or JSON, docs/file_formats.md)")
     p.add_argument("--log", required=True, help="run folder to write (log.jsonl, summary.json, trajectory.png)")
     p.add_argument("--mode", choices=["closed", "open"], default="closed",
                    help="closed: re-plan after every primitive (default); open: plan once, execute it all")
@@ -32,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--library", default=str(DEFAULT_LIBRARY),
                    help="primitive library the daemon plans with (default: sim/libraries/open_source_platform_sim.json, "
                         "made by `tensegrity-sim primitives` with the firmware's controller); or "
-                        "shared/reference/primitive_tables.json with --platform")
+                        "the published tables, e.g. base_station/tensegrity_base/data/libraries/published_original_platform.json")
     p.add_argument("--platform", default=None, help="platform inside primitive_tables.json")
     p.add_argument("--seed", type=int, default=0, help="camera noise seed")
     p.add_argument("--camera", choices=["render", "truth"], default="render",

@@ -155,9 +155,9 @@ class TwinRenderCamera:
         x, y, h = snap["pose"]
         k = int(np.argmin(np.hypot(g.centres[:, 0] - x, g.centres[:, 1] - y)))
         rgb, depth = self._render_frame(g.cameras[k], snap["caps_m"], g.obstacles, rng=g.rng)
-        # The estimator's geometry measures a tendon from cap surface to cap surface (its tendon_offset,
-        # 35 mm less than the physics' centre-line length): the strain lengths it is given are the
-        # physics' caps measured its way, + 2 mm noise, as the SIL render camera does.
+        # The strain lengths are the physics' caps measured in the robot file's tendon-length convention
+        # (the estimator's geometry applies it, tensegrity_base.tendon_length), + 2 mm noise, as the
+        # SIL render camera does.
         strain_mm = g.geometry.tendon_lengths(snap["caps_m"]) * 1000.0 + g.rng.normal(0.0, 2.0, 9)
         drawn = self._drawn(k, rgb, depth, strain_mm, time.monotonic() - t0)
         m = g.estimate(drawn)
