@@ -1,5 +1,5 @@
 """Issue 18: `pose` start-up. The pose path must not import scipy.optimize (0.4 s on its own),
-matplotlib, torch or YAML for a JSON settings file (timings: base_station/bench_pose/startup.py)."""
+matplotlib, torch or YAML for a JSON settings file (timings: base_station/bench_pose/bench_startup.py)."""
 import subprocess
 import sys
 
