@@ -207,11 +207,18 @@ def _vector(value: Any, n: int, where: str) -> tuple[float, ...]:
     return tuple(_number(v, f"{where}[{i}]") for i, v in enumerate(value))
 
 
+def _field(where: str, key: str) -> str:
+    """``where`` + ``key`` as a field path: "file: goal", "file: goal.position" (no stray dot)."""
+    if not where:
+        return key
+    return f"{where}{key}" if where.endswith(": ") else f"{where}.{key}"
+
+
 def _require(d: dict[str, Any], key: str, where: str) -> Any:
     if not isinstance(d, dict):
         raise _fail(where, f"expected a mapping, got {d!r}")
     if key not in d:
-        raise _fail(f"{where}.{key}" if where else key, "missing field")
+        raise _fail(_field(where, key), "missing field")
     return d[key]
 
 

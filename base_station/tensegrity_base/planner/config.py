@@ -39,6 +39,19 @@ class PlannerConfig:
     expand_batch: how many of the best open nodes are expanded per vectorised step (1 = textbook A*).
     early_goal_test: end the search as soon as a generated successor is inside the goal region
     (False: only when popped, as textbook A*).
+    budget (deterministic): ``max_expansions`` A* expansions per search; when A* stops there (or its
+    pruned open list runs empty) and ``flood`` is on, the reachable lattice (``xy_bin_m`` x
+    ``heading_bins``) is flooded breadth-first (flood.py) up to ``flood_max_cells`` cells: a plan, or a
+    proof that none reaches the goal region (``goal_unreachable``), or ``budget_exceeded`` when the space
+    is too large to exhaust. Where a pose's clearance is below ``flood_fine_below_m`` the flood's cells are
+    ``flood_fine_factor`` times smaller in x and y (a narrow passage needs precise poses: with one pose
+    per 4 cm cell, whether a gap is found depended on sub-millimetre changes of the start). ``budget_s`` is a secondary cap in seconds of the planning thread's CPU time
+    (not wall clock), so a busy machine does not change the verdict unless the cap is reached.
+    anytime: after the first plan, search again with each of ``anytime_weights`` (up to
+    ``anytime_max_expansions`` each, within the CPU cap) and keep the cheapest plan.
+    risk_margin_m: a hard clearance margin: every checked motion keeps the footprint this far from
+    obstacles (the planner searches without it only when no plan keeps it, and says so). max_risk:
+    the chance of contact along a plan that the risk estimate (risk.py) reports as acceptable.
     replan_repair, replan_heading_weight_m_per_rad, replan_max_error_m: re-plans track the last plan
     from the measured pose, primitive by primitive, and search only from where tracking stops
     (see Planner.replan); replan_pruning: the pruning rule of those short searches.
@@ -61,8 +74,17 @@ class PlannerConfig:
     turn_penalty_s: float = 0.0
     clearance_cost_s: float = 2.0
     preferred_clearance_m: float = 0.05
-    budget_s: float = 2.0
-    max_expansions: int = 500_000
+    budget_s: float = 5.0
+    max_expansions: int = 2000
+    flood: bool = True
+    flood_max_cells: int = 3_000_000
+    flood_fine_factor: int = 2
+    flood_fine_below_m: float = 0.25
+    anytime: bool = False
+    anytime_weights: tuple[float, ...] = (2.0, 1.5, 1.0)
+    anytime_max_expansions: int = 20_000
+    risk_margin_m: float = 0.0
+    max_risk: float = 0.01
     check_every: int = 16
     goal_tolerance_m: float | None = None
     replan_repair: bool = True
@@ -79,10 +101,23 @@ class PlannerConfig:
                              f"(known: {', '.join(PRUNING_MODES)})")
         if self.heuristic not in HEURISTICS:
             raise InputError(f"planner config: heuristic: unknown {self.heuristic!r} (known: {', '.join(HEURISTICS)})")
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, float) and not math.isfinite(v):
+                raise InputError(f"planner config: {f.name}: must be a finite number, got {v}")
         for name in ("collision_resolution_m", "motion_step_m", "heuristic_resolution_m", "xy_bin_m", "budget_s",
                      "preferred_clearance_m"):
             if not getattr(self, name) > 0:
                 raise InputError(f"planner config: {name}: must be positive, got {getattr(self, name)}")
+        if self.max_expansions < 1 or self.flood_max_cells < 1 or self.anytime_max_expansions < 1:
+            raise InputError("planner config: max_expansions, flood_max_cells and anytime_max_expansions must be at "
+                             f"least 1, got {self.max_expansions}, {self.flood_max_cells}, {self.anytime_max_expansions}")
+        if not (math.isfinite(self.risk_margin_m) and self.risk_margin_m >= 0):
+            raise InputError(f"planner config: risk_margin_m: must be a finite number >= 0, got {self.risk_margin_m}")
+        if not 0 < self.max_risk < 1:
+            raise InputError(f"planner config: max_risk: must be between 0 and 1, got {self.max_risk}")
+        if any(not w >= 1.0 for w in self.anytime_weights):
+            raise InputError(f"planner config: anytime_weights: each must be at least 1, got {self.anytime_weights}")
         if self.narrow_factor < 1.0:
             raise InputError(f"planner config: narrow_factor: must be at least 1, got {self.narrow_factor}")
         if self.weight < 1.0:
@@ -99,6 +134,8 @@ def config_from_dict(data: dict[str, Any], source: str = "<memory>") -> PlannerC
     unknown = sorted(set(data) - known)
     if unknown:
         raise InputError(f"{source}: unknown planner setting(s) {unknown} (known: {sorted(known)})")
+    if isinstance(data.get("anytime_weights"), list):
+        data = {**data, "anytime_weights": tuple(data["anytime_weights"])}
     try:
         return PlannerConfig(**data)
     except TypeError as exc:

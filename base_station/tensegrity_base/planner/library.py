@@ -17,7 +17,9 @@ direction), so the importer rotates by -90 degrees: ours (dx, dy) = (published t
 dtheta unchanged. The published tables carry no durations or spreads; the importer estimates the
 duration from the number of target shapes of the gait (robot_3bar.json ``gaits_normalised``) at the
 1.7 s per shape that a simulated roll takes (shared/reference/README.md: 513 steps, 5.1 s for three
-shapes), and leaves the covariance zero with ``samples`` = 1. Both choices are recorded in ``source``.
+shapes), and derives the covariance from the paper's Table II flat-ground errors (see
+``TABLE_II_COV``) with ``samples`` = 1. Both choices are recorded in ``source``. Every number read
+must be finite: a NaN or inf is an InputError naming the platform, primitive and field.
 """
 from __future__ import annotations
 
@@ -42,6 +44,18 @@ DEFAULT_PLATFORM = "open_source_platform"
 SECONDS_PER_TARGET_SHAPE = 5.1 / 3
 # Number of target shapes per gait, robot_3bar.json gaits_normalised (roll 3, cw 4, ccw 4).
 SHAPES_PER_GAIT = {"roll": 3, "cw": 4, "ccw": 4}
+# Execution covariance for imported tables, from Table II (flat ground): mean position error 0.020 m,
+# mean heading error 4.72 deg. For an isotropic 2-D Gaussian position error of per-axis sigma the mean
+# error length is sigma * sqrt(pi / 2); for a zero-mean Gaussian heading error the mean |error| is
+# sigma * sqrt(2 / pi). So sigma_xy = 0.020 / 1.2533 = 0.0160 m and sigma_theta = 4.72 deg / 0.7979 =
+# 5.92 deg = 0.1033 rad, uncorrelated, the same for every primitive.
+TABLE_II_SIGMA_XY_M = 0.020 / math.sqrt(math.pi / 2)
+TABLE_II_SIGMA_TH_RAD = math.radians(4.72) / math.sqrt(2 / math.pi)
+TABLE_II_COV = ((TABLE_II_SIGMA_XY_M ** 2, 0.0, 0.0), (0.0, TABLE_II_SIGMA_XY_M ** 2, 0.0),
+                (0.0, 0.0, TABLE_II_SIGMA_TH_RAD ** 2))
+TABLE_II_COV_RULE = ("not published: derived from Table II flat ground (mean position error 0.020 m, mean "
+                     "heading error 4.72 deg) as an isotropic Gaussian: sigma_xy = 0.020 / sqrt(pi/2) = 0.0160 m, "
+                     "sigma_theta = 4.72 deg / sqrt(2/pi) = 0.1033 rad, uncorrelated")
 # The order the paper numbers the 11 primitives in (Table I): 0..8 the rolls, 9 cw, 10 ccw.
 PUBLISHED_ORDER = ("roll_100_100", "roll_100_120", "roll_100_140", "roll_120_100", "roll_120_120",
                    "roll_120_140", "roll_140_100", "roll_140_120", "roll_140_140", "cw", "ccw")
@@ -127,22 +141,29 @@ def import_published(data: dict[str, Any], platform: str = DEFAULT_PLATFORM, sou
         where = f"{source}: {platform}.{name}"
         try:
             R = np.asarray(row["R"], dtype=float)
-            t_m = row["t_m"]
+            t_m = [float(v) for v in row["t_m"]]
             height = float(row["max_cap_height_m"])
+            if len(t_m) < 2:
+                raise ValueError(f"t_m has {len(t_m)} values")
         except (KeyError, TypeError, ValueError) as exc:
             raise InputError(f"{where}: missing or malformed field ({exc})") from exc
         gait = "roll" if name.startswith("roll") else name
         if gait not in GAITS:
             raise InputError(f"{where}: cannot tell the gait of primitive {name!r}")
         dtheta = math.atan2(R[1, 0], R[0, 0])
-        prims.append(Primitive(name, gait, _ranges_from_name(name), published_to_planner(t_m, dtheta),
-                               tuple((0.0, 0.0, 0.0) for _ in range(3)),
+        mean = published_to_planner(t_m, dtheta)
+        for label, v in (("R", R), ("t_m", np.asarray(t_m, dtype=float)), ("max_cap_height_m", height)):
+            if not np.all(np.isfinite(v)):
+                raise InputError(f"{where}.{label}: expected finite numbers, got {row[label]!r}")
+        if R.shape != (3, 3) and R.shape != (2, 2):
+            raise InputError(f"{where}.R: expected a 3x3 rotation matrix, got shape {R.shape}")
+        prims.append(Primitive(name, gait, _ranges_from_name(name), mean, TABLE_II_COV,
                                SHAPES_PER_GAIT[gait] * SECONDS_PER_TARGET_SHAPE, height, 1))
     src = {"kind": "imported", "from": source, "generator": "tensegrity_base.planner.library.import_published",
            "generated": _dt.date.today().isoformat(),
            "params": {"frame_rotation": "ours (dx, dy) = (published t_y, -published t_x)",
                       "duration_rule": f"{SECONDS_PER_TARGET_SHAPE:.3f} s per gait target shape",
-                      "covariance": "not published: zero"}}
+                      "covariance": TABLE_II_COV_RULE}}
     return PrimitiveLibrary(platform, tuple(prims), src)
 
 
@@ -165,12 +186,17 @@ def _parse_primitive(d: Any, where: str) -> Primitive:
         raise InputError(f"{where}.mean: expected [dx_m, dy_m, dtheta_rad], got {d['mean']!r}")
     if cov.shape != (3, 3) or not np.all(np.isfinite(cov)):
         raise InputError(f"{where}.cov: expected a 3x3 matrix, got {d.get('cov')!r}")
-    if not duration > 0:
-        raise InputError(f"{where}.duration_s: must be positive, got {duration}")
+    if not (duration > 0 and math.isfinite(duration)):
+        raise InputError(f"{where}.duration_s: must be a positive finite number, got {duration}")
+    try:
+        height = float(d.get("max_cap_height_m", 0.0))
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{where}.max_cap_height_m: malformed number ({exc})") from exc
+    if not math.isfinite(height):
+        raise InputError(f"{where}.max_cap_height_m: expected a finite number, got {height}")
     ranges = d.get("ranges_mm", [100, 100])
     return Primitive(str(d["name"]), d["gait"], (int(ranges[0]), int(ranges[1])), mean,  # type: ignore[arg-type]
-                     tuple(tuple(float(v) for v in r) for r in cov), duration,
-                     float(d.get("max_cap_height_m", 0.0)), int(d.get("samples", 1)))
+                     tuple(tuple(float(v) for v in r) for r in cov), duration, height, int(d.get("samples", 1)))
 
 
 def library_from_dict(data: dict[str, Any], source: str = "<memory>") -> PrimitiveLibrary:

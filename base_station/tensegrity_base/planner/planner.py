@@ -11,6 +11,8 @@ time in ``setup_time_s`` (so a benchmark can count it); later calls report 0.
 """
 from __future__ import annotations
 
+import dataclasses
+import math
 import time
 from collections.abc import Sequence
 
@@ -27,7 +29,8 @@ from tensegrity_base.planner.motion import MotionTable, compose
 from tensegrity_base.planner.primitive_heuristic import primitive_cost_table
 from tensegrity_base.planner.replan import repair
 from tensegrity_base.planner.result import FailureReason, PlanResult
-from tensegrity_base.planner.search import run_search
+from tensegrity_base.planner.flood import flood
+from tensegrity_base.planner.search import NO_DISC_PASSAGE, run_search
 from tensegrity_base.planner.swept import SweptCovers
 
 _SWEPT_CACHE: dict[tuple, SweptCovers] = {}
@@ -42,6 +45,11 @@ def swept_covers(footprint: Footprint, motions: MotionTable) -> SweptCovers:
             _SWEPT_CACHE.clear()
         _SWEPT_CACHE[key] = SweptCovers.build(footprint, motions)
     return _SWEPT_CACHE[key]
+
+
+def _left(c0: float, budget: float) -> float:
+    """CPU seconds of this thread left of ``budget`` since ``c0``."""
+    return max(budget - (time.thread_time() - c0), 0.0)
 
 
 class Planner:
@@ -80,41 +88,98 @@ class Planner:
         t, self._pending_setup_s = self._pending_setup_s, 0.0
         return t
 
-    def plan(self, start_pose: Sequence[float] | None = None, budget_s: float | None = None) -> PlanResult:
-        """Plan from ``start_pose`` (x m, y m, heading rad; default the course's start) to the goal,
-        within ``budget_s`` seconds of search (default ``config.budget_s``)."""
+    def plan(self, start_pose: Sequence[float] | None = None, budget_s: float | None = None,
+             max_expansions: int | None = None) -> PlanResult:
+        """Plan from ``start_pose`` (x m, y m, heading rad; default the course's start) to the goal.
+
+        Budget: ``max_expansions`` A* expansions (default ``config.max_expansions``), then, if A* gave
+        up, the exhaustive lattice flood (flood.py); ``budget_s`` (default ``config.budget_s``) caps
+        the whole call in seconds of this thread's CPU time. With ``config.anytime`` a found plan is
+        improved by searches of lower weight while the caps allow."""
         start = tuple(float(v) for v in (start_pose if start_pose is not None else self.course.start))
-        if len(start) != 3:
-            raise InputError(f"plan: start pose must be (x, y, heading), got {start_pose!r}")
-        t0 = time.perf_counter()
+        if len(start) != 3 or not all(math.isfinite(v) for v in start):
+            raise InputError(f"plan: start pose must be three finite numbers (x, y, heading), got {start_pose!r}")
+        t0, c0 = time.perf_counter(), time.thread_time()
         budget = self.config.budget_s if budget_s is None else budget_s
-        result = run_search(start, self.course.goal, self.tolerance, self.motions, self.swept, self.checker,  # type: ignore[arg-type]
-                            self.heuristic.seconds, self.config, budget)
-        if result.reason is FailureReason.GOAL_UNREACHABLE and result.states_generated == 0:
-            result = self._escape(np.asarray(start), result, t0, budget)
+        expansions = self.config.max_expansions if max_expansions is None else max_expansions
+        result = self._search(start, c0, budget, expansions)
+        if (result.reason is FailureReason.GOAL_UNREACHABLE and result.states_generated == 0
+                and result.detail != NO_DISC_PASSAGE):
+            result = self._escape(np.asarray(start), result, t0, c0, budget, expansions)
+        if result.success and self.config.anytime:
+            result = self._improve(start, result, c0, budget)
+        result.time_s = time.perf_counter() - t0
+        result.cpu_time_s = time.thread_time() - c0
+        if result.success:
+            self.annotate(result)
         result.setup_time_s = self._take_setup_time()
         self.last_result = result
         return result
 
-    def _escape(self, start: np.ndarray, failed: PlanResult, t0: float, budget: float) -> PlanResult:
+    def _search(self, start: tuple[float, ...], c0: float, budget: float, expansions: int,
+                goal: tuple[float, float] | None = None) -> PlanResult:
+        """Weighted A* within ``expansions``; if it gave up, the lattice flood (a plan or a proof)."""
+        result = run_search(start, self.course.goal, self.tolerance, self.motions, self.swept, self.checker,  # type: ignore[arg-type]
+                            self.heuristic.seconds, self.config, _left(c0, budget), expansions)
+        if result.success or not self.config.flood or result.reason is FailureReason.START_IN_COLLISION:
+            return result
+        if result.detail == NO_DISC_PASSAGE:
+            return result
+        flooded = flood(start, self.course.goal, self.tolerance, self.motions, self.swept, self.checker,  # type: ignore[arg-type]
+                        self.config.xy_bin_m, self.config.heading_bins, self.config.flood_max_cells,
+                        _left(c0, budget), self.config.flood_fine_factor, self.config.flood_fine_below_m)
+        flooded.states_expanded += result.states_expanded
+        flooded.states_generated += result.states_generated
+        flooded.detail = f"{result.detail}; then {flooded.detail}"
+        return flooded
+
+    def _improve(self, start: tuple[float, ...], best: PlanResult, c0: float, budget: float) -> PlanResult:
+        """Anytime: searches of lower weight (config.anytime_weights) while the CPU cap allows;
+        the cheapest plan wins."""
+        tried = []
+        for w in self.config.anytime_weights:
+            if _left(c0, budget) <= 0:
+                break
+            cfg = dataclasses.replace(self.config, weight=w)
+            r = run_search(start, self.course.goal, self.tolerance, self.motions, self.swept, self.checker,  # type: ignore[arg-type]
+                           self.heuristic.seconds, cfg, _left(c0, budget), self.config.anytime_max_expansions)
+            best.states_expanded += r.states_expanded
+            tried.append(f"w={w:g}: {'%.1f s' % r.cost_s if r.success else r.reason.value}")
+            if r.success and r.cost_s < best.cost_s - 1e-9:
+                r.states_expanded = best.states_expanded
+                r.states_generated += best.states_generated
+                r.detail = best.detail
+                best = r
+        best.detail = (best.detail + "; " if best.detail else "") + "anytime " + ", ".join(tried)
+        return best
+
+    def annotate(self, result: PlanResult) -> None:
+        """Fill in the plan's smallest footprint clearance and its estimated chance of contact."""
+        from tensegrity_base.planner.risk import plan_risk
+
+        result.min_clearance_m, result.risk = plan_risk(self, result)
+
+    def _escape(self, start: np.ndarray, failed: PlanResult, t0: float, c0: float, budget: float,
+                expansions: int) -> PlanResult:
         """The start is so close to an obstacle that the conservative grid check blocks every motion:
         check the first motion by exact geometry instead (poses 1 cm apart), and search on from the
         end of each motion found free, cheapest first."""
         order = np.argsort(self.motions.costs)
+        last = failed
         for k in order.tolist():
             poses = compose(start[None, :], np.concatenate([np.zeros((1, 3)), self.motions.samples[k]]))
             if any(self.course.contains_collision(p, self.footprint) for p in poses):
                 continue
             end = poses[-1]
-            rest = run_search(tuple(end), self.course.goal, self.tolerance, self.motions, self.swept,  # type: ignore[arg-type]
-                              self.checker, self.heuristic.seconds, self.config,
-                              max(budget - (time.perf_counter() - t0), 0.0))
+            rest = self._search(tuple(end), c0, budget, expansions)
             if rest.success:
-                out = self._combined([start, end], [self.motions.names[k]], rest, t0)
-                return out
+                return self._combined([start, end], [self.motions.names[k]], rest, t0)
+            last = rest
             if rest.reason is FailureReason.BUDGET_EXCEEDED:
                 return rest
-        return failed
+        if last is not failed:
+            last.detail = "start hugs an obstacle: first motions checked by exact geometry; " + last.detail
+        return last
 
     def replan(self, measured_pose: Sequence[float], budget_s: float | None = None, executed: int = 1
                ) -> PlanResult:
@@ -124,25 +189,27 @@ class Planner:
         measured pose tracks it primitive by primitive, with short bridging searches where tracking
         fails and a search to the goal from the end (replan.py). If that fails, or there is no usable
         last plan, a full search from the measured pose follows within the same budget."""
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         budget = self.config.budget_s if budget_s is None else budget_s
         pose = np.asarray(measured_pose, dtype=float)
-        if pose.shape != (3,):
-            raise InputError(f"replan: measured pose must be (x, y, heading), got {measured_pose!r}")
+        if pose.shape != (3,) or not np.all(np.isfinite(pose)):
+            raise InputError(f"replan: measured pose must be three finite numbers (x, y, heading), got {measured_pose!r}")
         last = self.last_result
         if (self.config.replan_repair and last is not None and last.success
                 and 0 <= executed < len(last.primitives)):
-            repaired = self._repair(pose, np.asarray(last.poses[executed:], dtype=float), t0, budget)
+            repaired = self._repair(pose, np.asarray(last.poses[executed:], dtype=float), t0, c0, budget)
             if repaired is not None:
+                repaired.cpu_time_s = time.thread_time() - c0
+                self.annotate(repaired)
                 self.last_result = repaired
                 return repaired
-        remaining = max(budget - (time.perf_counter() - t0), 0.0)
-        result = self.plan(pose, remaining)
+        result = self.plan(pose, _left(c0, budget))
         result.time_s = time.perf_counter() - t0
+        result.cpu_time_s = time.thread_time() - c0
         return result
 
-    def _repair(self, pose: np.ndarray, old: np.ndarray, t0: float, budget: float) -> PlanResult | None:
-        return repair(self, pose, old, t0, budget)
+    def _repair(self, pose: np.ndarray, old: np.ndarray, t0: float, c0: float, budget: float) -> PlanResult | None:
+        return repair(self, pose, old, t0, c0, budget)
 
     def _combined(self, poses: list[np.ndarray], names: list[str], tail: PlanResult | None, t0: float) -> PlanResult:
         index = {n: i for i, n in enumerate(self.motions.names)}

@@ -77,7 +77,8 @@ def track(planner: Planner, x: float, y: float, th: float, targets: list[list[fl
     return poses, names, len(targets)
 
 
-def repair(planner: Planner, pose: np.ndarray, old: np.ndarray, t0: float, budget: float) -> PlanResult | None:
+def repair(planner: Planner, pose: np.ndarray, old: np.ndarray, t0: float, c0: float, budget: float
+           ) -> PlanResult | None:
     """Track ``old`` (the last plan's poses from where the robot should be now) from ``pose``; None
     when no plan came of it (the caller then searches from scratch)."""
     targets = old[1:].tolist()
@@ -99,9 +100,10 @@ def repair(planner: Planner, pose: np.ndarray, old: np.ndarray, t0: float, budge
         target = (float(targets[j][0]), float(targets[j][1]))
         table = primitive_cost_table(planner.motions.means, planner.motions.costs, BRIDGE_TOLERANCE_M)
         heuristic = TimeHeuristic(EuclideanHeuristic(target, BRIDGE_TOLERANCE_M), planner.motions.speed, table)
-        remaining = max(budget - (time.perf_counter() - t0), 0.0)
+        remaining = max(budget - (time.thread_time() - c0), 0.0)
         bridge = run_search(tuple(end), target, BRIDGE_TOLERANCE_M, planner.motions, planner.swept,  # type: ignore[arg-type]
-                            planner.checker, heuristic.seconds, cfg, min(remaining, 0.25 * budget))
+                            planner.checker, heuristic.seconds, cfg, min(remaining, 0.25 * budget),
+                            max(1, cfg.max_expansions // 4))
         bridges += 1
         bridge_expanded += bridge.states_expanded
         if not bridge.success:
@@ -111,7 +113,7 @@ def repair(planner: Planner, pose: np.ndarray, old: np.ndarray, t0: float, budge
         i = j + 1
     tail = run_search(tuple(poses[-1]), planner.course.goal, planner.tolerance, planner.motions,  # type: ignore[arg-type]
                       planner.swept, planner.checker, planner.heuristic.seconds, cfg,
-                      max(budget - (time.perf_counter() - t0), 0.0))
+                      max(budget - (time.thread_time() - c0), 0.0))
     if not tail.success:
         return None
     return _counted(planner._combined(poses, names, tail, t0), bridge_expanded)

@@ -31,7 +31,11 @@ class PlanResult:
     ``primitives``: names in execution order; ``poses``: (len(primitives) + 1) x 3 predicted poses
     (x m, y m, heading rad, world frame) starting with the start pose; ``cost_s``: summed primitive
     cost (execution time, s); ``time_s``: wall time of the search (s); ``setup_time_s``: wall time
-    spent building grids and the heuristic for this call (0 when reused, as in a re-plan).
+    spent building grids and the heuristic for this call (0 when reused, as in a re-plan);
+    ``cpu_time_s``: this thread's CPU time of the search; ``detail``: how the plan was found or, on
+    failure, what was checked (e.g. how many lattice cells were exhausted); ``risk``: estimated chance
+    of contact along the plan and ``min_clearance_m``: the smallest footprint clearance at the planned
+    poses (both filled in by Planner when a plan is found).
     """
 
     success: bool
@@ -44,6 +48,10 @@ class PlanResult:
     time_s: float = 0.0
     setup_time_s: float = 0.0
     expansion_log: list[tuple[float, float, float]] | None = None
+    detail: str = ""
+    cpu_time_s: float = 0.0
+    risk: float | None = None
+    min_clearance_m: float | None = None
 
     @property
     def total_time_s(self) -> float:
@@ -54,4 +62,5 @@ class PlanResult:
         return {"success": self.success, "reason": self.reason.value, "primitives": list(self.primitives),
                 "poses": [list(p) for p in self.poses], "cost_s": self.cost_s,
                 "states_expanded": self.states_expanded, "states_generated": self.states_generated,
-                "time_s": self.time_s, "setup_time_s": self.setup_time_s}
+                "time_s": self.time_s, "setup_time_s": self.setup_time_s, "cpu_time_s": self.cpu_time_s,
+                "detail": self.detail, "risk": self.risk, "min_clearance_m": self.min_clearance_m}

@@ -27,6 +27,8 @@ from tensegrity_base.planner.result import FailureReason, PlanResult
 from tensegrity_base.planner.swept import SweptCovers
 
 TWO_PI = 2.0 * math.pi
+NO_DISC_PASSAGE = ("no path: not even a disc of the footprint's inscribed radius, which every pose of the robot "
+                   "contains, can go from the start to the goal region (obstacle-aware grid)")
 
 
 class _RadiusClosedList:
@@ -64,16 +66,22 @@ class _RadiusClosedList:
 def run_search(start: tuple[float, float, float], goal: tuple[float, float], tolerance: float,
                motions: MotionTable, swept: SweptCovers, checker: CollisionChecker,
                heuristic_s: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
-               config: PlannerConfig, budget_s: float) -> PlanResult:
-    """Plan from ``start`` to within ``tolerance`` (m) of ``goal``; never runs past ``budget_s``
-    (checked every ``config.check_every`` expansions)."""
+               config: PlannerConfig, budget_s: float, max_expansions: int | None = None) -> PlanResult:
+    """Plan from ``start`` to within ``tolerance`` (m) of ``goal``. The budget is ``max_expansions``
+    states (default ``config.max_expansions``; the same inputs give the same answer on an idle or a
+    busy machine), with ``budget_s`` seconds of this thread's CPU time as a secondary cap (checked
+    every ``config.check_every`` expansions)."""
     t0 = time.perf_counter()
-    deadline = t0 + budget_s
+    c0 = time.thread_time()
+    deadline = c0 + budget_s  # CPU time of this thread: a busy machine slows the clock, not the verdict
+    max_expansions = config.max_expansions if max_expansions is None else max_expansions
     sx, sy, sth = float(start[0]), float(start[1]), float((start[2] + math.pi) % TWO_PI - math.pi)
 
-    def done(reason: FailureReason, expanded: int = 0, generated: int = 0, node: int = -1) -> PlanResult:
+    def done(reason: FailureReason, expanded: int = 0, generated: int = 0, node: int = -1, detail: str = ""
+             ) -> PlanResult:
         res = PlanResult(success=reason is FailureReason.NONE, reason=reason, states_expanded=expanded,
-                         states_generated=generated, time_s=time.perf_counter() - t0, expansion_log=log)
+                         states_generated=generated, time_s=time.perf_counter() - t0, expansion_log=log,
+                         detail=detail, cpu_time_s=time.thread_time() - c0)
         if node >= 0:
             chain = []
             while node >= 0:
@@ -91,11 +99,12 @@ def run_search(start: tuple[float, float, float], goal: tuple[float, float], tol
     # near an obstacle must not end the run while motions away from the obstacle are still free)
     if not checker.pose_free(np.array([sx, sy, sth])) and checker.course.contains_collision(
             (sx, sy, sth), checker.footprint):
-        return done(FailureReason.START_IN_COLLISION)
+        return done(FailureReason.START_IN_COLLISION, detail="the footprint at the start touches an obstacle or "
+                    "leaves the boundary (exact geometry)")
     weight = config.weight
     h0 = float(heuristic_s(np.array([sx]), np.array([sy]), np.array([sth]))[0])
     if not math.isfinite(h0):
-        return done(FailureReason.GOAL_UNREACHABLE)
+        return done(FailureReason.GOAL_UNREACHABLE, detail=NO_DISC_PASSAGE)
 
     bins = config.pruning == "bins"
     xy_bin, th_bin = config.xy_bin_m, TWO_PI / config.heading_bins
@@ -148,10 +157,12 @@ def run_search(start: tuple[float, float, float], goal: tuple[float, float], tol
         expanded += len(nodes)
         if expanded >= next_check:
             next_check = expanded + config.check_every
-            if time.perf_counter() > deadline:
-                return done(FailureReason.BUDGET_EXCEEDED, expanded, generated)
-            if expanded >= config.max_expansions:
-                return done(FailureReason.EXPANSION_LIMIT, expanded, generated)
+            if expanded >= max_expansions:
+                return done(FailureReason.BUDGET_EXCEEDED, expanded, generated,
+                            detail=f"A* stopped at its budget of {max_expansions} expansions")
+            if time.thread_time() > deadline:
+                return done(FailureReason.BUDGET_EXCEEDED, expanded, generated,
+                            detail=f"A* stopped at the CPU cap of {budget_s:.2f} s after {expanded} expansions")
         nx0 = np.array([px[n] for n in nodes])
         ny0 = np.array([py[n] for n in nodes])
         nt0 = np.array([pth[n] for n in nodes])
@@ -202,4 +213,5 @@ def run_search(start: tuple[float, float, float], goal: tuple[float, float], tol
             prim.append(p)
             generated += 1
             heapq.heappush(open_heap, (gn + fhl[m], -gn, len(px) - 1))
-    return done(FailureReason.GOAL_UNREACHABLE, expanded, generated)
+    return done(FailureReason.GOAL_UNREACHABLE, expanded, generated,
+                detail=f"A* open list empty after {expanded} expansions (pruned search: not a proof)")
