@@ -32,6 +32,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from tensegrity_base.daemon.pose_source import PoseReading, PoseSource
 from tensegrity_base.daemon.runlog import RunLog
 from tensegrity_base.dispatch.execute import drain_events, execute
@@ -40,6 +42,11 @@ from tensegrity_base.gaits import canonical_face, next_face_after
 from tensegrity_base.link.link import CommandRejected, LinkError, StrutLink
 from tensegrity_base.link.recovery import recover_struts
 from tensegrity_base.sil.plant import compose, relative, wrap_angle
+
+
+def proven_unreachable(result: Any) -> bool:
+    """The planner proved there is no path (not merely ran out of budget), or the start is in collision."""
+    return reason_text(result) in ("goal_unreachable", "start_in_collision")
 
 
 def reason_text(result: Any) -> str:
@@ -62,6 +69,11 @@ class LoopConfig:
     reboot_wait_s: float = 5.0  # a rebooted or silent strut must be back within this
     max_reboots: int = 3  # per strut and run; one more ends the run
     max_recoveries: int = 8  # per run, whatever the cause
+    first_plan_tries: int = 3  # first plan: expansions x first_plan_growth per try; ends the run only if proven
+    first_plan_growth: int = 8
+    commit_margin: float = 0.15  # a fresh plan replaces the tracked one only if this much cheaper (fraction)
+    progress_window: int = 6  # primitives without progress towards the goal before the search widens
+    progress_min_m: float = 0.05
 
 
 @dataclass
@@ -89,7 +101,7 @@ class Outcome:
     primitives: int
     collisions: int
     distance_to_goal_m: float | None
-    ended_by: str  # "goal", "collision", "planning", "pose", "strut", "limit", "open-loop-done"
+    ended_by: str  # "goal", "collision", "boundary", "planning", "pose", "strut", "limit", "open-loop-done"
 
 
 class Navigator:
@@ -149,18 +161,53 @@ class Navigator:
                 return None
             since = max(since, r.t + 1e-6)  # the next frame, not this one again
 
-    def plan(self, pose: tuple[float, float, float], first: bool) -> Any:
-        t0 = time.monotonic()
-        if first or not hasattr(self.planner, "replan"):
-            result = self.planner.plan(pose, self.cfg.plan_budget_s)
-        else:
-            result = self.planner.replan(pose)
-        wall = time.monotonic() - t0
-        self._parts["plan_s"] = wall
+    def _log_plan(self, result: Any, pose: tuple[float, float, float], wall: float, stage: str) -> None:
         self.log.write("plan", success=bool(result.success), reason=reason_text(result),
                        primitives=list(result.primitives), poses=[list(p) for p in result.poses],
                        states_expanded=getattr(result, "states_expanded", None),
-                       time_s=getattr(result, "time_s", wall), wall_s=wall, start=list(pose))
+                       time_s=getattr(result, "time_s", wall), wall_s=wall, start=list(pose), stage=stage,
+                       detail=getattr(result, "detail", ""), risk=getattr(result, "risk", None),
+                       min_clearance_m=getattr(result, "min_clearance_m", None),
+                       cost_s=getattr(result, "cost_s", None))
+
+    def plan(self, pose: tuple[float, float, float], first: bool, widen: int = 1) -> Any:
+        """First plan: tries with a growing expansion budget until one succeeds or the goal is proven
+        unreachable. Later: re-plan (tracking the current plan), and a fresh search that replaces it
+        only when cheaper by `commit_margin`; `widen` > 1 multiplies the fresh search's budget."""
+        t0 = time.monotonic()
+        self._parts["plan_s"] = 0.0
+        if first or not hasattr(self.planner, "replan"):
+            base = getattr(getattr(self.planner, "config", None), "max_expansions", None)
+            result = None
+            for attempt in range(max(1, self.cfg.first_plan_tries)):
+                kwargs = {}
+                if base is not None:
+                    kwargs["max_expansions"] = int(base * widen * self.cfg.first_plan_growth ** attempt)
+                result = self.planner.plan(pose, self.cfg.plan_budget_s * (attempt + 1), **kwargs)
+                wall = time.monotonic() - t0
+                self._log_plan(result, pose, wall, f"first try {attempt + 1}" if first else "full")
+                if result.success or proven_unreachable(result):
+                    break
+            self._parts["plan_s"] = time.monotonic() - t0
+            return result
+        tracked = self.planner.replan(pose, self.cfg.plan_budget_s)
+        self._log_plan(tracked, pose, time.monotonic() - t0, "tracked")
+        base = getattr(self.planner.config, "max_expansions", 2000)
+        widened = widen > 1 or not tracked.success
+        # a fresh search every step (cheap); the lattice flood only when tracking failed or progress stalled
+        fresh = self.planner.plan(pose, self.cfg.plan_budget_s * (2 if widened else 1),
+                                  max_expansions=int(base * (max(widen, 4) if widened else 1)), flood=widened)
+        self._log_plan(fresh, pose, time.monotonic() - t0, "fresh")
+        better = fresh.success and (not tracked.success
+                                    or fresh.cost_s < (1 - self.cfg.commit_margin) * tracked.cost_s)
+        if better:
+            result = fresh
+        else:
+            self.planner.last_result = tracked  # commit: keep tracking the current plan
+            result = tracked
+        self.log.write("commit", kept=not better, tracked_cost_s=getattr(tracked, "cost_s", None) if tracked.success
+                       else None, fresh_cost_s=fresh.cost_s if fresh.success else None)
+        self._parts["plan_s"] = time.monotonic() - t0
         return result
 
     def run_primitive(self, name: str, before: PoseReading | None) -> tuple[bool, str, str]:
@@ -267,10 +314,38 @@ class Navigator:
         assert self._rest_t is not None
         after = self.fresh_pose(self._rest_t)
         self.record_primitive(after)
-        if self._pending[3].get("collided"):
+        extra = self._pending[3]
+        if extra.get("collided"):
             self.collisions += 1
+            kind = None
+            if extra.get("truth_after") and extra.get("face_after"):
+                from tensegrity_base.sil.contact import contact_kind
+
+                kind = contact_kind(self.course, tuple(extra["truth_after"]), str(extra["face_after"]))
+            if kind == "boundary":
+                return after, self._end(False, "left the course boundary during " + self._pending[0], "boundary",
+                                        after)
             return after, self._end(False, "obstacle contact during " + self._pending[0], "collision", after)
         return after, None
+
+    def _fallback(self, pose: PoseReading, last_plan: list[str], next_index: int) -> str | None:
+        """The next primitive of the last plan, only when its motion from the measured pose is
+        collision-free (the planner's own conservative check) and ends no farther from the goal."""
+        if next_index >= len(last_plan) or not hasattr(self.planner, "checker"):
+            return None
+        name = last_plan[next_index]
+        x, y, th = pose.pose
+        try:
+            k = self.planner.motions.names.index(name)
+            free = bool(self.planner.checker.motions_free(
+                np.array([x]), np.array([y]), np.array([th]), self.planner.swept)[0, k])
+        except (ValueError, IndexError):
+            return None
+        if not free:
+            self.log.write("fallback", name=name, index=next_index, used=False,
+                           why="blocked from the measured pose")
+            return None
+        return name
 
     # ------------------------------------------------------------------ loops
     def run(self) -> Outcome:
@@ -290,24 +365,45 @@ class Navigator:
         last_plan: list[str] = []
         next_index = 0
         first = True
+        history: list[float] = []  # distance to the goal after each primitive (progress watch)
+        widen = 1
         while True:
             if self._at_goal(pose):
                 return self._end(self.collisions == 0, "goal reached", "goal", pose)
             if self.executed >= self.cfg.max_primitives:
                 return self._end(False, f"primitive limit ({self.cfg.max_primitives}) reached", "limit", pose)
-            result = self.plan(pose.pose, first)
+            history.append(self.distance_to_goal(pose.pose))
+            w = self.cfg.progress_window
+            if len(history) > w and min(history[-w:]) > min(history[:-w]) - self.cfg.progress_min_m:
+                widen = min(widen * 4, 64)
+                self.log.write("progress", window=w, best_m=min(history), recent_best_m=min(history[-w:]), widen=widen)
+                history = history[-1:]
+            result = self.plan(pose.pose, first, widen)
+            if first and not result.success:
+                why = reason_text(result)
+                what = "the goal is proven unreachable" if proven_unreachable(result) else "no plan"
+                return self._end(False, f"planning failed ({why}): {what}; {getattr(result, 'detail', '')}".rstrip("; "),
+                                 "planning", pose)
             first = False
+            widen = 1 if widen == 1 else max(1, widen // 2)
             if result.success and result.primitives:
                 last_plan, next_index = list(result.primitives), 1
                 name = last_plan[0]
-            elif next_index < len(last_plan):
-                name = last_plan[next_index]
-                next_index += 1
-                self.log.write("fallback", name=name, index=next_index - 1, plan_reason=reason_text(result))
             else:
-                why = reason_text(result)
-                return self._end(False, f"planning failed ({why}) and no primitive of an earlier plan is left",
-                                 "planning", pose)
+                name = self._fallback(pose, last_plan, next_index)
+                if name is None:
+                    # safe stop (nothing moves while planning) and one more search with a larger budget
+                    result = self.plan(pose.pose, False, 16)
+                    if not (result.success and result.primitives):
+                        why = reason_text(result)
+                        return self._end(False, f"planning failed ({why}) and no collision-free primitive of an earlier "
+                                         "plan is left", "planning", pose)
+                    last_plan, next_index = list(result.primitives), 1
+                    name = last_plan[0]
+                else:
+                    next_index += 1
+                    self.log.write("fallback", name=name, index=next_index - 1, used=True,
+                                   plan_reason=reason_text(result))
             ok, why, status = self.run_primitive(name, pose)
             if not ok:
                 if not self._recoverable(status):

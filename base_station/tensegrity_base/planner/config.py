@@ -49,9 +49,6 @@ class PlannerConfig:
     (not wall clock), so a busy machine does not change the verdict unless the cap is reached.
     anytime: after the first plan, search again with each of ``anytime_weights`` (up to
     ``anytime_max_expansions`` each, within the CPU cap) and keep the cheapest plan.
-    risk_margin_m: a hard clearance margin: every checked motion keeps the footprint this far from
-    obstacles (the planner searches without it only when no plan keeps it, and says so). max_risk:
-    the chance of contact along a plan that the risk estimate (risk.py) reports as acceptable.
     replan_repair, replan_heading_weight_m_per_rad, replan_max_error_m: re-plans track the last plan
     from the measured pose, primitive by primitive, and search only from where tracking stops
     (see Planner.replan); replan_pruning: the pruning rule of those short searches.
@@ -83,8 +80,6 @@ class PlannerConfig:
     anytime: bool = False
     anytime_weights: tuple[float, ...] = (2.0, 1.5, 1.0)
     anytime_max_expansions: int = 20_000
-    risk_margin_m: float = 0.0
-    max_risk: float = 0.01
     check_every: int = 16
     goal_tolerance_m: float | None = None
     replan_repair: bool = True
@@ -112,10 +107,6 @@ class PlannerConfig:
         if self.max_expansions < 1 or self.flood_max_cells < 1 or self.anytime_max_expansions < 1:
             raise InputError("planner config: max_expansions, flood_max_cells and anytime_max_expansions must be at "
                              f"least 1, got {self.max_expansions}, {self.flood_max_cells}, {self.anytime_max_expansions}")
-        if not (math.isfinite(self.risk_margin_m) and self.risk_margin_m >= 0):
-            raise InputError(f"planner config: risk_margin_m: must be a finite number >= 0, got {self.risk_margin_m}")
-        if not 0 < self.max_risk < 1:
-            raise InputError(f"planner config: max_risk: must be between 0 and 1, got {self.max_risk}")
         if any(not w >= 1.0 for w in self.anytime_weights):
             raise InputError(f"planner config: anytime_weights: each must be at least 1, got {self.anytime_weights}")
         if self.narrow_factor < 1.0:

@@ -89,23 +89,25 @@ class Planner:
         return t
 
     def plan(self, start_pose: Sequence[float] | None = None, budget_s: float | None = None,
-             max_expansions: int | None = None) -> PlanResult:
+             max_expansions: int | None = None, flood: bool | None = None) -> PlanResult:
         """Plan from ``start_pose`` (x m, y m, heading rad; default the course's start) to the goal.
 
         Budget: ``max_expansions`` A* expansions (default ``config.max_expansions``), then, if A* gave
         up, the exhaustive lattice flood (flood.py); ``budget_s`` (default ``config.budget_s``) caps
         the whole call in seconds of this thread's CPU time. With ``config.anytime`` a found plan is
-        improved by searches of lower weight while the caps allow."""
+        improved by searches of lower weight while the caps allow. ``flood`` (default
+        ``config.flood``) turns the lattice flood after a failed A* on or off for this call."""
         start = tuple(float(v) for v in (start_pose if start_pose is not None else self.course.start))
         if len(start) != 3 or not all(math.isfinite(v) for v in start):
             raise InputError(f"plan: start pose must be three finite numbers (x, y, heading), got {start_pose!r}")
         t0, c0 = time.perf_counter(), time.thread_time()
         budget = self.config.budget_s if budget_s is None else budget_s
         expansions = self.config.max_expansions if max_expansions is None else max_expansions
-        result = self._search(start, c0, budget, expansions)
+        use_flood = self.config.flood if flood is None else flood
+        result = self._search(start, c0, budget, expansions, use_flood)
         if (result.reason is FailureReason.GOAL_UNREACHABLE and result.states_generated == 0
                 and result.detail != NO_DISC_PASSAGE):
-            result = self._escape(np.asarray(start), result, t0, c0, budget, expansions)
+            result = self._escape(np.asarray(start), result, t0, c0, budget, expansions, use_flood)
         if result.success and self.config.anytime:
             result = self._improve(start, result, c0, budget)
         result.time_s = time.perf_counter() - t0
@@ -116,12 +118,12 @@ class Planner:
         self.last_result = result
         return result
 
-    def _search(self, start: tuple[float, ...], c0: float, budget: float, expansions: int,
-                goal: tuple[float, float] | None = None) -> PlanResult:
+    def _search(self, start: tuple[float, ...], c0: float, budget: float, expansions: int, use_flood: bool
+                ) -> PlanResult:
         """Weighted A* within ``expansions``; if it gave up, the lattice flood (a plan or a proof)."""
         result = run_search(start, self.course.goal, self.tolerance, self.motions, self.swept, self.checker,  # type: ignore[arg-type]
                             self.heuristic.seconds, self.config, _left(c0, budget), expansions)
-        if result.success or not self.config.flood or result.reason is FailureReason.START_IN_COLLISION:
+        if result.success or not use_flood or result.reason is FailureReason.START_IN_COLLISION:
             return result
         if result.detail == NO_DISC_PASSAGE:
             return result
@@ -157,10 +159,10 @@ class Planner:
         """Fill in the plan's smallest footprint clearance and its estimated chance of contact."""
         from tensegrity_base.planner.risk import plan_risk
 
-        result.min_clearance_m, result.risk = plan_risk(self, result)
+        result.min_clearance_m, result.risk, result.risk_open_loop = plan_risk(self, result)
 
     def _escape(self, start: np.ndarray, failed: PlanResult, t0: float, c0: float, budget: float,
-                expansions: int) -> PlanResult:
+                expansions: int, use_flood: bool) -> PlanResult:
         """The start is so close to an obstacle that the conservative grid check blocks every motion:
         check the first motion by exact geometry instead (poses 1 cm apart), and search on from the
         end of each motion found free, cheapest first."""
@@ -171,7 +173,7 @@ class Planner:
             if any(self.course.contains_collision(p, self.footprint) for p in poses):
                 continue
             end = poses[-1]
-            rest = self._search(tuple(end), c0, budget, expansions)
+            rest = self._search(tuple(end), c0, budget, expansions, use_flood)
             if rest.success:
                 return self._combined([start, end], [self.motions.names[k]], rest, t0)
             last = rest

@@ -33,9 +33,10 @@ class PlanResult:
     cost (execution time, s); ``time_s``: wall time of the search (s); ``setup_time_s``: wall time
     spent building grids and the heuristic for this call (0 when reused, as in a re-plan);
     ``cpu_time_s``: this thread's CPU time of the search; ``detail``: how the plan was found or, on
-    failure, what was checked (e.g. how many lattice cells were exhausted); ``risk``: estimated chance
-    of contact along the plan and ``min_clearance_m``: the smallest footprint clearance at the planned
-    poses (both filled in by Planner when a plan is found).
+    failure, what was checked (e.g. how many lattice cells were exhausted); ``risk`` /
+    ``risk_open_loop``: estimated chance of contact along the plan executed closed / open loop, and
+    ``min_clearance_m``: the smallest footprint clearance at the planned poses (risk.py; filled in by
+    Planner when a plan is found).
     """
 
     success: bool
@@ -51,6 +52,7 @@ class PlanResult:
     detail: str = ""
     cpu_time_s: float = 0.0
     risk: float | None = None
+    risk_open_loop: float | None = None
     min_clearance_m: float | None = None
 
     @property
@@ -63,4 +65,4 @@ class PlanResult:
                 "poses": [list(p) for p in self.poses], "cost_s": self.cost_s,
                 "states_expanded": self.states_expanded, "states_generated": self.states_generated,
                 "time_s": self.time_s, "setup_time_s": self.setup_time_s, "cpu_time_s": self.cpu_time_s,
-                "detail": self.detail, "risk": self.risk, "min_clearance_m": self.min_clearance_m}
+                "detail": self.detail, "risk": self.risk, "risk_open_loop": self.risk_open_loop, "min_clearance_m": self.min_clearance_m}

@@ -1,18 +1,23 @@
 """A plan's clearance and its estimated chance of contact, from the primitives' execution covariance.
 
-Clearance: at every pose the search checked along every primitive of the plan (start frame samples,
-motion.py), the footprint's tight disc cover against the clearance grid: min(clearance at a disc
-centre - disc radius), a lower bound on the true distance (m) to the nearest obstacle or boundary.
+Clearance: at every planned pose (start and the end of each primitive), the exact distance (m) from
+the footprint polygon to the nearest obstacle or the boundary (convex polygons: the smallest
+vertex-to-polygon distance either way; circles: centre to polygon minus radius). The search itself
+checks the motions in between conservatively (collision.py), so this is what is left at the poses.
 
-Risk: the pose error is propagated along the plan as if it ran open loop (no re-planning): after
-primitive k, Sigma <- J Sigma J^T + R Q_k R^T (first-order SE(2) propagation; Q_k is the primitive's
-``cov`` in its start frame, R its rotation to the world, J the Jacobian of composing with the mean).
-At each planned pose the chance that the error carries the footprint across its clearance d is taken
-as P(|e| > d) for a Gaussian e of standard deviation sqrt(lambda_max(position block)) + r * sigma_theta
-(r: circumscribed radius: a turn moves the outline by at most r times the angle), and the plan's
-risk is 1 - prod(1 - p_k) over its poses. It is an estimate, neither a bound nor exact: the closed loop
-re-plans after every primitive, which resets the spread, so its real risk per primitive is the first
-term alone. Imported tables carry a covariance derived from Table II (library.py).
+Risk: the chance that the execution error of a primitive carries the footprint across the clearance
+at its end pose, P(|e| > d) for a Gaussian e of standard deviation sqrt(lambda_max(position block))
++ r * sigma_theta (r: the circumscribed radius: a heading error moves the outline by at most r times
+the angle), combined over the plan as 1 - prod(1 - p_k). Two spreads:
+
+* ``risk`` (closed loop, what the navigation loop does: a fresh pose and a re-plan after every
+  primitive): each primitive's own covariance Q_k, no accumulation;
+* ``risk_open_loop``: the error propagated along the plan as if it ran blind, Sigma <- J Sigma J^T +
+  R Q_k R^T (first-order SE(2) propagation; R rotates the start frame to the world, J is the
+  Jacobian of composing with the mean).
+
+Estimates, neither bounds nor exact (Gaussian, one direction towards the nearest obstacle). Imported
+tables carry a covariance derived from Table II (library.py).
 """
 from __future__ import annotations
 
@@ -21,48 +26,71 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from tensegrity_base.planner.motion import compose
+from tensegrity_base.course import Box
 
 if TYPE_CHECKING:
     from tensegrity_base.planner.planner import Planner
     from tensegrity_base.planner.result import PlanResult
 
 
-def footprint_clearance(planner: Planner, poses: np.ndarray) -> np.ndarray:
-    """Lower bound of the footprint's clearance (m) at poses (N, 3)."""
-    fp, grid = planner.footprint, planner.checker.grid
+def _points_to_polygons(points: np.ndarray, polys: np.ndarray) -> np.ndarray:
+    """Distance from each of Q points (Q, 2) to each of N convex polygons (N, V, 2) given by their
+    boundary (exact for points outside; the callers only use it for non-overlapping shapes): (N, Q)."""
+    a = polys[:, None, :, :]  # (N, 1, V, 2)
+    e = np.roll(polys, -1, axis=1)[:, None, :, :] - a
+    d = points[None, :, None, :] - a  # (N, Q, V, 2)
+    t = np.clip(np.sum(d * e, axis=-1) / np.maximum(np.sum(e * e, axis=-1), 1e-18), 0.0, 1.0)
+    gap = d - t[..., None] * e
+    return np.sqrt(np.min(np.sum(gap * gap, axis=-1), axis=-1))
+
+
+def footprint_clearances(planner: Planner, poses: np.ndarray) -> np.ndarray:
+    """Exact distance (m) from the footprint at each pose (N, 3) to the nearest obstacle or the
+    boundary; 0 where it touches (by exact geometry, Course.polygon_collides)."""
+    course = planner.course
+    poly = planner.footprint.polygon
     c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
-    cx, cy = fp.disc_centers[:, 0], fp.disc_centers[:, 1]
-    wx = poses[:, 0:1] + c * cx - s * cy
-    wy = poses[:, 1:2] + s * cx + c * cy
-    return np.min(grid.lookup(wx, wy) - grid.error - fp.disc_radii, axis=1)
+    wx = poses[:, 0:1] + c * poly[None, :, 0] - s * poly[None, :, 1]
+    wy = poses[:, 1:2] + s * poly[None, :, 0] + c * poly[None, :, 1]
+    polys = np.stack([wx, wy], axis=-1)  # (N, V, 2)
+    b = course.boundary
+    d = np.minimum.reduce([wx.min(axis=1) - b.xmin, b.xmax - wx.max(axis=1), wy.min(axis=1) - b.ymin,
+                           b.ymax - wy.max(axis=1)])
+    for o in course.obstacles:
+        if isinstance(o, Box):
+            d = np.minimum(d, o.distance(polys).min(axis=1))
+            d = np.minimum(d, _points_to_polygons(o.corners(), polys).min(axis=1))
+        else:
+            d = np.minimum(d, _points_to_polygons(np.asarray([o.center], dtype=float), polys)[:, 0] - o.radius)
+    touching = np.array([course.polygon_collides(p) for p in polys]) if np.any(d < 0.05) else np.zeros(len(d), bool)
+    return np.where(touching, 0.0, np.maximum(d, 0.0))
 
 
-def plan_risk(planner: Planner, result: PlanResult) -> tuple[float, float]:
-    """(smallest footprint clearance along the plan (m), estimated chance of contact)."""
+def _p_contact(d: float, cov: np.ndarray, r: float) -> float:
+    spread = math.sqrt(max(float(np.linalg.eigvalsh(cov[:2, :2]).max()), 0.0)) + r * math.sqrt(max(cov[2, 2], 0.0))
+    if spread <= 0:
+        return 1.0 if d <= 0 else 0.0
+    return min(1.0, math.erfc(d / (spread * math.sqrt(2.0))))
+
+
+def plan_risk(planner: Planner, result: PlanResult) -> tuple[float, float, float]:
+    """(smallest footprint clearance at the planned poses (m), closed-loop risk, open-loop risk)."""
     poses = np.asarray(result.poses, dtype=float)
-    if len(poses) < 2:
-        return float(footprint_clearance(planner, poses[:1])[0]) if len(poses) else math.inf, 0.0
-    lib = planner.library
+    if not len(poses):
+        return math.inf, 0.0, 0.0
+    clear = footprint_clearances(planner, poses).tolist()
     r = planner.footprint.circumscribed_radius
     sigma = np.zeros((3, 3))
-    survive = 1.0
-    lowest = math.inf
+    survive_closed = survive_open = 1.0
     for k, name in enumerate(result.primitives):
-        start = poses[k]
-        prim = lib.by_name(name)
-        i = planner.motions.names.index(name)
-        along = compose(start[None, :], planner.motions.samples[i])
-        d_along = footprint_clearance(planner, along)
-        lowest = min(lowest, float(d_along.min()))
-        th = start[2]
+        prim = planner.library.by_name(name)
+        th = poses[k, 2]
         c, s = math.cos(th), math.sin(th)
         dx, dy = prim.mean[0], prim.mean[1]
         J = np.array([[1.0, 0.0, -s * dx - c * dy], [0.0, 1.0, c * dx - s * dy], [0.0, 0.0, 1.0]])
         R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        sigma = J @ sigma @ J.T + R @ np.asarray(prim.cov, dtype=float) @ R.T
-        spread = math.sqrt(max(float(np.linalg.eigvalsh(sigma[:2, :2]).max()), 0.0)) + r * math.sqrt(max(sigma[2, 2], 0.0))
-        d = max(float(d_along[-1]), 0.0)
-        p = 1.0 if spread <= 0 and d <= 0 else (0.0 if spread <= 0 else math.erfc(d / (spread * math.sqrt(2.0))))
-        survive *= 1.0 - min(p, 1.0)
-    return lowest, 1.0 - survive
+        q = R @ np.asarray(prim.cov, dtype=float) @ R.T
+        sigma = J @ sigma @ J.T + q
+        survive_closed *= 1.0 - _p_contact(clear[k + 1], q, r)
+        survive_open *= 1.0 - _p_contact(clear[k + 1], sigma, r)
+    return float(min(clear)), 1.0 - survive_closed, 1.0 - survive_open

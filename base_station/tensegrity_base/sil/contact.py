@@ -35,5 +35,17 @@ def outline(pose: tuple[float, float, float], face: str) -> np.ndarray:
 
 
 def contact(course: Any, pose: tuple[float, float, float], face: str) -> bool:
-    """True when the robot at `pose` on `face` touches an obstacle or leaves the course boundary."""
+    """True when the robot at `pose` on `face` touches an obstacle or leaves the course boundary
+    (contact_kind says which)."""
     return bool(course.polygon_collides(outline(pose, face)))
+
+
+def contact_kind(course: Any, pose: tuple[float, float, float], face: str) -> str | None:
+    """What the robot at `pose` on `face` touches: "boundary" (its outline leaves the course
+    boundary), "obstacle", or None."""
+    poly = outline(pose, face)
+    b = course.boundary
+    if (poly[:, 0].min() < b.xmin or poly[:, 0].max() > b.xmax
+            or poly[:, 1].min() < b.ymin or poly[:, 1].max() > b.ymax):
+        return "boundary"
+    return "obstacle" if course.polygon_collides(poly) else None
