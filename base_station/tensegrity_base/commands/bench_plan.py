@@ -2,7 +2,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import multiprocessing
+from collections.abc import Iterator
 from pathlib import Path
 
 from tensegrity_base.course import load_course_set
@@ -11,12 +14,34 @@ from tensegrity_base.planner.benchmark import run_benchmark
 from tensegrity_base.planner.cli_args import add_planner_arguments, config_from_args, library_from_args
 
 
+def _spin() -> None:
+    while True:
+        pass
+
+
+@contextlib.contextmanager
+def busy_loops(n: int) -> Iterator[None]:
+    """``n`` CPU-bound processes spinning while the block runs (terminated, by their own ids, after)."""
+    procs = [multiprocessing.Process(target=_spin, daemon=True) for _ in range(n)]
+    for p in procs:
+        p.start()
+    try:
+        yield
+    finally:
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.join(timeout=5)
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "bench-plan", help="benchmark the planner on course sets",
         description="Plan every course of a course set ({\"set name\": [course, ...]}) with a fresh planner "
-                    "each, and write per set: success_rate, mean_primitives, mean_states_expanded, "
-                    "median_time_s, p95_time_s, max_time_s, re-plan timings, and per-course rows.")
+                    "each, and write per set: success_rate, proven_unreachable, budget_failures, "
+                    "success_rate_not_proven_unreachable, mean_primitives, mean_states_expanded, median_time_s, "
+                    "p95_time_s, max_time_s, CPU times (all, successes, proofs), risk and clearance, re-plan timings, "
+                    "and per-course rows.")
     p.add_argument("course_set", type=Path, help="course-set JSON file (or a single course file)")
     add_planner_arguments(p)
     p.add_argument("--out", type=Path, required=True, help="where to write the results JSON")
@@ -25,6 +50,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--no-replan", action="store_true", help="skip the re-plan-after-one-noisy-primitive timing")
     p.add_argument("--seed", type=int, default=0, help="seed of the re-plan pose noise (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bars and no summary table")
+    p.add_argument("--busy", type=int, default=0,
+                   help="run this many CPU-bound busy loops (separate processes) beside the benchmark, to show "
+                        "that the verdicts do not depend on the machine's load (default 0)")
+    p.add_argument("--compare-w1", action="store_true",
+                   help="also plan each solved course with weight 1 and 10x the expansion budget, and report the "
+                        "cost ratio (cost_over_w1)")
     p.set_defaults(func=run)
 
 
@@ -42,15 +73,22 @@ def run(args: argparse.Namespace) -> int:
         sets = {k: v[: args.limit] for k, v in sets.items()}
     library = library_from_args(args)
     config = config_from_args(args)
-    doc = run_benchmark(sets, library, config, replan=not args.no_replan, seed=args.seed, progress=not args.quiet)
+    if args.busy < 0:
+        raise InputError(f"--busy: must be 0 or more, got {args.busy}")
+    with busy_loops(args.busy):
+        doc = run_benchmark(sets, library, config, replan=not args.no_replan, seed=args.seed, progress=not args.quiet,
+                            compare_w1=args.compare_w1)
+    doc["busy_loops"] = args.busy
     doc["course_set"] = str(args.course_set)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(doc, indent=1) + "\n")
     if not args.quiet:
-        print(f"{'set':<22} {'n':>4} {'success':>8} {'prims':>6} {'states':>8} {'median ms':>10} {'p95 ms':>8} "
-              f"{'replan ms':>10}")
+        print(f"{'set':<22} {'n':>4} {'success':>8} {'proven':>7} {'budget':>7} {'ok/open':>8} {'prims':>6} "
+              f"{'states':>8} {'med ms':>8} {'med CPU':>8} {'CPU ok':>8} {'CPU proof':>9} {'p95 CPU':>8} {'replan ms':>10}")
         for name, s in doc["sets"].items():
-            print(f"{name:<22} {s['courses']:>4} {s['success_rate']:>8.2f} {s['mean_primitives']:>6.1f} "
-                  f"{s['mean_states_expanded']:>8.0f} {1000 * s['median_time_s']:>10.1f} {1000 * s['p95_time_s']:>8.1f} "
-                  f"{1000 * s['median_replan_time_s']:>10.1f}")
+            print(f"{name:<22} {s['courses']:>4} {s['success_rate']:>8.2f} {s['proven_unreachable']:>7} "
+                  f"{s['budget_failures']:>7} {s['success_rate_not_proven_unreachable']:>8.2f} {s['mean_primitives']:>6.1f} "
+                  f"{s['mean_states_expanded']:>8.0f} {1000 * s['median_time_s']:>8.1f} {1000 * s['median_cpu_time_s']:>8.1f} "
+                  f"{1000 * s['median_cpu_time_success_s']:>8.1f} {1000 * s['median_cpu_time_proof_s']:>9.1f} "
+                  f"{1000 * s['p95_cpu_time_s']:>8.1f} {1000 * s['median_replan_time_s']:>10.1f}")
     return 0

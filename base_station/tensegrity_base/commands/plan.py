@@ -38,10 +38,14 @@ def run(args: argparse.Namespace) -> int:
             print(f"plan found: {len(result.primitives)} primitives, {result.cost_s:.1f} s to execute, "
                   f"{result.states_expanded} states expanded, search {1000 * result.time_s:.1f} ms "
                   f"(+ {1000 * result.setup_time_s:.1f} ms setup)")
+            print(f"smallest clearance at the planned poses {100 * result.min_clearance_m:.1f} cm; estimated chance "
+                  f"of contact {100 * result.risk:.1f} % closed loop, {100 * result.risk_open_loop:.1f} % open loop")
             print(" ".join(result.primitives))
         else:
             print(f"no plan: {result.reason.value} after {result.states_expanded} states expanded, "
-                  f"{1000 * result.time_s:.1f} ms", file=sys.stderr)
+                  f"{1000 * result.time_s:.1f} ms ({1000 * result.cpu_time_s:.1f} ms CPU)", file=sys.stderr)
+            if result.detail:
+                print(result.detail, file=sys.stderr)
     if args.plot:
         plot_plan(course, result, args.plot, planner.footprint)
     return 0 if result.success else 1

@@ -5,7 +5,10 @@ grid and the obstacle heuristic plus the search (what the paper's per-plan time 
 ``cpu_time_s`` is the same span in process CPU time, which a busy shared machine inflates less. What
 depends only on the library and footprint (swept covers, the free-space cost table) is prepared once
 before the clock starts and reported as ``library_prep_s``. Failures are counted, never dropped:
-``mean_primitives`` is over successes, everything else over all courses.
+``mean_primitives`` is over successes, everything else over all courses. Failures are split into
+``proven_unreachable`` (the lattice flood or the inscribed-disc grid showed no path) and
+``budget_failures``; ``success_rate_not_proven_unreachable`` is over the rest. With ``compare_w1``
+each plan's cost is compared with the best plan weight-1 A* finds with 10x the expansion budget.
 
 Re-plan check (``replan=True``): after a successful plan, the robot is taken to execute the first
 primitive with noise, the pose error drawn from the primitive's covariance when it has one, else
@@ -17,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -48,15 +52,26 @@ def _percentile(values: list[float], q: float) -> float:
 
 
 def run_course(library: PrimitiveLibrary, course: Course, config: PlannerConfig, replan: bool,
-               rng: np.random.Generator) -> dict[str, Any]:
+               rng: np.random.Generator, compare_w1: bool = False) -> dict[str, Any]:
     t0, c0 = time.perf_counter(), time.process_time()
     planner = Planner(library, course, config)
     result = planner.plan()
     total, cpu = time.perf_counter() - t0, time.process_time() - c0
     row: dict[str, Any] = {"course": course.name or course.source, "success": result.success,
-                           "reason": result.reason.value, "primitives": len(result.primitives),
+                           "reason": result.reason.value, "detail": result.detail,
+                           "proven_unreachable": result.reason is FailureReason.GOAL_UNREACHABLE,
+                           "primitives": len(result.primitives),
                            "cost_s": result.cost_s, "states_expanded": result.states_expanded,
-                           "time_s": total, "cpu_time_s": cpu, "search_time_s": result.time_s, "setup_time_s": result.setup_time_s}
+                           "time_s": total, "cpu_time_s": cpu, "search_time_s": result.time_s,
+                           "setup_time_s": result.setup_time_s, "risk": result.risk,
+                           "risk_open_loop": result.risk_open_loop, "min_clearance_m": result.min_clearance_m}
+    if compare_w1 and result.success:
+        # the best plan weight 1 finds with 10x the expansion budget (no flood, no anytime)
+        ref_cfg = replace(config, weight=1.0, anytime=False, flood=False, max_expansions=10 * config.max_expansions)
+        ref = Planner(library, course, ref_cfg).plan(budget_s=10 * config.budget_s)
+        row.update({"w1_success": ref.success, "w1_cost_s": ref.cost_s if ref.success else None,
+                    "w1_primitives": len(ref.primitives) if ref.success else None,
+                    "cost_over_w1": result.cost_s / ref.cost_s if ref.success and ref.cost_s > 0 else None})
     if replan and result.success and result.primitives:
         prim = library.by_name(result.primitives[0])
         pose = _noisy_step(rng, np.asarray(result.poses[0]), np.asarray(prim.mean), np.asarray(prim.cov))
@@ -77,9 +92,22 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     for r in rows:
         if not r["success"]:
             reasons[r["reason"]] = reasons.get(r["reason"], 0) + 1
+    proven = [r for r in rows if r.get("proven_unreachable")]
+    budget = [r for r in rows if r["reason"] in ("budget_exceeded", "expansion_limit")]
+    open_rows = len(rows) - len(proven)
+    ratios = [r["cost_over_w1"] for r in rows if r.get("cost_over_w1") is not None]
     return {
         "courses": len(rows),
         "success_rate": len(ok) / len(rows) if rows else float("nan"),
+        "proven_unreachable": len(proven),
+        "budget_failures": len(budget),
+        "success_rate_not_proven_unreachable": len(ok) / open_rows if open_rows else float("nan"),
+        "median_cpu_time_success_s": _percentile([r["cpu_time_s"] for r in ok], 50),
+        "median_cpu_time_proof_s": _percentile([r["cpu_time_s"] for r in proven], 50),
+        "median_risk": _percentile([r["risk"] for r in ok if r.get("risk") is not None], 50),
+        "median_min_clearance_m": _percentile([r["min_clearance_m"] for r in ok if r.get("min_clearance_m") is not None], 50),
+        "median_cost_over_w1": _percentile(ratios, 50),
+        "max_cost_over_w1": max(ratios) if ratios else float("nan"),
         "mean_primitives": float(np.mean([r["primitives"] for r in ok])) if ok else float("nan"),
         "mean_cost_s": float(np.mean([r["cost_s"] for r in ok])) if ok else float("nan"),
         "mean_states_expanded": float(np.mean([r["states_expanded"] for r in rows])) if rows else float("nan"),
@@ -99,7 +127,8 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def run_benchmark(sets: dict[str, list[Course]], library: PrimitiveLibrary, config: PlannerConfig,
-                  replan: bool = True, seed: int = 0, progress: bool = True) -> dict[str, Any]:
+                  replan: bool = True, seed: int = 0, progress: bool = True, compare_w1: bool = False
+                  ) -> dict[str, Any]:
     """Plan every course of every set; returns the bench-plan JSON document."""
     first = next((c for cs in sets.values() for c in cs), None)
     t0 = time.perf_counter()
@@ -111,7 +140,7 @@ def run_benchmark(sets: dict[str, list[Course]], library: PrimitiveLibrary, conf
                            "config": {k: v for k, v in vars(config).items()}, "library_prep_s": prep,
                            "replan_noise_seed": seed, "sets": {}}
     for name, courses in sets.items():
-        rows = [run_course(library, c, config, replan, rng)
+        rows = [run_course(library, c, config, replan, rng, compare_w1)
                 for c in tqdm(courses, desc=name, disable=not progress, leave=False)]
         out["sets"][name] = {**summarise(rows), "rows": rows}
     return out

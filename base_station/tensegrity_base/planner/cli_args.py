@@ -27,7 +27,14 @@ def add_planner_arguments(parser: argparse.ArgumentParser) -> None:
                              "for imported tables: 0-8 rolls, 9 cw, 10 ccw) or by name, e.g. 0,9,10")
     parser.add_argument("--config", type=Path, default=None,
                         help="planner settings file (JSON or YAML, keys of PlannerConfig); options below override it")
-    parser.add_argument("--budget-s", type=float, default=None, help="search time budget per plan, seconds")
+    parser.add_argument("--budget-s", type=float, default=None,
+                        help="secondary cap per plan in seconds of CPU time (the budget itself is --max-expansions)")
+    parser.add_argument("--max-expansions", type=int, default=None,
+                        help="A* expansions per search before the exhaustive lattice flood takes over (deterministic)")
+    parser.add_argument("--no-flood", action="store_true",
+                        help="no lattice flood after A* gives up (A*'s verdict only; 'goal_unreachable' is then no proof)")
+    parser.add_argument("--anytime", action="store_true",
+                        help="after the first plan, keep improving it with lower weights while the budget lasts")
     parser.add_argument("--weight", type=float, default=None, help="weighted-A* heuristic weight (>= 1)")
     parser.add_argument("--pruning", choices=PRUNING_MODES, default=None,
                         help="near-duplicate rule: bins (x, y, heading hash), radius (paper's rule, heading-aware), "
@@ -50,12 +57,16 @@ def config_from_args(args: argparse.Namespace) -> PlannerConfig:
     """PlannerConfig from --config plus the individual overrides."""
     base = load_config(args.config) if args.config else PlannerConfig()
     changes: dict[str, object] = {}
-    for arg, field in (("budget_s", "budget_s"), ("weight", "weight"), ("pruning", "pruning"),
+    for arg, field in (("budget_s", "budget_s"), ("max_expansions", "max_expansions"), ("weight", "weight"), ("pruning", "pruning"),
                        ("heuristic", "heuristic"), ("footprint", "footprint"), ("batch", "expand_batch"), ("narrow_factor", "narrow_factor"),
                        ("goal_tolerance", "goal_tolerance_m")):
         value = getattr(args, arg, None)
         if value is not None:
             changes[field] = value
+    if getattr(args, "no_flood", False):
+        changes["flood"] = False
+    if getattr(args, "anytime", False):
+        changes["anytime"] = True
     if getattr(args, "no_primitive_heuristic", False):
         changes["primitive_heuristic"] = False
     return dataclasses.replace(base, **changes)

@@ -168,9 +168,14 @@ def rectangle_points(along_x: float, along_y: float) -> np.ndarray:
     return np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
 
 
-def _cap_points_body_frame(path: Path, cap_radius: float) -> np.ndarray:
-    """Projected cap positions (plus a circumscribed polygon of each cap sphere) in the body frame."""
+def _cap_points_body_frame(path: Path, cap_radius: float, scale: float = 1.0,
+                           extra: dict | None = None) -> np.ndarray:
+    """Projected cap positions (plus a circumscribed polygon of each cap sphere) in the body frame;
+    the shapes of ``path`` scaled by ``scale`` (about their centre), plus the ``extra`` shapes."""
     data = json.loads(path.read_text())
+    data = {k: {key: (np.asarray(v[key], dtype=float) * scale).tolist() for key in ("start_endcaps_dm", "end_endcaps_dm")}
+            for k, v in data.items()}
+    data.update(extra or {})
     ring = np.linspace(0, 2 * np.pi, 16, endpoint=False)
     r = cap_radius / math.cos(math.pi / 16)
     disc = r * np.stack([np.cos(ring), np.sin(ring)], axis=1)
@@ -190,17 +195,58 @@ def _cap_points_body_frame(path: Path, cap_radius: float) -> np.ndarray:
     return np.concatenate(out)
 
 
+def robot_file(platform: str) -> Path:
+    """The platform's robot file (``tensegrity_sim/data/<platform>.json``: rod geometry and the
+    resting end caps), found without importing the simulator (no torch needed)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("tensegrity_sim")
+    candidates = []
+    if spec is not None and spec.submodule_search_locations:
+        candidates += [Path(p) / "data" / f"{platform}.json" for p in spec.submodule_search_locations]
+    candidates.append(Path(__file__).resolve().parents[3] / "sim" / "tensegrity_sim" / "data" / f"{platform}.json")
+    for c in candidates:
+        if c.is_file():
+            return c
+    raise InputError(f"footprint: no robot file for platform {platform!r} (looked for "
+                     f"{', '.join(str(c) for c in candidates)}); use --footprint rectangle or install tensegrity-sim")
+
+
+def _platform_caps(platform: str) -> tuple[np.ndarray, float, float]:
+    """From the platform's robot file: its resting end caps (6, 3, world frame of the file, m), its
+    cap radius (m) and the scale of its rods against the 0.295 m the authors simulated."""
+    path = robot_file(platform)
+    try:
+        data = json.loads(path.read_text())
+        rod = data["rod"]
+        length, radius = float(rod["cap_centre_distance_m"]), float(rod["cap_radius_m"])
+        caps = np.asarray(data["start_endcaps_m"], dtype=float)
+    except (OSError, KeyError, TypeError, ValueError, json.JSONDecodeError) as exc:
+        raise InputError(f"{path}: rod.cap_centre_distance_m, rod.cap_radius_m, start_endcaps_m: {exc}") from exc
+    if caps.shape != (6, 3) or not np.all(np.isfinite(caps)) or not (length > 0 and radius > 0):
+        raise InputError(f"{path}: start_endcaps_m must be 6 x 3 finite numbers and the rod sizes positive")
+    return caps, radius, length / SIMULATED_ROD_M
+
+
+SIMULATED_ROD_M = 0.295  # cap centre distance of the authors' simulated end-cap shapes (robot_3bar.json)
+
+
 @functools.lru_cache(maxsize=8)
-def named_footprint(name: str = "reference", cell: float = 0.02) -> Footprint:
-    """``rectangle`` (the paper's) or ``reference`` (end-cap hull + cap radius, united with it)."""
+def named_footprint(name: str = "reference", cell: float = 0.02, platform: str = "open_source_platform") -> Footprint:
+    """``rectangle`` (the paper's) or ``reference`` (end-cap hull + cap radius, united with it).
+
+    ``reference`` is built for ``platform`` from its robot file (robot_file): its cap radius, and the
+    authors' simulated primitive shapes (open_source_platform_primitive_endcaps.json, the only ones
+    published) scaled by its rod length against the simulated 0.295 m, plus its resting shape."""
     rect = rectangle_points(*PUBLISHED_RECTANGLE_M)
     if name == "rectangle":
         return footprint_from_polygon(name, rect, cell)
     if name == "reference":
         ref = reference_dir()
-        robot = json.loads((ref / "robot_3bar.json").read_text())
-        caps = _cap_points_body_frame(ref / "open_source_platform_primitive_endcaps.json",
-                                      float(robot["end_caps"]["sphere_radius_m"]))
+        resting, cap_radius, scale = _platform_caps(platform)
+        caps = _cap_points_body_frame(ref / "open_source_platform_primitive_endcaps.json", cap_radius, scale,
+                                      {"resting": {"start_endcaps_dm": (resting * 10.0).tolist(),
+                                                   "end_endcaps_dm": (resting * 10.0).tolist()}})
         return footprint_from_polygon(name, np.concatenate([caps, rect]), cell)
     raise InputError(f"footprint: unknown footprint {name!r} (known: reference, rectangle)")
 

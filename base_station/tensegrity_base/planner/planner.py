@@ -63,7 +63,8 @@ class Planner:
             raise InputError(f"primitive library ({library.platform}): no primitives")
         self.library = library
         self.course = course
-        self.footprint = footprint or named_footprint(self.config.footprint)
+        self.footprint = footprint or named_footprint(self.config.footprint, platform=library.platform
+                                                      or "open_source_platform")
         self.tolerance = (self.config.goal_tolerance_m if self.config.goal_tolerance_m is not None
                           else course.goal_tolerance)
         self.motions = MotionTable.build(library, self.footprint.circumscribed_radius,

@@ -6,7 +6,7 @@ vertex-to-polygon distance either way; circles: centre to polygon minus radius).
 checks the motions in between conservatively (collision.py), so this is what is left at the poses.
 
 Risk: the chance that the execution error of a primitive carries the footprint across the clearance
-at its end pose, P(|e| > d) for a Gaussian e of standard deviation sqrt(lambda_max(position block))
+at its end pose, P(e > d) for a one-dimensional Gaussian e (towards the nearest obstacle) of standard deviation sqrt(lambda_max(position block))
 + r * sigma_theta (r: the circumscribed radius: a heading error moves the outline by at most r times
 the angle), combined over the plan as 1 - prod(1 - p_k). Two spreads:
 
@@ -70,7 +70,7 @@ def _p_contact(d: float, cov: np.ndarray, r: float) -> float:
     spread = math.sqrt(max(float(np.linalg.eigvalsh(cov[:2, :2]).max()), 0.0)) + r * math.sqrt(max(cov[2, 2], 0.0))
     if spread <= 0:
         return 1.0 if d <= 0 else 0.0
-    return min(1.0, math.erfc(d / (spread * math.sqrt(2.0))))
+    return min(1.0, 0.5 * math.erfc(d / (spread * math.sqrt(2.0))))  # one-sided: towards the obstacle
 
 
 def plan_risk(planner: Planner, result: PlanResult) -> tuple[float, float, float]:
