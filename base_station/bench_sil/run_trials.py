@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """SIL statistics of the navigation daemon: many closed-loop and open-loop runs on one course, with
 and without datagram loss, each a full `tensegrity-base run --robot sil` (three strut-sil processes,
-the primitive-level plant, the SIL camera), seeds 0..N-1.
+the primitive-level plant, the SIL camera), seeds 0..N-1; or, with `--courses COURSE_SET`, one run
+per course of any course-set file (seed 0), reporting per configuration the courses the planner
+proved unreachable, success over the rest, collisions and boundary exits, primitives executed
+against the first plan's, and per course the end -> EXECUTE median.
 
 Prints, per configuration: success rate, collision rate, short-of-goal rate, mean primitives,
 time from a primitive's end to the next EXECUTE (wall clock, median and p95 pooled over all runs,
@@ -27,10 +30,13 @@ from tqdm import tqdm
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str]) -> dict:
-    run_dir = runs / f"{cfg['name']}-seed{seed:03d}"
+def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str], course: Path | None = None) -> dict:
+    tag = f"-{course.stem}" if course is not None else ""
+    run_dir = runs / f"{cfg['name']}{tag}-seed{seed:03d}"
     cmd = [sys.executable, "-m", "tensegrity_base.cli", "run", "--robot", "sil", "--mode", cfg["mode"],
            "--loss", str(cfg["loss"]), "--seed", str(seed), "--log", str(run_dir), "--no-plot", "--json", *extra]
+    if course is not None:
+        cmd += ["--course", str(course)]
     t0 = time.monotonic()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
     wall = time.monotonic() - t0
@@ -44,7 +50,15 @@ def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str]) -> dict:
     parts = [x["latency_parts"] for x in ex if x.get("latency_parts")]
     faults = sorted({str(x["message"].get("cause")) for x in records if x["kind"] == "strut_fault"})
     health = next((x for x in reversed(records) if x["kind"] == "health"), {}).get("struts", {})
-    return {"seed": seed, "rc": r.returncode, "wall_s": wall, "success": bool(end.get("success")),
+    plans = [x for x in records if x["kind"] == "plan"]
+    first = next((x for x in plans if x.get("success")), None)
+    first_fail = plans[0] if plans and not plans[0].get("success") else None
+    proven = (not end.get("success") and end.get("ended_by") == "planning" and first is None
+              and first_fail is not None and first_fail.get("reason") in ("goal_unreachable", "start_in_collision"))
+    return {"seed": seed, "course": course.stem if course is not None else None, "rc": r.returncode, "wall_s": wall,
+            "success": bool(end.get("success")),
+            "first_plan_primitives": len(first["primitives"]) if first is not None else None,
+            "proven_unreachable": proven,
             "ended_by": end.get("ended_by"), "reason": end.get("reason"), "primitives": end.get("primitives", 0),
             "collisions": end.get("collisions", 0), "latencies_s": lat,
             "latencies_wall_s": [x["latency_s"] for x in ex], "latency_parts": parts, "fault_causes": faults,
@@ -55,11 +69,25 @@ def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str]) -> dict:
 
 def summarize(rows: list[dict]) -> dict:
     n = len(rows)
+    open_rows = [r for r in rows if not r.get("proven_unreachable")]
+    ratios = [r["primitives"] / r["first_plan_primitives"] for r in rows
+              if r.get("success") and r.get("first_plan_primitives")]
     lat = [v for r in rows for v in r["latencies_s"]]
     wall = [v for r in rows for v in r.get("latencies_wall_s", [])]
     parts = [p for r in rows for p in r.get("latency_parts", [])]
     names = sorted({k for p in parts for k in p})
     return {"trials": n, "success_rate": sum(r["success"] for r in rows) / n,
+            "proven_unreachable": n - len(open_rows),
+            "success_rate_not_proven_unreachable": (sum(r["success"] for r in open_rows) / len(open_rows)
+                                                    if open_rows else None),
+            "collisions": sum(r["collisions"] for r in rows),
+            "boundary_exits": sum(r["ended_by"] == "boundary" for r in rows),
+            "median_executed_over_first_plan": float(np.median(ratios)) if ratios else None,
+            "per_course": [{"course": r.get("course"), "seed": r["seed"], "success": r["success"],
+                            "ended_by": r["ended_by"], "primitives": r["primitives"],
+                            "first_plan_primitives": r.get("first_plan_primitives"), "collisions": r["collisions"],
+                            "end_to_execute_median_s": float(np.median(r["latencies_wall_s"]))
+                            if r.get("latencies_wall_s") else None} for r in rows],
             "end_to_execute_wall_median_s": float(np.median(wall)) if wall else None,
             "end_to_execute_wall_p95_s": float(np.percentile(wall, 95)) if wall else None,
             "latency_parts_median_s": {k: float(np.median([p.get(k, 0.0) for p in parts])) for k in names},
@@ -81,6 +109,11 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=2, help="runs at the same time (each is 4 processes)")
     ap.add_argument("--configs", default="closed,open,closed-loss20",
                     help="comma list of closed, open, closed-loss20, open-loss20")
+    ap.add_argument("--courses", default=None, metavar="COURSE_SET",
+                    help="a course-set file ({\"set\": [course, ...]}, e.g. base_station/bench/course_sets/"
+                         "sil_six_box.json): one run per course and configuration (seed 0) instead of --trials seeds "
+                         "on the default course")
+    ap.add_argument("--limit", type=int, default=None, help="with --courses: only the first N courses")
     ap.add_argument("--runs-dir", default="runs/bench_sil", help="where the run folders go")
     ap.add_argument("--out", default="runs/bench_sil.json", help="JSON results")
     ap.add_argument("run_args", nargs=argparse.REMAINDER,
@@ -96,14 +129,33 @@ def main() -> int:
         cfgs.append({"name": name, **table[name]})
     runs = Path(a.runs_dir)
     runs.mkdir(parents=True, exist_ok=True)
-    jobs = [(c, s) for c in cfgs for s in range(a.trials)]
+    course_files: list[Path | None] = [None]
+    if a.courses:
+        from tensegrity_base.course import load_course_set, save_course
+        from tensegrity_base.errors import InputError
+
+        try:
+            sets = load_course_set(a.courses)
+        except InputError as exc:
+            print(f"run_trials: {exc}", file=sys.stderr)
+            return 2
+        courses = [c for cs in sets.values() for c in cs][: a.limit]
+        cdir = runs / "courses"
+        cdir.mkdir(parents=True, exist_ok=True)
+        course_files = []
+        for i, c in enumerate(courses):
+            path = cdir / f"course{i:03d}.json"
+            save_course(c, path)
+            course_files.append(path)
+    seeds = range(a.trials) if not a.courses else range(1)
+    jobs = [(c, s, f) for c in cfgs for f in course_files for s in seeds]
     results: dict[str, list] = {c["name"]: [] for c in cfgs}
     with ThreadPoolExecutor(max_workers=a.jobs) as pool, tqdm(total=len(jobs), desc="SIL trials") as bar:
-        futures = {pool.submit(one_trial, c, s, runs, extra): c["name"] for c, s in jobs}
+        futures = {pool.submit(one_trial, c, s, runs, extra, f): c["name"] for c, s, f in jobs}
         for f in futures:
             results[futures[f]].append(f.result())
             bar.update(1)
-    out = {"version": 1, "run_args": extra, "trials": a.trials,
+    out = {"version": 1, "run_args": extra, "trials": a.trials, "courses": a.courses,
            "configs": {k: {"summary": summarize(v), "runs": v} for k, v in results.items()}}
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(out, indent=1))
@@ -120,6 +172,13 @@ def main() -> int:
         pm = v["summary"]["latency_parts_median_s"]
         if pm:
             print(f"{k}: end -> EXECUTE parts, median ms: " + ", ".join(f"{n} {t * 1e3:.1f}" for n, t in pm.items()))
+    for k, v in out["configs"].items():
+        s = v["summary"]
+        ok = s["success_rate_not_proven_unreachable"]
+        ratio = s["median_executed_over_first_plan"]
+        print(f"{k}: {s['proven_unreachable']} proven unreachable; success over the rest "
+              f"{'-' if ok is None else f'{ok:.0%}'}; collisions {s['collisions']}, boundary exits {s['boundary_exits']}; "
+              f"median primitives executed / first plan {'-' if ratio is None else f'{ratio:.2f}'}")
     print(f"results: {a.out}")
     return 0
 
