@@ -1,12 +1,22 @@
 """The navigation loop: estimate the pose, plan to the goal, execute a primitive, repeat.
 
-Closed loop (default, the paper's method): take a fresh pose after every primitive, re-plan from it
-(the planner keeps its obstacle heuristic between re-plans), execute the plan's first primitive;
-when planning fails, execute the next primitive of the last valid plan. Open loop (the paper's
-baseline): plan once and execute every primitive without feedback.
+Closed loop (default, the paper's method): take a fresh pose after every primitive and re-plan from
+it (the planner keeps its obstacle heuristic between re-plans), then execute the plan's first
+primitive. It commits: the re-plan tracks the current plan from the measured pose (Planner.replan),
+and a fresh search replaces it only when cheaper by `commit_margin` (15 %) or when tracking failed.
+The first plan gets `first_plan_tries` tries, each with `first_plan_growth` times the expansions of
+the last; a failed first plan ends the run only when the planner proved the goal unreachable (or
+after the last try). When a later re-plan fails, the next primitive of the last plan is executed
+only if its motion is collision-free from the measured pose (the planner's check); otherwise the
+robot stays stopped while one search with 16 times the budget runs, and the run ends if that fails
+too. Progress watch: when the best distance to the goal over the last `progress_window` primitives
+is not `progress_min_m` better than before, the next searches get 4 times (up to 64 times) the
+budget and the lattice flood. Open loop (the paper's baseline): plan once and execute every
+primitive without feedback.
 
-The loop ends with a reason: goal reached (within the course's tolerance), obstacle contact (the
-SIL plant reports it), planning failed with no fallback left, no valid pose for too long, a strut
+The loop ends with a reason: goal reached (within the course's tolerance), obstacle contact or
+leaving the course boundary (the SIL plant reports contact; sil.contact tells which), planning
+failed with no fallback left, no valid pose for too long, a strut
 fault or a lost strut, the primitive limit. It never uses a pose captured before the primitive
 ended or older than `max_pose_age_s`. It does not stop motors itself: the caller wraps it in
 `daemon.session`, which sends ESTOP on every way out.
