@@ -2,7 +2,7 @@
 
 Clearance: at every planned pose (start and the end of each primitive), the exact distance (m) from
 the footprint polygon to the nearest obstacle or the boundary (convex polygons: the smallest
-vertex-to-polygon distance either way; circles: centre to polygon minus radius). The search itself
+vertex-to-polygon distance either way; circles: centre to polygon minus radius), capped at 0.3 m. The search itself
 checks the motions in between conservatively (collision.py), so this is what is left at the poses.
 
 Risk: the chance that the execution error of a primitive carries the footprint across the clearance
@@ -44,9 +44,13 @@ def _points_to_polygons(points: np.ndarray, polys: np.ndarray) -> np.ndarray:
     return np.sqrt(np.min(np.sum(gap * gap, axis=-1), axis=-1))
 
 
+CLEARANCE_CAP_M = 0.3  # clearances are reported up to this; farther obstacles are not looked at
+
+
 def footprint_clearances(planner: Planner, poses: np.ndarray) -> np.ndarray:
     """Exact distance (m) from the footprint at each pose (N, 3) to the nearest obstacle or the
-    boundary; 0 where it touches (by exact geometry, Course.polygon_collides)."""
+    boundary, capped at CLEARANCE_CAP_M, for poses known to be collision-free (a plan's): an
+    obstacle corner inside the footprint would not be seen."""
     course = planner.course
     poly = planner.footprint.polygon
     c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
@@ -55,15 +59,20 @@ def footprint_clearances(planner: Planner, poses: np.ndarray) -> np.ndarray:
     polys = np.stack([wx, wy], axis=-1)  # (N, V, 2)
     b = course.boundary
     d = np.minimum.reduce([wx.min(axis=1) - b.xmin, b.xmax - wx.max(axis=1), wy.min(axis=1) - b.ymin,
-                           b.ymax - wy.max(axis=1)])
+                           b.ymax - wy.max(axis=1), np.full(len(poses), CLEARANCE_CAP_M)])
+    reach = planner.footprint.circumscribed_radius + CLEARANCE_CAP_M
     for o in course.obstacles:
+        size = 0.5 * math.hypot(*o.size) if isinstance(o, Box) else o.radius
+        near = np.hypot(poses[:, 0] - o.center[0], poses[:, 1] - o.center[1]) <= reach + size
+        if not near.any():
+            continue
+        sub = polys[near]
         if isinstance(o, Box):
-            d = np.minimum(d, o.distance(polys).min(axis=1))
-            d = np.minimum(d, _points_to_polygons(o.corners(), polys).min(axis=1))
+            dd = np.minimum(o.distance(sub).min(axis=1), _points_to_polygons(o.corners(), sub).min(axis=1))
         else:
-            d = np.minimum(d, _points_to_polygons(np.asarray([o.center], dtype=float), polys)[:, 0] - o.radius)
-    touching = np.array([course.polygon_collides(p) for p in polys]) if np.any(d < 0.05) else np.zeros(len(d), bool)
-    return np.where(touching, 0.0, np.maximum(d, 0.0))
+            dd = _points_to_polygons(np.asarray([o.center], dtype=float), sub)[:, 0] - o.radius
+        d[near] = np.minimum(d[near], dd)
+    return np.maximum(d, 0.0)
 
 
 def _p_contact(d: float, cov: np.ndarray, r: float) -> float:
