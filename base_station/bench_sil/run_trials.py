@@ -53,8 +53,8 @@ def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str], course: Path |
     plans = [x for x in records if x["kind"] == "plan"]
     first = next((x for x in plans if x.get("success")), None)
     first_fail = plans[0] if plans and not plans[0].get("success") else None
-    proven = (not end.get("success") and end.get("ended_by") == "planning" and first is None
-              and first_fail is not None and first_fail.get("reason") in ("goal_unreachable", "start_in_collision"))
+    proven = (not end.get("success") and end.get("ended_by") == "planning" and first is None and first_fail is not None
+              and any(x.get("reason") in ("goal_unreachable", "start_in_collision") for x in plans))
     return {"seed": seed, "course": course.stem if course is not None else None, "rc": r.returncode, "wall_s": wall,
             "success": bool(end.get("success")),
             "first_plan_primitives": len(first["primitives"]) if first is not None else None,

@@ -43,7 +43,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-
 from tensegrity_base.daemon.pose_source import PoseReading, PoseSource
 from tensegrity_base.daemon.runlog import RunLog
 from tensegrity_base.dispatch.execute import drain_events, execute
@@ -193,7 +192,8 @@ class Navigator:
                 kwargs = {}
                 if base is not None:
                     kwargs["max_expansions"] = int(base * widen * self.cfg.first_plan_growth ** attempt)
-                result = self.planner.plan(pose, self.cfg.plan_budget_s * (attempt + 1), **kwargs)
+                # the first plan may take longer: the robot has not moved yet
+                result = self.planner.plan(pose, 5 * self.cfg.plan_budget_s * (attempt + 1), **kwargs)
                 wall = time.monotonic() - t0
                 self._log_plan(result, pose, wall, f"first try {attempt + 1}" if first else "full")
                 if result.success or proven_unreachable(result):
@@ -338,6 +338,16 @@ class Navigator:
             return after, self._end(False, "obstacle contact during " + self._pending[0], "collision", after)
         return after, None
 
+    def _last_resort(self, pose: tuple[float, float, float]) -> Any:
+        t0 = time.monotonic()
+        base = getattr(getattr(self.planner, "config", None), "max_expansions", None)
+        if base is None:
+            return self.planner.plan(pose, self.cfg.plan_budget_s)
+        result = self.planner.plan(pose, 5 * self.cfg.plan_budget_s, max_expansions=16 * base, exact_start=True)
+        self._log_plan(result, pose, time.monotonic() - t0, "last resort")
+        self._parts["plan_s"] = self._parts.get("plan_s", 0.0) + time.monotonic() - t0
+        return result
+
     def _fallback(self, pose: PoseReading, last_plan: list[str], next_index: int) -> str | None:
         """The next primitive of the last plan, only when its motion from the measured pose is
         collision-free (the planner's own conservative check) and ends no farther from the goal."""
@@ -402,8 +412,9 @@ class Navigator:
             else:
                 name = self._fallback(pose, last_plan, next_index)
                 if name is None:
-                    # safe stop (nothing moves while planning) and one more search with a larger budget
-                    result = self.plan(pose.pose, False, 16)
+                    # safe stop (nothing moves while planning) and one more search with a larger budget,
+                    # first motions judged by exact geometry
+                    result = self._last_resort(pose.pose)
                     if not (result.success and result.primitives):
                         why = reason_text(result)
                         return self._end(False, f"planning failed ({why}) and no collision-free primitive of an earlier "

@@ -51,7 +51,6 @@ def flood(start: tuple[float, float, float], goal: tuple[float, float], toleranc
     visited_fine = np.zeros(fnx * fny * nt if ff > 1 else 1, dtype=bool)
     grid = checker.grid
     gx, gy, tol2 = float(goal[0]), float(goal[1]), tolerance * tolerance
-    P = len(motions.names)
     end_x, end_y, end_th = motions.means[:, 0], motions.means[:, 1], motions.means[:, 2]
     costs = motions.costs
 

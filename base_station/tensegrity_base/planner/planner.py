@@ -22,6 +22,7 @@ from tensegrity_base.course import Course
 from tensegrity_base.errors import InputError
 from tensegrity_base.planner.collision import CollisionChecker
 from tensegrity_base.planner.config import PlannerConfig
+from tensegrity_base.planner.flood import flood
 from tensegrity_base.planner.footprint import Footprint, named_footprint
 from tensegrity_base.planner.heuristic import EuclideanHeuristic, ObstacleHeuristic, TimeHeuristic
 from tensegrity_base.planner.library import PrimitiveLibrary
@@ -29,7 +30,6 @@ from tensegrity_base.planner.motion import MotionTable, compose
 from tensegrity_base.planner.primitive_heuristic import primitive_cost_table
 from tensegrity_base.planner.replan import repair
 from tensegrity_base.planner.result import FailureReason, PlanResult
-from tensegrity_base.planner.flood import flood
 from tensegrity_base.planner.search import NO_DISC_PASSAGE, run_search
 from tensegrity_base.planner.swept import SweptCovers
 
@@ -90,14 +90,17 @@ class Planner:
         return t
 
     def plan(self, start_pose: Sequence[float] | None = None, budget_s: float | None = None,
-             max_expansions: int | None = None, flood: bool | None = None) -> PlanResult:
+             max_expansions: int | None = None, flood: bool | None = None, exact_start: bool = False) -> PlanResult:
         """Plan from ``start_pose`` (x m, y m, heading rad; default the course's start) to the goal.
 
         Budget: ``max_expansions`` A* expansions (default ``config.max_expansions``), then, if A* gave
         up, the exhaustive lattice flood (flood.py); ``budget_s`` (default ``config.budget_s``) caps
         the whole call in seconds of this thread's CPU time. With ``config.anytime`` a found plan is
         improved by searches of lower weight while the caps allow. ``flood`` (default
-        ``config.flood``) turns the lattice flood after a failed A* on or off for this call."""
+        ``config.flood``) turns the lattice flood after a failed A* on or off for this call.
+        ``exact_start`` (the loop's last resort before it stops a run): when the search from the start
+        fails, try again from the end of every first motion that exact geometry finds free (after its
+        first step, so a measured pose that the conservative footprint grazes can still move away)."""
         start = tuple(float(v) for v in (start_pose if start_pose is not None else self.course.start))
         if len(start) != 3 or not all(math.isfinite(v) for v in start):
             raise InputError(f"plan: start pose must be three finite numbers (x, y, heading), got {start_pose!r}")
@@ -106,8 +109,9 @@ class Planner:
         expansions = self.config.max_expansions if max_expansions is None else max_expansions
         use_flood = self.config.flood if flood is None else flood
         result = self._search(start, c0, budget, expansions, use_flood)
-        if (result.reason is FailureReason.GOAL_UNREACHABLE and result.states_generated == 0
-                and result.detail != NO_DISC_PASSAGE):
+        if ((exact_start and not result.success and result.detail != NO_DISC_PASSAGE)
+                or (result.reason is FailureReason.GOAL_UNREACHABLE and result.states_generated == 0
+                    and result.detail != NO_DISC_PASSAGE)):
             result = self._escape(np.asarray(start), result, t0, c0, budget, expansions, use_flood)
         if result.success and self.config.anytime:
             result = self._improve(start, result, c0, budget)
@@ -147,7 +151,7 @@ class Planner:
             r = run_search(start, self.course.goal, self.tolerance, self.motions, self.swept, self.checker,  # type: ignore[arg-type]
                            self.heuristic.seconds, cfg, _left(c0, budget), self.config.anytime_max_expansions)
             best.states_expanded += r.states_expanded
-            tried.append(f"w={w:g}: {'%.1f s' % r.cost_s if r.success else r.reason.value}")
+            tried.append(f"w={w:g}: {f'{r.cost_s:.1f} s' if r.success else r.reason.value}")
             if r.success and r.cost_s < best.cost_s - 1e-9:
                 r.states_expanded = best.states_expanded
                 r.states_generated += best.states_generated
@@ -169,9 +173,10 @@ class Planner:
         end of each motion found free, cheapest first."""
         order = np.argsort(self.motions.costs)
         last = failed
+        grazing = self.course.contains_collision(start, self.footprint)  # then judge the motion after its start
         for k in order.tolist():
             poses = compose(start[None, :], np.concatenate([np.zeros((1, 3)), self.motions.samples[k]]))
-            if any(self.course.contains_collision(p, self.footprint) for p in poses):
+            if any(self.course.contains_collision(p, self.footprint) for p in (poses[1:] if grazing else poses)):
                 continue
             end = poses[-1]
             rest = self._search(tuple(end), c0, budget, expansions, use_flood)

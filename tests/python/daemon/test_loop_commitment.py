@@ -9,8 +9,8 @@ from tensegrity_base.course import course_from_dict
 from tensegrity_base.daemon.loop import LoopConfig, Navigator, proven_unreachable
 from tensegrity_base.daemon.pose_source import PoseReading
 from tensegrity_base.planner import FailureReason, Planner, PlanResult
-from tensegrity_base.planner.library import load_library
 from tensegrity_base.planner.footprint import reference_dir
+from tensegrity_base.planner.library import load_library
 from tensegrity_base.sil.contact import contact_kind
 
 
