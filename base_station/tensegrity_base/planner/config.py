@@ -69,8 +69,8 @@ class PlannerConfig:
     expand_batch: int = 8
     early_goal_test: bool = True
     turn_penalty_s: float = 0.0
-    clearance_cost_s: float = 4.0
-    preferred_clearance_m: float = 0.10  # about 3 x the Table II spread of one primitive (risk.py: 3.6 cm)
+    clearance_cost_s: float = 2.0
+    preferred_clearance_m: float = 0.05
     budget_s: float = 5.0
     max_expansions: int = 2000
     flood: bool = True
