@@ -350,7 +350,7 @@ class Navigator:
 
     def _fallback(self, pose: PoseReading, last_plan: list[str], next_index: int) -> str | None:
         """The next primitive of the last plan, only when its motion from the measured pose is
-        collision-free (the planner's own conservative check) and ends no farther from the goal."""
+        collision-free (the planner's own conservative check)."""
         if next_index >= len(last_plan) or not hasattr(self.planner, "checker"):
             return None
         name = last_plan[next_index]
