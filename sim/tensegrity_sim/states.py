@@ -44,7 +44,7 @@ def se2_pose(caps: torch.Tensor) -> torch.Tensor:
     """Planner pose (B,3) = (x, y, heading) from end caps (B,6,3).
 
     (x, y) is the centroid of the six caps; heading is the principal axis (centroid of caps 1, 3, 5
-    to centroid of caps 0, 2, 4) turned +90 degrees: the direction of a forward roll (DESIGN.md).
+    to centroid of caps 0, 2, 4) turned +90 degrees: the direction of a forward roll (docs/file_formats.md).
     """
     centre = caps[..., :2].mean(dim=-2)
     axis = caps[..., 0::2, :2].mean(dim=-2) - caps[..., 1::2, :2].mean(dim=-2)

@@ -177,11 +177,24 @@ def platform_rod(platform: str) -> tuple[float, float]:
     return radius, length
 
 
-def _cap_points_body_frame(path: Path, cap_radius: float, rod_length: float | None = None) -> np.ndarray:
-    """Projected cap positions (plus a circumscribed polygon of each cap sphere) in the body frame.
-    With ``rod_length`` (m), each shape is first scaled about its centroid so that its rods have
-    that centre-to-centre length."""
-    data = load_json(path)
+def platform_resting_caps(platform: str) -> np.ndarray:
+    """The platform's resting end caps (robot file ``start_endcaps_m``, 6 x 3, m)."""
+    path = robot_file(platform)
+    caps = np.asarray(load_json(path).get("start_endcaps_m", []), dtype=float)
+    if caps.shape != (6, 3) or not np.all(np.isfinite(caps)):
+        raise InputError(f"{path}: start_endcaps_m must be 6 x 3 finite numbers (the footprint includes the "
+                         "resting shape)")
+    return caps
+
+
+def _cap_points_body_frame(path: Path, cap_radius: float, rod_length: float | None = None,
+                           extra: dict | None = None) -> np.ndarray:
+    """Projected cap positions (plus a circumscribed polygon of each cap sphere) in the body frame,
+    over the shapes of ``path`` plus the ``extra`` shapes (same layout, decimetres). With
+    ``rod_length`` (m), each shape is first scaled about its centroid so that its rods have that
+    centre-to-centre length."""
+    data = dict(load_json(path))
+    data.update(extra or {})
     ring = np.linspace(0, 2 * np.pi, 16, endpoint=False)
     r = cap_radius / math.cos(math.pi / 16)
     disc = r * np.stack([np.cos(ring), np.sin(ring)], axis=1)
@@ -207,15 +220,21 @@ def _cap_points_body_frame(path: Path, cap_radius: float, rod_length: float | No
 
 @functools.lru_cache(maxsize=8)
 def named_footprint(name: str = "reference", cell: float = 0.02, platform: str = DEFAULT_PLATFORM) -> Footprint:
-    """``rectangle`` (the paper's) or ``reference`` (end-cap hull + cap radius of ``platform``'s robot
-    file, united with the rectangle). An empty ``platform`` (a library file that names none) means
-    the default build."""
+    """``rectangle`` (the paper's) or ``reference`` (end-cap hull + cap radius, united with it).
+
+    ``reference`` is built for ``platform`` from its robot file: its cap radius, the authors'
+    simulated primitive shapes (open_source_platform_primitive_endcaps.json, the only ones
+    published) scaled to its rod length, and its own resting shape. An empty ``platform`` (a
+    library file that names none) means the default build."""
     rect = rectangle_points(*PUBLISHED_RECTANGLE_M)
     if name == "rectangle":
         return footprint_from_polygon(name, rect, cell)
     if name == "reference":
-        radius, length = platform_rod(platform or DEFAULT_PLATFORM)
-        caps = _cap_points_body_frame(reference_file("open_source_platform_primitive_endcaps.json"), radius, length)
+        platform = platform or DEFAULT_PLATFORM
+        radius, length = platform_rod(platform)
+        resting_dm = (platform_resting_caps(platform) * 10.0).tolist()
+        caps = _cap_points_body_frame(reference_file("open_source_platform_primitive_endcaps.json"), radius, length,
+                                      {"resting": {"start_endcaps_dm": resting_dm, "end_endcaps_dm": resting_dm}})
         return footprint_from_polygon(name, np.concatenate([caps, rect]), cell)
     raise InputError(f"footprint: unknown footprint {name!r} (known: reference, rectangle)")
 
