@@ -17,11 +17,15 @@ from tensegrity_base.view.faults import cause_name, flag_names
 
 TRAIL_MAX = 5000
 EVENTS_MAX = 30
-# Telemetry fields that carry the pack voltage, when a firmware sends one (the current one does not).
+# Telemetry fields that carry the pack voltage. TELEMETRY's battery_dv (0.1 V, 0 = not measured) is
+# the firmware's (protocol version 2); the others are for other firmwares' logs.
 VOLTAGE_FIELDS = ("pack_v", "pack_mv", "battery_v", "battery_mv", "vbat_mv")
 
 
 def _voltage(tel: dict[str, Any]) -> float | None:
+    dv = tel.get("battery_dv")
+    if dv:  # 0: this strut has no divider, or has not sampled it yet
+        return float(dv) / 10.0
     for k in VOLTAGE_FIELDS:
         if tel.get(k) is not None:
             v = float(tel[k])
