@@ -189,5 +189,5 @@ def test_footprint_follows_the_platform(library, reference_dir):
     assert p.footprint.circumscribed_radius == pytest.approx(Planner(library, c).footprint.circumscribed_radius, abs=0.01)
     from tensegrity_base.errors import InputError
 
-    with pytest.raises(InputError, match="no robot file for platform 'moon_platform'"):
+    with pytest.raises(InputError, match="platform 'moon_platform': no robot file"):
         robot_file("moon_platform")
