@@ -6,25 +6,13 @@ import socket
 import time
 
 import pytest
-from tensegrity_base.commands.run import build_spec, register
 from tensegrity_base.daemon.session import run_session
 
 pytestmark = pytest.mark.slow
 
 
-def test_rejected_and_oversized_datagrams_reach_the_health_records(strut_sil, tmp_path):
-    import argparse
-
-    course = tmp_path / "c.json"
-    course.write_text(json.dumps({"version": 1, "boundary": {"xmin": 0.0, "xmax": 2.0, "ymin": 0.0, "ymax": 1.2},
-                                  "obstacles": [], "start": [0.3, 0.6, 0.0],
-                                  "goal": {"position": [1.8, 0.6], "tolerance": 0.33}}))
-    p = argparse.ArgumentParser()
-    register(p.add_subparsers())
-    args = p.parse_args(["run", "--course", str(course), "--sil-camera", "truth", "--max-primitives", "1",
-                         "--tendon-speed", "3"])
-    spec = build_spec(args, tmp_path / "run")
-    spec.plot = False
+def test_rejected_and_oversized_datagrams_reach_the_health_records(strut_sil, one_primitive_sil_spec, tmp_path):
+    spec = one_primitive_sil_spec
 
     def attack(ctx):
         port = ctx["robot"].struts.ports[0]

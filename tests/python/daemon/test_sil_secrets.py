@@ -1,30 +1,17 @@
 """The SIL twin keeps the robot key out of run folders (issue 20 item 8): the struts' stored
 configurations (which hold the key) are 0600 files in 0700 folders outside the run folder, and
 nothing in the run folder contains the key, in hex or raw."""
-import json
 import stat
 from pathlib import Path
 
 import pytest
-from tensegrity_base.commands.run import build_spec, register
 from tensegrity_base.daemon.session import run_session
 
 pytestmark = pytest.mark.slow
 
 
-def test_a_sil_run_folder_carries_no_key_and_the_stored_configs_are_private(strut_sil, tmp_path):
-    import argparse
-
-    course = tmp_path / "c.json"
-    course.write_text(json.dumps({"version": 1, "boundary": {"xmin": 0.0, "xmax": 2.0, "ymin": 0.0, "ymax": 1.2},
-                                  "obstacles": [], "start": [0.3, 0.6, 0.0],
-                                  "goal": {"position": [1.8, 0.6], "tolerance": 0.33}}))
-    p = argparse.ArgumentParser()
-    register(p.add_subparsers())
-    args = p.parse_args(["run", "--course", str(course), "--sil-camera", "truth", "--max-primitives", "1",
-                         "--tendon-speed", "3"])
-    spec = build_spec(args, tmp_path / "run")
-    spec.plot = False
+def test_a_sil_run_folder_carries_no_key_and_the_stored_configs_are_private(strut_sil, one_primitive_sil_spec, tmp_path):
+    spec = one_primitive_sil_spec
     seen: dict = {}
 
     def look(ctx):
