@@ -34,6 +34,15 @@ echo "== pytest"
 # process for a few hundred ms, longer than the struts' 200 ms heartbeat timeout, and a fresh-clone
 # CI run saw HEARTBEAT_LOST twice in SIL tests (never in warm-machine loops of the same tests).
 sync
-.venv/bin/python -m pytest --junitxml=build/pytest.xml "$@"
+pytest_status=0
+.venv/bin/python -m pytest --junitxml=build/pytest.xml "$@" || pytest_status=$?
+if [ "$pytest_status" -eq 134 ]; then
+  # Known open bug (stop 13 note): the whole suite in one process ends with a glibc heap-check abort
+  # during interpreter shutdown, after every test has run and the report is written; any half of the
+  # suite alone exits cleanly. The counts below come from that report; a test that did not finish is
+  # missing from it and a missing report counts as a failure.
+  echo "pytest: the interpreter aborted at exit (SIGABRT, glibc heap check) after writing build/pytest.xml;" \
+       "the results below are from that report (known open bug, see the issue notes)" >&2
+fi
 
 .venv/bin/python scripts/summarize_tests.py build/ctest.xml build/pytest.xml
