@@ -33,6 +33,20 @@ def resting_face(face: str | None) -> str | None:
     return face if face in tables.FACE_MAPPING else None
 
 
+
+def wait_for_tick(shared: SharedTruth, not_before: float | None, stall_s: float, poll_s: float) -> dict | None:
+    """The plant's newest snapshot taken at or after ``not_before`` (wall clock; default now), or None
+    when the plant publishes no such tick within ``stall_s``."""
+    since = time.monotonic() if not_before is None else float(not_before)
+    deadline = time.monotonic() + stall_s
+    while True:
+        snap = shared.snapshot()
+        if snap["seq"] > 0 and snap["wall"] >= since:
+            return snap
+        if time.monotonic() > deadline:
+            return None
+        time.sleep(poll_s)
+
 class TwinCamera:
     """Truth + noise from the plant process (see module docstring)."""
 
@@ -45,16 +59,9 @@ class TwinCamera:
         self.stall_s, self.poll_s = stall_s, poll_s
 
     def read(self, not_before: float | None = None) -> PoseReading:
-        since = time.monotonic() if not_before is None else float(not_before)
-        deadline = time.monotonic() + self.stall_s
-        while True:
-            snap = self.shared.snapshot()
-            if snap["seq"] > 0 and snap["wall"] >= since:
-                break
-            if time.monotonic() > deadline:
-                return PoseReading(time.monotonic(), False, None,
-                                   reason=f"twin plant: no new tick for {self.stall_s:.1f} s")
-            time.sleep(self.poll_s)
+        snap = wait_for_tick(self.shared, not_before, self.stall_s, self.poll_s)
+        if snap is None:
+            return PoseReading(time.monotonic(), False, None, reason=f"twin plant: no new tick for {self.stall_s:.1f} s")
         x, y, h = snap["pose"]
         ex, ey = self.rng.normal(0.0, self.pos_sigma_m, 2)
         eh = self.rng.normal(0.0, self.ang_sigma_rad)
@@ -140,16 +147,9 @@ class TwinRenderCamera:
         self.frames_estimated = 0
 
     def read(self, not_before: float | None = None) -> PoseReading:
-        since = time.monotonic() if not_before is None else float(not_before)
-        deadline = time.monotonic() + self.stall_s
-        while True:
-            snap = self.shared.snapshot()
-            if snap["seq"] > 0 and snap["wall"] >= since:
-                break
-            if time.monotonic() > deadline:
-                return PoseReading(time.monotonic(), False, None,
-                                   reason=f"twin plant: no new tick for {self.stall_s:.1f} s")
-            time.sleep(self.poll_s)
+        snap = wait_for_tick(self.shared, not_before, self.stall_s, self.poll_s)
+        if snap is None:
+            return PoseReading(time.monotonic(), False, None, reason=f"twin plant: no new tick for {self.stall_s:.1f} s")
         g = self.glue
         t0 = time.monotonic()
         x, y, h = snap["pose"]
