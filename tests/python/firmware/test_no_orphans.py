@@ -32,6 +32,16 @@ time.sleep(600)
 """
 
 
+def _kill_all(parent: subprocess.Popen, struts: list[int]) -> None:
+    """Clean-up after a test, pass or fail: the parent process and any strut still running."""
+    if parent.poll() is None:
+        parent.kill()
+        parent.wait()
+    for p in struts:
+        if _running(p):
+            os.kill(p, signal.SIGKILL)
+
+
 def _running(pid: int) -> bool:
     """Whether pid is a live process (a zombie nobody has reaped yet counts as ended)."""
     try:
@@ -63,12 +73,7 @@ def test_struts_stop_when_their_parent_ends(strut_sil, tmp_path, how):
             log = (tmp_path / f"strut{s}.log").read_text()
             assert "has ended; stopping" in log and "exit: ticks" in log, log[-400:]
     finally:
-        if parent.poll() is None:
-            parent.kill()
-            parent.wait()
-        for p in struts:
-            if _running(p):
-                os.kill(p, signal.SIGKILL)
+        _kill_all(parent, struts)
 
 
 def _children_named(parent: int, name: str) -> list[int]:
@@ -118,9 +123,4 @@ def test_the_daemon_killed_by_sigkill_mid_run_leaves_no_strut_sil(strut_sil, tmp
         left = [p for p in struts if _running(p)]
         assert not left, f"{left} still running {GONE_WITHIN_S} s after the daemon was killed -9"
     finally:
-        if daemon.poll() is None:
-            daemon.kill()
-            daemon.wait()
-        for p in struts:
-            if _running(p):
-                os.kill(p, signal.SIGKILL)
+        _kill_all(daemon, struts)
