@@ -30,7 +30,7 @@ from tensegrity_sim.primitives import (
     faulted,
     simulate_primitive,
 )
-from tensegrity_sim.rest import authors_start, rest_states
+from tensegrity_sim.rest import FLIP, authors_start, relabel, rest_states
 from tensegrity_sim.robot import load_robot, with_attachment
 from tensegrity_sim.terrain import Flat
 from tensegrity_sim.validation import HEADER, compare, load_published
@@ -65,6 +65,9 @@ CONFIGS: dict[str, tuple[str, float | str | None, AuthorsGaitConfig | None, dict
 }
 
 
+STARTS = ("authors", "authors-landing", "settled", "settled-landing")
+
+
 def run_config(name: str, start: str, samples: int, seed: int, only: list[str], dt: float) -> list:
     controller, site, cfg, overrides = CONFIGS[name]
     slack_rule = controller != "firmware-payout"
@@ -77,7 +80,12 @@ def run_config(name: str, start: str, samples: int, seed: int, only: list[str], 
     model = RobotModel.build(desc, dtype=torch.float64)
     params = SimParams.from_robot(model, **overrides)
     shape = None if cfg is None else cfg.min_length_mm["roll"] + 100.0   # the authors' all-ones shape
-    rest = authors_start(model, params) if start == "authors" else rest_states(model, params, dt, Flat(), shape)
+    if start == "authors":
+        rest = authors_start(model, params)
+    elif start == "authors-landing":  # the same unsettled shape under the landing face's names (FLIP)
+        rest = {"1,2,5": relabel(model, authors_start(model, params)["0,2,5"], 1, FLIP)}
+    else:
+        rest = rest_states(model, params, dt, Flat(), shape, "landing" if start == "settled-landing" else "cycle")
     gen = torch.Generator().manual_seed(seed)
     pert = Perturbation(samples=samples)
     results = [simulate_primitive(model, params, rest, n, Flat(), dt, pert, gen, controller=controller,
@@ -92,8 +100,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--configs", default="ours,authors-controller,authors",
                     help=f"comma-separated configurations, of: {', '.join(CONFIGS)}")
-    ap.add_argument("--start", choices=("authors", "settled"), default="authors",
-                    help="authors: their unsettled start on 0,2,5; settled: our rest states on three faces")
+    ap.add_argument("--start", choices=STARTS, default="authors",
+                    help="authors: their unsettled start on 0,2,5; authors-landing: that start renamed by the "
+                         "2-fold turn (FLIP) onto the landing face 1,2,5; settled: our rest states on the three "
+                         "cycle faces; settled-landing: on the three landing faces (the twin's library)")
     ap.add_argument("--samples", type=int, default=2, help="perturbed runs per face and primitive")
     ap.add_argument("--seed", type=int, default=0, help="perturbation seed")
     ap.add_argument("--only", default="", help="comma-separated primitives (default: all 11)")
