@@ -77,6 +77,11 @@ def run(args: argparse.Namespace) -> int:
     for name in ("course", "library"):
         if not Path(getattr(args, name)).is_file():
             raise InputError(f"--{name} {getattr(args, name)}: no such file")
+    # the robot file is read here first (torch-free), so a bad value exits 2 naming its field before any
+    # process starts (the plant process reads it again)
+    from tensegrity_base.robot_description import load_robot
+
+    load_robot(args.robot_file)
     # checked by name here: tensegrity_sim.terrain imports torch, which this (the daemon's) process never does;
     # the plant process parses the numbers
     base, plus, patches = args.terrain.partition("+")

@@ -196,8 +196,21 @@ def _parse_primitive(d: Any, where: str) -> Primitive:
     if not math.isfinite(height):
         raise InputError(f"{where}.max_cap_height_m: expected a finite number, got {height}")
     ranges = d.get("ranges_mm", [100, 100])
+    if (not isinstance(ranges, list | tuple) or len(ranges) != 2
+            or not all(_whole_number(v) and v >= 0 for v in ranges)):
+        raise InputError(f"{where}.ranges_mm: expected two whole non-negative numbers (mm), got {ranges!r}")
+    samples = d.get("samples", 1)
+    if not (_whole_number(samples) and samples >= 1):
+        raise InputError(f"{where}.samples: expected a whole number of at least 1, got {samples!r}")
     return Primitive(str(d["name"]), d["gait"], (int(ranges[0]), int(ranges[1])), mean,  # type: ignore[arg-type]
-                     tuple(tuple(float(v) for v in r) for r in cov), duration, height, int(d.get("samples", 1)))
+                     tuple(tuple(float(v) for v in r) for r in cov), duration, height, int(samples))
+
+
+def _whole_number(v: Any) -> bool:
+    """An int, or a float with no fraction (JSON writers may write 100.0); NaN, inf and bools are not."""
+    if isinstance(v, bool):
+        return False
+    return isinstance(v, int) or (isinstance(v, float) and math.isfinite(v) and v == int(v))
 
 
 def library_from_dict(data: dict[str, Any], source: str = "<memory>") -> PrimitiveLibrary:
