@@ -1,5 +1,6 @@
 """`tensegrity-sim` command line: every option has help, bad input exits 2 with a plain message."""
 import json
+import math
 import subprocess
 import sys
 
@@ -63,6 +64,20 @@ def test_bench_json_prints_one_object_per_batch_dtype_and_thread_count(capsys):
         assert r["dt_s"] == 0.0025
         assert r["steps_per_s_wall"] > 0 and r["steps_per_s_cpu"] > 0
         assert r["robot_steps_per_s_wall"] == pytest.approx(r["batch"] * r["steps_per_s_wall"])
+
+
+def test_bench_json_rows_carry_the_contract_fields_for_every_thread_count(capsys):
+    # the issue's contract: one JSON object per line with at least batch, dtype, threads, dt_s,
+    # steps_per_s_wall and steps_per_s_cpu, for each batch size, dtype and thread count asked for
+    assert main(["bench", "--json", "--batches", "2", "--dtypes", "float64", "--thread-counts", "1,2",
+                 "--steps", "10", "--repeats", "1", "--dt", "0.005"]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert sorted({r["threads"] for r in rows}) == [1, 2]
+    for r in rows:
+        assert isinstance(r["batch"], int) and r["batch"] == 2 and r["dtype"] == "float64"
+        assert r["dt_s"] == 0.005
+        for key in ("steps_per_s_wall", "steps_per_s_cpu"):
+            assert isinstance(r[key], float) and math.isfinite(r[key]) and r[key] > 0
 
 
 def test_rollout_json_prints_one_line_with_the_se2_change(capsys):
