@@ -1,18 +1,31 @@
-"""Convergence in the physics step: each primitive's mean SE(2) change at dt, dt/2, dt/4, ...
+"""Convergence in the physics step: each primitive's mean SE(2) change over an ensemble, at dt, dt/2, ...
 
-For every primitive (all 11 unless --only) the robot starts, unperturbed, from the settled rest state on
-each face of the roll cycle and runs the primitive under --controller at each step size of --dts; the
-primitive's mean SE(2) change is the mean over those faces (planner frame). A table per step size, then
-the change of each mean when the step is halved, against the criterion of issue 17: halving the step
-changes each primitive's mean by at most 3 mm (2-D translation) and 1 deg (heading).
+For every primitive (all 11 unless --only) the robot runs the primitive under --controller from
+--samples starts per roll-cycle face (0,2,5; 1,2,4; 0,3,4), at each step size of --dts. The starts are
+the libraries' execution noise (`primitives.perturbed_starts`, as `tensegrity-sim primitives` draws
+them: a random yaw and every cap jittered by 2 mm; sample 0 of each face unperturbed), drawn once and
+used at every step size, so each step size runs the same ensemble. `--params perturbed` also perturbs
+the physics parameters per sample as the libraries do (friction, restitution, Baumgarte, stiffness).
+The primitive's mean SE(2) change (planner frame; heading averaged on the circle) comes with its
+standard error, sd / sqrt(N). Then, per halving of the step, the change of each mean against the
+criterion of issue 17 (at most 3 mm of 2-D translation and 1 deg of heading) with the standard error
+of that change, paired over the samples (the same starts at both steps):
+
+* ok: the change plus two standard errors is within the criterion;
+* NO: the change minus two standard errors is beyond it;
+* ?: the standard error is too large to tell (more --samples would).
+
+A gait amplifies rounding (sim/bench/rounding_sensitivity.py), so single unperturbed runs compared at
+two steps partly measure that chaos; the ensemble mean and its standard error separate the two.
+Rolls share one target-shape count and the turns another, so each group runs as one batch (the fused
+step, sim/tensegrity_sim/fused, where it applies).
 
 --start shared (default) settles the rest states once, at the finest step, and starts every step size
 from them, so the table measures the integration alone; --start resettled settles them again at each
 step size (what `primitives` and `rollout` do), which adds the start's own dependence on the step.
 
-    .venv/bin/python sim/bench/convergence.py --dts 0.01,0.005,0.0025,0.00125 [--json out.json]
-
-Slow: the finest step costs most (about 11 primitives x 3 faces x 6-10 s of robot time per step size).
+    .venv/bin/python sim/bench/convergence.py --dts 0.005,0.0025,0.00125,0.000625 --samples 16 \\
+        [--markdown] [--json out.json]
 """
 from __future__ import annotations
 
@@ -31,51 +44,115 @@ from tensegrity_sim import physics
 from tensegrity_sim.authors_gait import AuthorsGaitConfig, authors_targets, run_gait_authors
 from tensegrity_sim.model import RobotModel, SimParams, State
 from tensegrity_sim.physics import end_caps
-from tensegrity_sim.primitives import all_primitive_names, primitive_info
+from tensegrity_sim.primitives import Perturbation, all_primitive_names, perturbed_params, perturbed_starts, primitive_info
 from tensegrity_sim.rest import rest_states
 from tensegrity_sim.robot import ATTACHMENTS, load_robot, with_attachment
 from tensegrity_sim.rollout import run_gait
 from tensegrity_sim.states import se2_delta, se2_pose
 from tensegrity_sim.terrain import Flat
+from tqdm import tqdm
 
 TRANSLATION_CRITERION_M = 0.003
 HEADING_CRITERION_DEG = 1.0
+#: A verdict needs the change to clear the criterion by this many standard errors either way.
+SE_MARGIN = 2.0
 
 
-def primitive_deltas(model: RobotModel, params: SimParams, rest: dict[str, State], name: str, dt: float,
-                     controller: str) -> np.ndarray:
-    """(faces, 3) SE(2) changes of `name` from each rest face, unperturbed, at step dt."""
-    faces = list(rest)
-    starts = State.cat([rest[f] for f in faces])
+def _targets(name: str, face: str, controller: str) -> tuple:
+    if controller == "authors":
+        cfg = AuthorsGaitConfig()
+        tg, rng = authors_targets(name, face, cfg)
+        return tg, rng, cfg.min_length_mm.get(primitive_info(name).gait, 100.0)
+    return gait_targets_mm(name, face), strut_tolerances_mm(name, face), None
+
+
+def groups_of(names: list[str], faces: list[str], controller: str) -> list[list[str]]:
+    """The primitives cut into groups that share a target-shape count (one batch each)."""
+    by_len: dict[int, list[str]] = {}
+    for name in names:
+        by_len.setdefault(len(_targets(name, faces[0], controller)[0]), []).append(name)
+    return list(by_len.values())
+
+
+def run_group(model: RobotModel, params: SimParams, starts: State, names: list[str], faces: list[str], n: int,
+              dt: float, controller: str, progress=None) -> dict[str, np.ndarray]:
+    """(faces x n, 3) SE(2) changes per primitive of `names`, all run in one batch from `starts`
+    (the same ensemble, faces x n robots, repeated per primitive) at step dt. `params` is shared or has
+    one row per robot of the batch."""
     kw = {"dtype": model.dtype, "device": model.device}
+    rows = [(name, f) for name in names for f in faces for _ in range(n)]
+    per = {(name, f): _targets(name, f, controller) for name in names for f in faces}
+    batch = State.cat([starts] * len(names))
+    targets = torch.tensor([per[r][0] for r in rows], **kw)
     with torch.no_grad():
         if controller == "authors":
-            cfg = AuthorsGaitConfig()
-            per_face = {f: authors_targets(name, f, cfg) for f in faces}
-            targets = torch.tensor([per_face[f][0] for f in faces], **kw)
-            ranges = torch.tensor([per_face[f][1] for f in faces], **kw)
-            lo = torch.full((len(faces),), cfg.min_length_mm.get(primitive_info(name).gait, 100.0), **kw)
-            res = run_gait_authors(model, params, starts, targets, ranges, lo, Flat(), dt, cfg)
+            ranges = torch.tensor([per[r][1] for r in rows], **kw)
+            lo = torch.tensor([per[r][2] for r in rows], **kw)
+            res = run_gait_authors(model, params, batch, targets, ranges, lo, Flat(), dt, AuthorsGaitConfig(),
+                                   progress=progress)
         else:
-            targets = torch.tensor([gait_targets_mm(name, f) for f in faces], **kw)
-            tol = torch.tensor([strut_tolerances_mm(name, f) for f in faces], **kw)
-            res = run_gait(model, params, starts, targets, tol, Flat(), dt)
-        d = se2_delta(se2_pose(end_caps(model, starts)), se2_pose(end_caps(model, res.state)))
-    return d.cpu().numpy()
+            tol = torch.tensor([per[r][1] for r in rows], **kw)
+            res = run_gait(model, params, batch, targets, tol, Flat(), dt, progress=progress)
+        d = se2_delta(se2_pose(end_caps(model, batch)), se2_pose(end_caps(model, res.state))).cpu().numpy()
+    m = len(faces) * n
+    return {name: d[i * m:(i + 1) * m] for i, name in enumerate(names)}
 
 
-def mean_se2(d: np.ndarray) -> tuple[float, float, float]:
-    """Mean (dx, dy, dtheta) with dtheta averaged on the circle."""
-    th = math.atan2(float(np.sin(d[:, 2]).mean()), float(np.cos(d[:, 2]).mean()))
-    return float(d[:, 0].mean()), float(d[:, 1].mean()), th
+def circ_mean(th: np.ndarray) -> float:
+    return math.atan2(float(np.sin(th).mean()), float(np.cos(th).mean()))
+
+
+def wrap(th):
+    return np.arctan2(np.sin(th), np.cos(th))
+
+
+def mean_se(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean (dx, dy, dtheta) (heading on the circle) and standard errors sd / sqrt(N) (N = 1: zeros)."""
+    th = circ_mean(d[:, 2])
+    x = np.column_stack((d[:, 0], d[:, 1], th + wrap(d[:, 2] - th)))
+    n = len(x)
+    se = x.std(axis=0, ddof=1) / math.sqrt(n) if n > 1 else np.zeros(3)
+    return np.array([x[:, 0].mean(), x[:, 1].mean(), th]), se
+
+
+def halving_change(da: np.ndarray, db: np.ndarray) -> dict:
+    """The change of the mean from step a to step b, with standard errors paired over the samples."""
+    ma, _ = mean_se(da)
+    mb, _ = mean_se(db)
+    diff = np.column_stack((db[:, 0] - da[:, 0], db[:, 1] - da[:, 1], wrap(db[:, 2] - da[:, 2])))
+    n = len(diff)
+    se = diff.std(axis=0, ddof=1) / math.sqrt(n) if n > 1 else np.zeros(3)
+    trans = math.hypot(mb[0] - ma[0], mb[1] - ma[1])
+    head = abs(math.degrees(float(wrap(mb[2] - ma[2]))))
+    se_trans, se_head = math.hypot(se[0], se[1]), math.degrees(se[2])
+    lo_t, hi_t = trans - SE_MARGIN * se_trans, trans + SE_MARGIN * se_trans
+    lo_h, hi_h = head - SE_MARGIN * se_head, head + SE_MARGIN * se_head
+    if hi_t <= TRANSLATION_CRITERION_M and hi_h <= HEADING_CRITERION_DEG:
+        verdict = "ok"
+    elif lo_t > TRANSLATION_CRITERION_M or lo_h > HEADING_CRITERION_DEG:
+        verdict = "NO"
+    else:
+        verdict = "?"
+    return {"translation_m": trans, "se_translation_m": se_trans, "heading_deg": head, "se_heading_deg": se_head,
+            "verdict": verdict}
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--dts", default="0.01,0.005,0.0025,0.00125", help="comma-separated step sizes (s), any order")
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog="\n\n".join(__doc__.split("\n\n")[1:]))
+    ap.add_argument("--dts", default="0.005,0.0025,0.00125,0.000625",
+                    help="comma-separated step sizes (s), any order (default 0.005,0.0025,0.00125,0.000625)")
     ap.add_argument("--only", default="", help="comma-separated primitives (default: all 11)")
+    ap.add_argument("--samples", type=int, default=16,
+                    help="starts per roll-cycle face (default 16, i.e. 48 per primitive); 1: the unperturbed "
+                         "rest state alone on each face (no standard error)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the ensemble's torch.Generator (default 0)")
+    ap.add_argument("--params", choices=("nominal", "perturbed"), default="nominal",
+                    help="nominal: the robot file's physics parameters for every sample (default); perturbed: "
+                         "per sample as the libraries draw them (primitives.Perturbation)")
     ap.add_argument("--controller", choices=("firmware", "authors"), default="firmware",
-                    help="gait execution, as `tensegrity-sim primitives --controller`")
+                    help="gait execution, as `tensegrity-sim primitives --controller` (default firmware)")
     ap.add_argument("--robot", default="open_source_platform", help="robot file name or path")
     ap.add_argument("--attachment", choices=ATTACHMENTS, default=None, help="tendon attachment (default: the file's)")
     ap.add_argument("--start", choices=("shared", "resettled"), default="shared",
@@ -89,7 +166,9 @@ def main(argv: list[str] | None = None) -> int:
                          "robot file's restitution and Baumgarte terms as given at every step; spring is the implicit "
                          "spring-damper they give at contact.identified_at_dt_s, the same in time at every step "
                          f"(default: {physics.CONTACT_MODEL})")
-    ap.add_argument("--json", default="", help="also write every face's SE(2) change per step size here")
+    ap.add_argument("--markdown", action="store_true", help="print the halving table as a markdown table too")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar (on stderr)")
+    ap.add_argument("--json", default="", help="also write every sample's SE(2) change per step size here")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     physics.CONTACT_MODEL = args.contact
@@ -97,6 +176,12 @@ def main(argv: list[str] | None = None) -> int:
         dts = sorted({float(v) for v in args.dts.split(",") if v.strip()}, reverse=True)
     except ValueError:
         print(f"--dts must be numbers in s, got {args.dts!r}", file=sys.stderr)
+        return 2
+    if not dts or any(not 0 < d <= 0.05 for d in dts):
+        print(f"--dts must be step sizes in (0, 0.05] s, got {args.dts!r}", file=sys.stderr)
+        return 2
+    if args.samples < 1:
+        print(f"--samples must be at least 1, got {args.samples}", file=sys.stderr)
         return 2
     names = [n for n in args.only.split(",") if n] or all_primitive_names()
     unknown = [n for n in names if n not in all_primitive_names()]
@@ -107,52 +192,94 @@ def main(argv: list[str] | None = None) -> int:
     if args.attachment:
         desc = with_attachment(desc, args.attachment)
     model = RobotModel.build(desc)
+
     def params_at(dt: float) -> SimParams:
         if not args.baumgarte_per_time:
             return SimParams.from_robot(model)
         scale = dt / float(desc.contact["identified_at_dt_s"])
         return SimParams.from_robot(model, baumgarte=float(desc.contact["baumgarte"]) * scale)
 
+    pert = Perturbation(samples=args.samples)
+    n = args.samples
     shared = rest_states(model, params_at(dts[-1]), dts[-1]) if args.start == "shared" else None
-    means: dict[float, dict[str, tuple[float, float, float]]] = {}
-    raw: dict[str, dict[str, list]] = {}
+    faces = list(shared) if shared is not None else ["0,2,5", "1,2,4", "0,3,4"]
+    groups = groups_of(names, faces, args.controller)
     print(f"{desc.platform}, {desc.attachment}, controller {args.controller}, start {args.start}, "
-          f"{'Baumgarte per time, ' if args.baumgarte_per_time else ''}"
-          f"contact {args.contact}, "
-          f"torch {torch.__version__}; mean over the roll-cycle faces, planner frame")
+          f"{'Baumgarte per time, ' if args.baumgarte_per_time else ''}contact {args.contact}, "
+          f"params {args.params}, {n} starts per face x {len(faces)} faces = {n * len(faces)} per primitive "
+          f"(yaw, cap jitter {1e3 * pert.cap_jitter_m:g} mm), seed {args.seed}, torch {torch.__version__}")
+    deltas: dict[float, dict[str, np.ndarray]] = {}
+    cpu: dict[float, float] = {}
+    bar = None if args.no_progress else tqdm(total=len(dts) * len(groups), unit="batch", file=sys.stderr)
     for dt in dts:
         params = params_at(dt)
         rest = shared if shared is not None else rest_states(model, params, dt)
+        gen = torch.Generator().manual_seed(args.seed)  # the same ensemble at every step size
+        starts = State.cat([perturbed_starts(model, rest[f], n, pert, gen) for f in faces])
         t0 = time.process_time()
-        means[dt] = {}
+        deltas[dt] = {}
+        for group in groups:
+            p = params
+            if args.params == "perturbed":
+                g2 = torch.Generator().manual_seed(args.seed + 1)
+                one = perturbed_params(params, n * len(faces), pert, g2)
+                p = one.replace(**{f: getattr(one, f).repeat(len(group)) for f in SimParams.names()})
+            if bar is not None:
+                bar.set_postfix_str(f"dt {1e3 * dt:g} ms, {len(group)} primitives x {n * len(faces)}")
+                steps = [0]
+
+                def progress(k, steps=steps):
+                    steps[0] += k
+                    if steps[0] % 200 == 0:
+                        bar.set_postfix_str(f"dt {1e3 * dt:g} ms, {len(group)} primitives x {n * len(faces)}, "
+                                            f"t = {steps[0] * dt:.1f} s")
+            else:
+                progress = None
+            deltas[dt].update(run_group(model, p, starts, group, faces, n, dt, args.controller, progress))
+            if bar is not None:
+                bar.update(1)
+        cpu[dt] = time.process_time() - t0
+    if bar is not None:
+        bar.close()
+    for dt in dts:
+        print(f"\ndt {1e3 * dt:g} ms ({cpu[dt]:.0f} s CPU): mean dx, dy m, dtheta deg +- standard error")
         for name in names:
-            d = primitive_deltas(model, params, rest, name, dt, args.controller)
-            means[dt][name] = mean_se2(d)
-            raw.setdefault(str(dt), {})[name] = d.tolist()
-        print(f"\ndt {1e3 * dt:g} ms ({time.process_time() - t0:.0f} s CPU, faces {', '.join(rest)})")
-        for name in names:
-            m = means[dt][name]
-            print(f"  {name:13s} {m[0]:+.4f} {m[1]:+.4f} {math.degrees(m[2]):+7.2f} deg", flush=True)
-    print(f"\nchange of each mean when the step is halved (criterion: <= {1e3 * TRANSLATION_CRITERION_M:g} mm "
-          f"and <= {HEADING_CRITERION_DEG:g} deg)")
-    print(f"{'primitive':13s} " + " ".join(f"{f'{1e3 * a:g}->{1e3 * b:g} ms':>20s}" for a, b in pairwise(dts)))
-    met = {b: 0 for b in dts[1:]}
+            m, se = mean_se(deltas[dt][name])
+            print(f"  {name:13s} {m[0]:+.4f} +- {se[0]:.4f}  {m[1]:+.4f} +- {se[1]:.4f}  "
+                  f"{math.degrees(m[2]):+7.2f} +- {math.degrees(se[2]):.2f} deg", flush=True)
+    changes = {name: [halving_change(deltas[a][name], deltas[b][name]) for a, b in pairwise(dts)] for name in names}
+    print(f"\nchange of each mean when the step is halved, +- its paired standard error (criterion: <= "
+          f"{1e3 * TRANSLATION_CRITERION_M:g} mm and <= {HEADING_CRITERION_DEG:g} deg; ok / NO: within / beyond "
+          f"by {SE_MARGIN:g} standard errors, ?: cannot tell)")
+    print(f"{'primitive':13s} " + " ".join(f"{f'{1e3 * a:g}->{1e3 * b:g} ms':>30s}" for a, b in pairwise(dts)))
+
+    def cell(c: dict) -> str:
+        return (f"{1e3 * c['translation_m']:.1f}+-{1e3 * c['se_translation_m']:.1f} mm "
+                f"{c['heading_deg']:.2f}+-{c['se_heading_deg']:.2f} deg {c['verdict']}")
+
     for name in names:
-        cells = []
-        for a, b in pairwise(dts):
-            ma, mb = means[a][name], means[b][name]
-            dtrans = math.hypot(ma[0] - mb[0], ma[1] - mb[1])
-            dhead = abs(math.degrees(math.atan2(math.sin(ma[2] - mb[2]), math.cos(ma[2] - mb[2]))))
-            ok = dtrans <= TRANSLATION_CRITERION_M and dhead <= HEADING_CRITERION_DEG
-            met[b] += ok
-            cells.append(f"{1e3 * dtrans:6.1f} mm {dhead:5.2f} deg {'ok' if ok else '--'}")
-        print(f"{name:13s} " + " ".join(f"{c:>20s}" for c in cells))
-    print("primitives within the criterion: " + ", ".join(
-        f"{1e3 * a:g}->{1e3 * b:g} ms {met[b]} of {len(names)}" for a, b in pairwise(dts)))
+        print(f"{name:13s} " + " ".join(f"{cell(c):>30s}" for c in changes[name]))
+    tally = []
+    for i, (a, b) in enumerate(pairwise(dts)):
+        v = [changes[name][i]["verdict"] for name in names]
+        tally.append(f"{1e3 * a:g}->{1e3 * b:g} ms: {v.count('ok')} ok, {v.count('NO')} NO, {v.count('?')} ? "
+                     f"of {len(names)}")
+    print("verdicts: " + "; ".join(tally))
+    if args.markdown:
+        print("\n| primitive | " + " | ".join(f"{1e3 * a:g} -> {1e3 * b:g} ms" for a, b in pairwise(dts)) + " |")
+        print("| --- |" + " --- |" * (len(dts) - 1))
+        for name in names:
+            print(f"| {name} | " + " | ".join(
+                f"{1e3 * c['translation_m']:.1f} ± {1e3 * c['se_translation_m']:.1f} mm, "
+                f"{c['heading_deg']:.2f} ± {c['se_heading_deg']:.2f}°, {c['verdict']}" for c in changes[name]) + " |")
+        print("| **verdicts** | " + " | ".join(t.split(": ", 1)[1] for t in tally) + " |")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"dts_s": dts, "controller": args.controller, "start": args.start, "torch": torch.__version__,
-                       "deltas": raw}, f)
+            json.dump({"dts_s": dts, "controller": args.controller, "start": args.start, "contact": args.contact,
+                       "params": args.params, "samples_per_face": n, "faces": faces, "seed": args.seed,
+                       "torch": torch.__version__, "cpu_s": {str(k): v for k, v in cpu.items()},
+                       "deltas": {str(dt): {k: v.tolist() for k, v in d.items()} for dt, d in deltas.items()},
+                       "changes": changes}, f)
     return 0
 
 
