@@ -56,7 +56,7 @@ def main() -> int:
     clock = time.process_time if args.clock == "cpu" else time.perf_counter
     torch.set_num_threads(args.threads)
     desc = load_robot("open_source_platform")
-    sim = Simulator(desc, dt=args.dt)
+    sim = Simulator(desc, dt=args.dt, substeps=1)  # one physics step of --dt per call
     sim.reset()
     flips = np.asarray(desc.dir_flip, dtype=float)
     pid = desc.pid

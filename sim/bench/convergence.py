@@ -40,11 +40,17 @@ import numpy as np
 import torch
 from tensegrity_base.dispatch.load import strut_tolerances_mm
 from tensegrity_base.gaits import gait_targets_mm
-from tensegrity_sim import physics
+from tensegrity_sim import contact, physics
 from tensegrity_sim.authors_gait import AuthorsGaitConfig, authors_targets, run_gait_authors
 from tensegrity_sim.model import RobotModel, SimParams, State
 from tensegrity_sim.physics import end_caps
-from tensegrity_sim.primitives import Perturbation, all_primitive_names, perturbed_params, perturbed_starts, primitive_info
+from tensegrity_sim.primitives import (
+    Perturbation,
+    all_primitive_names,
+    perturbed_params,
+    perturbed_starts,
+    primitive_info,
+)
 from tensegrity_sim.rest import rest_states
 from tensegrity_sim.robot import ATTACHMENTS, load_robot, with_attachment
 from tensegrity_sim.rollout import run_gait
@@ -166,12 +172,17 @@ def main(argv: list[str] | None = None) -> int:
                          "robot file's restitution and Baumgarte terms as given at every step; spring is the implicit "
                          "spring-damper they give at contact.identified_at_dt_s, the same in time at every step "
                          f"(default: {physics.CONTACT_MODEL})")
+    ap.add_argument("--friction-passes", type=int, default=None,
+                    help="contact.FRICTION_PASSES: passes turning kinetic friction against the slip the impulses "
+                         "leave (default: the module's)")
     ap.add_argument("--markdown", action="store_true", help="print the halving table as a markdown table too")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar (on stderr)")
     ap.add_argument("--json", default="", help="also write every sample's SE(2) change per step size here")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     physics.CONTACT_MODEL = args.contact
+    if args.friction_passes is not None:
+        contact.FRICTION_PASSES = args.friction_passes
     try:
         dts = sorted({float(v) for v in args.dts.split(",") if v.strip()}, reverse=True)
     except ValueError:
@@ -206,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
     groups = groups_of(names, faces, args.controller)
     print(f"{desc.platform}, {desc.attachment}, controller {args.controller}, start {args.start}, "
           f"{'Baumgarte per time, ' if args.baumgarte_per_time else ''}contact {args.contact}, "
-          f"params {args.params}, {n} starts per face x {len(faces)} faces = {n * len(faces)} per primitive "
+          f"friction passes {contact.FRICTION_PASSES}, params {args.params}, {n} starts per face x {len(faces)} faces = {n * len(faces)} per primitive "
           f"(yaw, cap jitter {1e3 * pert.cap_jitter_m:g} mm), seed {args.seed}, torch {torch.__version__}")
     deltas: dict[float, dict[str, np.ndarray]] = {}
     cpu: dict[float, float] = {}
@@ -227,12 +238,12 @@ def main(argv: list[str] | None = None) -> int:
             if bar is not None:
                 bar.set_postfix_str(f"dt {1e3 * dt:g} ms, {len(group)} primitives x {n * len(faces)}")
                 steps = [0]
+                label = f"{len(group)} primitives x {n * len(faces)}"
 
-                def progress(k, steps=steps):
+                def progress(k, steps=steps, dt=dt, label=label):
                     steps[0] += k
                     if steps[0] % 200 == 0:
-                        bar.set_postfix_str(f"dt {1e3 * dt:g} ms, {len(group)} primitives x {n * len(faces)}, "
-                                            f"t = {steps[0] * dt:.1f} s")
+                        bar.set_postfix_str(f"dt {1e3 * dt:g} ms, {label}, t = {steps[0] * dt:.1f} s")
             else:
                 progress = None
             deltas[dt].update(run_group(model, p, starts, group, faces, n, dt, args.controller, progress))

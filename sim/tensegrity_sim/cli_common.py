@@ -12,11 +12,12 @@ from tensegrity_sim import physics
 from tensegrity_sim.model import RobotModel, SimParams
 from tensegrity_sim.robot import ATTACHMENTS, load_robot, with_attachment
 from tensegrity_sim.terrain import Terrain, parse_terrain
+from tensegrity_sim.timestep import PHYSICS_DT_S
 
-#: The physics step (s) that `primitives` generates libraries at and `rollout` simulates one primitive at
-#: (docs/sim_validation.md, "The physics step"), which the SIL twin's physics also steps (firmware_plant); `sysid`
-#: and `synth-runs` default to it too, so parameters are identified at the step they are simulated with.
-PRIMITIVES_DT_S = 0.0025
+#: The physics step (s) that `primitives` generates libraries at and `rollout` simulates one primitive at,
+#: which the SIL twin's physics and `Simulator` also step; `sysid` and `synth-runs` default to it too, so
+#: parameters are identified at the step they are simulated with: timestep.PHYSICS_DT_S, one value for all.
+PRIMITIVES_DT_S = PHYSICS_DT_S
 #: The largest step measured stable for robots on body-fixed tendon sites (docs/sim_validation.md).
 SITES_DT_S = 0.0025
 

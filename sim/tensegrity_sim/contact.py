@@ -84,6 +84,14 @@ ENERGY_GAIN_TOL_J = 0.5
 #: Sweeps of the projected Gauss-Seidel fallback (`pgs_impulses`).
 PGS_SWEEPS = 30
 
+#: Extra passes that turn each sliding contact's kinetic friction against the slip its impulses leave
+#: (`solve_impulses`); 0: the contact-free slip's direction, as before issue 17's friction study.
+FRICTION_PASSES = 0
+
+#: Those passes stop when no friction direction moves by more than this (per component) and no contact
+#: goes back to sticking.
+FRICTION_TOL = 1e-6
+
 
 def compact(active: torch.Tensor) -> tuple[torch.Tensor, int]:
     """Indices (B,K) of every robot's live contacts first (in contact order), K = the most live in any robot."""
@@ -177,6 +185,36 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
             opposing = torch.where(vtn > 1e-9, -vt / (vtn + 1e-30), lt / (ltn.unsqueeze(-1) + 1e-30))
             direction = torch.where(new_slide.unsqueeze(-1), opposing, 0.0 if direction is None else direction)
             slide = new_slide if slide is None else slide | new_slide
+    if FRICTION_PASSES and slide is not None:
+        # Kinetic friction along the slip the impulses leave (maximal dissipation), solved to a fixed
+        # point: the first passes take the direction of the contact-free slip, which the other
+        # contacts' impulses (two caps on one rod) can turn or reverse. Per pass, each sliding
+        # contact's friction direction becomes the one opposing its slip after the impulses; a contact
+        # whose friction drove its slip past zero sticks again.
+        for _ in range(FRICTION_PASSES):
+            sl = slide & active
+            dv = torch.bmm(d_minus_eye_t, lam) + (1.0 - reg).view(b, 1, 1) * lam
+            vt_after = vt + dv.view(b, ncon, 3)[..., 1:]
+            back = sl & ((vt_after * direction).sum(-1) > 0)
+            vtn = torch.linalg.vector_norm(vt_after, dim=-1, keepdim=True)
+            turned = torch.where((sl & ~back & (vtn[..., 0] > 1e-9)).unsqueeze(-1), -vt_after / (vtn + 1e-30),
+                                 direction)
+            moved = (turned - direction).abs().amax(-1) > FRICTION_TOL
+            if not bool((back | moved).any()):
+                break
+            slide, direction = slide & ~back, turned
+            stick = active & ~slide
+            row_eq = torch.stack((active, stick, stick), dim=-1).reshape(b, 3 * ncon).to(dtype)
+            system_t = torch.addcmul(eye_c, row_eq.view(b, 1, 3 * ncon), d_minus_eye_t)
+            at = _tangent_on_normal(ncon, dev)
+            flat = system_t.view(b, -1)
+            now = flat.index_select(1, at).view(b, ncon, 2)
+            kinetic = torch.where((slide & active).unsqueeze(-1), (-mu * gam).unsqueeze(-1) * direction, now)
+            flat.index_copy_(1, at, kinetic.view(b, 2 * ncon))
+            system = system_t.mT
+            target = (rhs_c * row_eq).unsqueeze(-1)
+            lu, piv, _ = torch.linalg.lu_factor_ex(system)
+            lam = torch.linalg.lu_solve(lu, piv, target)
     # One refinement against the unregularised rows: the regularisation keeps nearly singular
     # contact sets stable, the refinement removes the creep it would cause.
     residual = torch.baddbmm(target, system, lam, alpha=-1.0) + (reg.view(b, 1) * row_eq).unsqueeze(-1) * lam

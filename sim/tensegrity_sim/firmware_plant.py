@@ -139,7 +139,7 @@ def default_simulator(physics_dt_s: float = PRIMITIVES_DT_S) -> Simulator:
         if abs(substeps * physics_dt_s - SUBSTEP_S) > 1e-12:
             raise ValueError(f"physics step {physics_dt_s} s does not divide the struts' {SUBSTEP_S} s tick")
         return Simulator("open_source_platform", dt=SUBSTEP_S, dtype=torch.float64, substeps=substeps)
-    return Simulator("open_source_platform", dt=physics_dt_s, dtype=torch.float64)
+    return Simulator("open_source_platform", dt=physics_dt_s, dtype=torch.float64, substeps=1)
 
 
 def run_on_firmware(name: str, face: str, sim: Simulator | None = None, start: State | None = None, *,

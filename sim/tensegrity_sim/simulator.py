@@ -1,6 +1,6 @@
 """Stepping API for the SIL twin: motor commands in, end caps and tendon lengths out.
 
-    sim = Simulator("open_source_platform")
+    sim = Simulator("open_source_platform")      # 10 ms per step call, as 4 physics steps of 2.5 ms
     out = sim.reset(face="0,2,5", pose=(1.0, 0.5, 0.0))
     out = sim.step([0.3, 0, 0, 0, 0, -0.3])      # signed PWM fraction per actuated tendon motor
     out.endcaps_m   # (6, 3) world frame, m
@@ -22,6 +22,7 @@ from tensegrity_sim.rest import rest_states
 from tensegrity_sim.robot import RobotDescription, load_robot
 from tensegrity_sim.states import move_se2, se2_pose, state_from_caps
 from tensegrity_sim.terrain import Flat, Terrain
+from tensegrity_sim.timestep import PHYSICS_DT_S, substeps_for
 
 
 @dataclass(frozen=True)
@@ -36,11 +37,15 @@ class SimOutput:
 
 
 class Simulator:
-    """One robot (B = 1) stepped at a fixed dt with `substeps` physics steps per call."""
+    """One robot (B = 1) stepped dt seconds per call as `substeps` physics steps.
+
+    By default (substeps None) each call runs as many physics steps as keep them at most
+    timestep.PHYSICS_DT_S, the step the libraries are made at (10 ms: four of 2.5 ms), so the twin and
+    the planner's libraries simulate the same physics."""
 
     def __init__(self, robot: str | RobotDescription = "open_source_platform", params: SimParams | dict | None = None,
                  dt: float = 0.01, terrain: Terrain | None = None, dtype: torch.dtype = torch.float64,
-                 substeps: int = 1, rest_faces: str = "cycle") -> None:
+                 substeps: int | None = None, rest_faces: str = "cycle") -> None:
         desc = load_robot(robot) if isinstance(robot, str) else robot
         self.model = RobotModel.build(desc, dtype=dtype)
         if params is None:
@@ -48,7 +53,12 @@ class Simulator:
         elif isinstance(params, dict):
             params = SimParams.from_robot(self.model, **params)
         self.params = params
-        self.dt, self.substeps = float(dt), int(substeps)
+        self.dt = float(dt)
+        if not (math.isfinite(self.dt) and self.dt > 0):
+            raise InputError(f"Simulator: dt must be a positive number of seconds, got {dt!r}")
+        self.substeps = substeps_for(self.dt, PHYSICS_DT_S) if substeps is None else int(substeps)
+        if self.substeps < 1:
+            raise InputError(f"Simulator: substeps must be at least 1, got {substeps!r}")
         self.terrain = terrain or Flat()
         self._rest: dict[str, State] | None = None
         self._rest_face_set = rest_faces  # rest.FACE_SETS: which faces reset() can start on

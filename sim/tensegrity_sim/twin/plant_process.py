@@ -143,6 +143,7 @@ def plant_main(settings: PlantSettings, shared: SharedTruth) -> None:
         from tensegrity_sim.firmware_rig import StrutProcs, Wiring
         from tensegrity_sim.simulator import Simulator
         from tensegrity_sim.terrain import parse_terrain
+        from tensegrity_sim.timestep import substeps_for
 
         torch.set_num_threads(1)  # one core for the physics; the other runs the base station
         k = int(settings.exchange_ticks)
@@ -152,7 +153,8 @@ def plant_main(settings: PlantSettings, shared: SharedTruth) -> None:
         from tensegrity_sim.rest import LANDING_FACES
 
         orbit = "landing" if canonical_face(settings.start_face) in LANDING_FACES else "cycle"
-        sim = Simulator(settings.robot, dt=period_s, dtype=torch.float64, substeps=2 * k,  # 2.5 ms physics steps
+        # physics at timestep.PHYSICS_DT_S, the libraries' step
+        sim = Simulator(settings.robot, dt=period_s, dtype=torch.float64, substeps=substeps_for(period_s),
                         terrain=parse_terrain(settings.terrain), rest_faces=orbit)
         out = sim.reset(face=settings.start_face, pose=settings.start)
         if settings.start_drop_m > 0:  # the settled shape, held this high, let go at t = 0

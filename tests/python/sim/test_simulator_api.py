@@ -81,3 +81,20 @@ def test_a_substepped_simulator_starts_at_rest_for_its_physics_step():
         out = sim.step([0.0] * 6)
     assert out.time_s == pytest.approx(1.0)
     assert np.abs(out.endcaps_m - start).max() < 0.8e-3
+
+
+def test_the_default_simulator_steps_the_physics_at_the_libraries_step():
+    """One physics step for the twin, `Simulator` and the libraries (timestep.PHYSICS_DT_S): a call of
+    10 ms runs four physics steps of 2.5 ms, one of 5 ms two, one of 3 ms two of 1.5 ms."""
+    import json
+    from pathlib import Path
+
+    from tensegrity_sim.timestep import PHYSICS_DT_S
+
+    assert Simulator("open_source_platform").physics_dt_s == pytest.approx(PHYSICS_DT_S, abs=1e-15)
+    assert Simulator("open_source_platform", dt=0.005).substeps == 2
+    assert Simulator("open_source_platform", dt=0.003).physics_dt_s == pytest.approx(0.0015)
+    lib = Path(__file__).resolve().parents[3] / "sim" / "libraries" / "open_source_platform_sim_landing.json"
+    assert json.loads(lib.read_text())["source"]["params"]["dt_s"] == PHYSICS_DT_S
+    with pytest.raises(InputError, match="dt"):
+        Simulator("open_source_platform", dt=0.0)
