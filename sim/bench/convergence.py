@@ -175,6 +175,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--friction-passes", type=int, default=None,
                     help="contact.FRICTION_PASSES: passes turning kinetic friction against the slip the impulses "
                          "leave (default: the module's)")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                    help="override a physics parameter of the robot file (SimParams names, e.g. friction=5), "
+                         "repeatable: a diagnostic (friction=5 keeps every cap sticking)")
     ap.add_argument("--markdown", action="store_true", help="print the halving table as a markdown table too")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar (on stderr)")
     ap.add_argument("--json", default="", help="also write every sample's SE(2) change per step size here")
@@ -204,11 +207,21 @@ def main(argv: list[str] | None = None) -> int:
         desc = with_attachment(desc, args.attachment)
     model = RobotModel.build(desc)
 
+    overrides = {}
+    for item in args.param:
+        key, _, value = item.partition("=")
+        try:
+            overrides[key.strip()] = float(value)
+            SimParams.from_robot(model, **overrides)
+        except (ValueError, KeyError) as exc:
+            print(f"--param {item!r}: {exc}", file=sys.stderr)
+            return 2
+
     def params_at(dt: float) -> SimParams:
         if not args.baumgarte_per_time:
-            return SimParams.from_robot(model)
+            return SimParams.from_robot(model, **overrides)
         scale = dt / float(desc.contact["identified_at_dt_s"])
-        return SimParams.from_robot(model, baumgarte=float(desc.contact["baumgarte"]) * scale)
+        return SimParams.from_robot(model, **{"baumgarte": float(desc.contact["baumgarte"]) * scale, **overrides})
 
     pert = Perturbation(samples=args.samples)
     n = args.samples
@@ -217,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
     groups = groups_of(names, faces, args.controller)
     print(f"{desc.platform}, {desc.attachment}, controller {args.controller}, start {args.start}, "
           f"{'Baumgarte per time, ' if args.baumgarte_per_time else ''}contact {args.contact}, "
-          f"friction passes {contact.FRICTION_PASSES}, params {args.params}, {n} starts per face x {len(faces)} faces = {n * len(faces)} per primitive "
+          f"friction passes {contact.FRICTION_PASSES}, params {args.params} {overrides or ''}, {n} starts per face x {len(faces)} faces = {n * len(faces)} per primitive "
           f"(yaw, cap jitter {1e3 * pert.cap_jitter_m:g} mm), seed {args.seed}, torch {torch.__version__}")
     deltas: dict[float, dict[str, np.ndarray]] = {}
     cpu: dict[float, float] = {}
