@@ -3,8 +3,8 @@
 PHYSICS_DT_S = 2.5 ms. At this step the strut's 200 Hz PID ticks every second physics step, as on the
 board, and the authors' 100 Hz controller every fourth. It is not converged in the sense of issue 17:
 halving it still moves each primitive's mean SE(2) change over the libraries' start noise by 4-72 mm
-and 0.4-11 deg, and halving 1.25 ms moves them as much again, with standard errors of 0.2-1.3 mm and
-0.15-0.6 deg, so this is the step, not rounding chaos (docs/sim_validation.md, "Convergence in the
+and 0.4-11 deg, and halving 1.25 ms moves them as much again, with standard errors of 0.2-1.1 mm and
+0.13-0.54 deg (cw more), so this is the step, not rounding chaos (docs/sim_validation.md, "Convergence in the
 physics step", sim/bench/convergence.py). No finer step is closer to converged, so the finer steps buy
 no fidelity for their cost (4x per halving in time, the twin included), and the contact values in the
 robot files were identified by the authors at 10 ms in their own engine, not at any step of ours
