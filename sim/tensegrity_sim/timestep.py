@@ -6,7 +6,7 @@ halving it still moves each primitive's mean SE(2) change over the libraries' st
 and 0.4-11 deg, and halving 1.25 ms moves them as much again, with standard errors of 0.2-1.1 mm and
 0.13-0.54 deg (cw more), so this is the step, not rounding chaos (docs/sim_validation.md, "Convergence in the
 physics step", sim/bench/convergence.py). No finer step is closer to converged, so the finer steps buy
-no fidelity for their cost (4x per halving in time, the twin included), and the contact values in the
+no fidelity for their cost (twice the time per halving, the twin included), and the contact values in the
 robot files were identified by the authors at 10 ms in their own engine, not at any step of ours
 (docs/sim_validation.md says what data re-identifying them here needs).
 
