@@ -81,6 +81,10 @@ def add_common_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--noise-ang-deg", type=float, default=None, help="SIL: override the mean heading error (deg)")
     p.add_argument("--sil-camera", choices=["render", "truth"], default="render",
                    help="SIL camera: render = synthetic renderer + pose estimator; truth = plant pose + noise")
+    p.add_argument("--sil-clock", choices=["real", "stepped"], default="real",
+                   help="SIL clock: real = the struts and the daemon keep wall-clock time (default, as the robot); "
+                        "stepped = the struts' built-in plant and the daemon advance together in 5 ms steps, never "
+                        "waiting on the wall clock (needs --sil-camera truth; one seed gives one run)")
     p.add_argument("--seed", type=int, default=0, help="SIL random seed (noise, camera, datagram loss)")
     p.add_argument("--loss", type=_fraction, default=0.0,
                    help="drop this fraction of datagrams in each direction at the base station (tests)")
@@ -183,7 +187,7 @@ def build_spec(args: argparse.Namespace, run_dir: Path, robot: str = "sil") -> o
                       max_primitives=args.max_primitives, step_timeout_s=args.step_timeout_s,
                       reboot_wait_s=args.reboot_wait_s, max_reboots=args.max_reboots)
     sil = SilOptions(noise=noise_model(args.noise, args.noise_pos_m, args.noise_ang_deg), seed=args.seed,
-                     camera=args.sil_camera, strut_sil=args.strut_sil,
+                     camera=args.sil_camera, strut_sil=args.strut_sil, clock=args.sil_clock,
                      strut_args=[*([f"--plant-speed={args.tendon_speed}"] if args.tendon_speed != 1.0 else []),
                                  *args.strut_arg]) if robot == "sil" else None
     from tensegrity_base.link.provision import default_calibration_path

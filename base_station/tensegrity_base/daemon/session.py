@@ -72,11 +72,12 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
     from tensegrity_base.view.observers import run_observers
 
     run_dir = Path(spec.run_dir)
+    clock, own_clock = _run_clock(spec)
     log = RunLog(run_dir, {"mode": spec.loop.mode, "robot": spec.robot, "course_path": spec.course_path,
                            "library_path": spec.library_path, "loss": spec.loss, "heartbeat_hz": spec.heartbeat_hz, "plan_margin_m": spec.plan_margin_m,
                            "loop": asdict(spec.loop),
                            "sil": _sil_meta(spec.sil) if spec.sil is not None else None},
-                 observers=run_observers(spec, run_dir), clock=spec.clock)
+                 observers=run_observers(spec, run_dir), clock=clock)
     log.save_json("course.json", spec.course.to_dict())
     log.save_json("library.json", library_to_dict(spec.library))
     robot = None
@@ -100,8 +101,8 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
             key_file = spec.key_file or private / "robot.key"
             key = load_key(key_file) if spec.key_file else write_key(key_file)
             link = StrutLink(key, next_boot_id(), bind=spec.bind, heartbeat_hz=spec.heartbeat_hz, loss=spec.loss,
-                             seed=spec.sil.seed + 2, on_record=log.write, clock=spec.clock)
-            robot = SilRobot(spec.course, spec.library, key_file, work, spec.sil, state_root=private)
+                             seed=spec.sil.seed + 2, on_record=log.write, clock=clock)
+            robot = SilRobot(spec.course, spec.library, key_file, work, spec.sil, state_root=private, clock=clock)
             from tensegrity_base.view.frames import attach_frames
 
             attach_frames(robot.camera, log, spec.frame_hz)
@@ -111,7 +112,7 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
             if spec.key_file is None:
                 raise LinkError("--robot udp needs --key-file (the robot's key)")
             link = StrutLink(load_key(spec.key_file), next_boot_id(), bind=spec.bind, heartbeat_hz=spec.heartbeat_hz,
-                             loss=spec.loss, on_record=log.write, clock=spec.clock)
+                             loss=spec.loss, on_record=log.write, clock=clock)
             camera, on_done = spec.camera, None
             from tensegrity_base.view.frames import attach_frames
 
@@ -172,6 +173,10 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
                     ((robot.plant.pose[0] - spec.course.goal[0]) ** 2 +
                      (robot.plant.pose[1] - spec.course.goal[1]) ** 2) ** 0.5))
             log.close(**end)
+            if robot is not None and hasattr(robot, "stop_clock"):
+                robot.stop_clock()  # a stepped SIL clock runs the link's pump: it stops first
+            if own_clock:
+                clock.leave()
             if link is not None:
                 link.close()
             if robot is not None:
@@ -185,6 +190,19 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
     if spec.plot:
         end["plot"] = str(plot_run(run_dir))
     return end
+
+
+def _run_clock(spec: RunSpec) -> tuple[Any, bool]:
+    """The run's clock and whether this run owns it: the spec's (the twin's); a SteppedClock for a
+    SIL run on the stepped clock (its SilStepper advances it, and waits for this thread: joined
+    here); else None (real time)."""
+    if spec.clock is not None or spec.robot != "sil" or spec.sil is None or spec.sil.clock != "stepped":
+        return spec.clock, False
+    from tensegrity_base.clock import SteppedClock
+
+    clock = SteppedClock(start=0.0, wall_timeout_s=60.0)
+    clock.join()  # this thread runs the daemon: the stepper waits for it at every step
+    return clock, True
 
 
 def _so_far(nav: Navigator | None) -> dict[str, Any]:
@@ -230,4 +248,4 @@ def _main_thread() -> bool:
 
 def _sil_meta(sil: Any) -> dict[str, Any]:
     return {"noise": {"name": sil.noise.name, "pos_m": sil.noise.pos_m, "ang_rad": sil.noise.ang_rad},
-            "seed": sil.seed, "camera": sil.camera, "start_face": sil.start_face}
+            "seed": sil.seed, "camera": sil.camera, "start_face": sil.start_face, "clock": sil.clock}

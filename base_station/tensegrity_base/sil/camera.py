@@ -29,6 +29,7 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
+from tensegrity_base.clock import REAL_CLOCK
 from tensegrity_base.daemon.pose_source import PoseReading, wait_for_reading
 from tensegrity_base.sil.plant import PrimitivePlant, wrap_angle
 
@@ -37,14 +38,16 @@ class TruthCamera:
     """Plant pose + noise (see module docstring)."""
 
     def __init__(self, plant: PrimitivePlant, rng: np.random.Generator, pos_sigma_m: float = 0.003,
-                 ang_sigma_rad: float = math.radians(0.3), invalid_fraction: float = 0.0):
+                 ang_sigma_rad: float = math.radians(0.3), invalid_fraction: float = 0.0, clock: Any = None):
         self.plant, self.rng = plant, rng
+        self.clock = clock or REAL_CLOCK  # the run's: a reading's time and age are in its seconds
         self.pos_sigma_m, self.ang_sigma_rad = pos_sigma_m, ang_sigma_rad
         self.invalid_fraction = invalid_fraction
 
     def read(self, not_before: float | None = None) -> PoseReading:
         """A reading taken now (so captured after `not_before`, which only the streaming camera needs)."""
-        t = time.monotonic()
+        t = self.clock.now()
+        t_wall = time.monotonic()
         x, y, h = self.plant.pose
         face = self.plant.face
         if self.invalid_fraction > 0 and self.rng.random() < self.invalid_fraction:
@@ -52,7 +55,7 @@ class TruthCamera:
         ex, ey = self.rng.normal(0.0, self.pos_sigma_m, 2)
         eh = self.rng.normal(0.0, self.ang_sigma_rad)
         return PoseReading(t, True, (x + float(ex), y + float(ey), wrap_angle(h + float(eh))), face, 1.0, (x, y, h),
-                           time.monotonic() - t)
+                           time.monotonic() - t_wall)
 
 
 class RenderCamera:

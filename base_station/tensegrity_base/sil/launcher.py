@@ -10,7 +10,10 @@ the state in a private temporary folder, so that run folders, which people share
 
 With `plant_ports` ({strut: port}) the struts run on a stepped clock with an external plant
 (`--clock stepped --plant udp:PORT`): whoever sends their S lines (sil.plant_port.PlantPorts: the
-twin's physics, a stepped test) owns their time. This class is the one place strut-sil is started.
+twin's physics, a stepped test) owns their time. With `step_ports` instead they keep their built-in
+plant on a stepped clock (`--clock stepped --step-port PORT`): whoever sends their "S t" lines
+(PlantPorts.step: the stepped SIL robot, sil/stepper.py) owns their time. This class is the one
+place strut-sil is started.
 """
 from __future__ import annotations
 
@@ -56,7 +59,10 @@ class StrutSilProcesses:
     def __init__(self, binary: Path, key_file: Path, base_port: int, workdir: Path, ports: dict[int, int],
                  extra_args: list[str] | None = None, struts: tuple[int, ...] = STRUTS,
                  args_for: dict[int, list[str]] | None = None, state_root: Path | None = None,
-                 plant_ports: dict[int, int] | None = None):
+                 plant_ports: dict[int, int] | None = None, step_ports: dict[int, int] | None = None):
+        if plant_ports is not None and step_ports is not None:
+            raise ValueError("strut-sil takes an external plant (plant_ports) or a stepped built-in one "
+                             "(step_ports), not both")
         self.binary, self.key_file, self.base_port = Path(binary), Path(key_file), int(base_port)
         self.workdir, self.ports = Path(workdir), dict(ports)
         self.state_root = Path(state_root) if state_root is not None else self.workdir
@@ -64,6 +70,7 @@ class StrutSilProcesses:
         self.args_for = dict(args_for or {})
         self.struts = struts
         self.plant_ports = dict(plant_ports) if plant_ports is not None else None
+        self.step_ports = dict(step_ports) if step_ports is not None else None
         self.procs: dict[int, subprocess.Popen] = {}
         self._logs: list = []
 
@@ -76,6 +83,8 @@ class StrutSilProcesses:
                 "--state-dir", str(state), *self.plant_args(strut), *self.extra_args, *self.args_for.get(strut, [])]
 
     def plant_args(self, strut: int) -> list[str]:
+        if self.step_ports is not None:
+            return ["--clock", "stepped", "--step-port", str(self.step_ports[strut])]
         if self.plant_ports is None:
             return []
         return ["--clock", "stepped", "--plant", f"udp:{self.plant_ports[strut]}"]
@@ -84,10 +93,12 @@ class StrutSilProcesses:
         """When strut-sil exited because its (probed) plant port was taken in between: start it
         again on `new_port`; True when it did."""
         p = self.procs.get(strut)
-        if self.plant_ports is None or p is None or p.poll() is None \
-                or "cannot bind the plant port" not in self.log_tail(strut, 2000):
+        ports = self.plant_ports if self.plant_ports is not None else self.step_ports
+        tail = self.log_tail(strut, 2000)
+        if ports is None or p is None or p.poll() is None \
+                or ("cannot bind the plant port" not in tail and "cannot bind the step port" not in tail):
             return False
-        self.plant_ports[strut] = new_port
+        ports[strut] = new_port
         self._launch(strut, "a")
         return True
 

@@ -36,12 +36,19 @@ class PlantPorts:
             raise RuntimeError(why)
 
     def connect(self, t_us: int = STRUT_T0_US, timeout_s: float = 20.0,
-                relaunch: Callable[[int], bool] | None = None) -> None:
-        """Repeat an S line (mid-scale counts) until every strut answers (it may still be starting).
-        relaunch(s) may start strut s again (it lost its plant port to another program) and says
-        whether it did."""
+                relaunch: Callable[[int], bool] | None = None, only: Sequence[int] | None = None) -> None:
+        """Repeat an S line (mid-scale counts) until every strut (or those in `only`) answers (it
+        may still be starting). relaunch(s) may start strut s again (it lost its plant port to
+        another program) and says whether it did."""
         end = time.monotonic() + timeout_s
-        pending = set(self.ports)
+        pending = set(self.ports if only is None else only)
+        for s in pending:  # M lines of an earlier process (a restarted strut) are no answer
+            self.socks[s].setblocking(False)
+            try:
+                while self.socks[s].recv(200):
+                    pass
+            except (BlockingIOError, InterruptedError):
+                pass
         while pending:
             for s in sorted(pending):
                 if relaunch is None or not relaunch(s):
@@ -64,24 +71,43 @@ class PlantPorts:
         order = sorted(self.ports)
         for i, s in enumerate(order):
             c = counts[i]
-            self.socks[s].sendto(f"S {t_us} {int(c[0])} {int(c[1])} {int(c[2])}\n".encode(),
-                                 ("127.0.0.1", self.ports[s]))
+            self._send(s, f"S {t_us} {int(c[0])} {int(c[1])} {int(c[2])}\n")
         cmds = np.zeros((len(order), 2))
         standby = np.zeros(len(order), dtype=bool)
         for i, s in enumerate(order):
-            self.socks[s].settimeout(self.reply_timeout_s)
-            while True:
-                try:
-                    f = self.socks[s].recv(200).decode().split()
-                except TimeoutError:
-                    self._check(s)
+            f = self._await_m(s, t_us)
+            cmds[i] = (float(f[2]), float(f[3]))
+            standby[i] = f[4] == "1"
+        return cmds, standby
+
+    def step(self, t_us: int, struts: Sequence[int] | None = None) -> None:
+        """Struts on their built-in plant (`strut-sil --clock stepped --step-port P`): "S t_us" to
+        each of `struts` (default all), then wait for each one's M line (it ran its ticks due by t_us)."""
+        order = sorted(self.ports) if struts is None else sorted(struts)
+        for s in order:
+            self._send(s, f"S {t_us}\n")
+        for s in order:
+            self._await_m(s, t_us)
+
+    def _send(self, s: int, line: str) -> None:
+        self.socks[s].sendto(line.encode(), ("127.0.0.1", self.ports[s]))
+
+    def _await_m(self, s: int, t_us: int) -> list[str]:
+        """Strut s's M line for t_us (older lines, from start-up, are skipped); RuntimeError naming
+        the strut when it exits or stays silent for reply_timeout_s wall seconds."""
+        end = time.monotonic() + self.reply_timeout_s
+        self.socks[s].settimeout(0.2)  # short waits, so that a strut that died is noticed at once
+        while True:
+            try:
+                f = self.socks[s].recv(200).decode().split()
+            except TimeoutError:
+                self._check(s)
+                if time.monotonic() > end:
                     raise RuntimeError(f"strut-sil {s} sent no M line for t = {t_us} us within "
                                        f"{self.reply_timeout_s} s") from None
-                if len(f) == 5 and f[0] == "M" and int(f[1]) == t_us:  # older lines (start-up) are skipped
-                    cmds[i] = (float(f[2]), float(f[3]))
-                    standby[i] = f[4] == "1"
-                    break
-        return cmds, standby
+                continue
+            if len(f) == 5 and f[0] == "M" and int(f[1]) == t_us:
+                return f
 
     def close(self) -> None:
         for sock in self.socks.values():

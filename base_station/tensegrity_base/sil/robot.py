@@ -7,6 +7,10 @@ the struts work; `on_primitive_done(name)` moves the plant there and reports wha
 (collision, faces, true poses) for the log; `on_primitive_aborted(name)` drops the outcome (the
 primitive did not finish: the robot stays where it was). `restart_strut(k)` kills strut k's
 process and starts it again on the same state folder (a board that reboots).
+
+With `SilOptions.clock = "stepped"` the struts run their built-in plant on a stepped clock and
+`SilStepper` (sil/stepper.py) steps them and the daemon's `SteppedClock` together: no wall clock
+anywhere in the run (the truth camera only; the rendered one streams on the wall clock).
 """
 from __future__ import annotations
 
@@ -49,13 +53,23 @@ class SilOptions:
     strut_args: list[str] = field(default_factory=list)
     args_for: dict[int, list[str]] = field(default_factory=dict)
     start_face: str = "0,2,5"
+    clock: str = "real"  # "real": the struts keep real time; "stepped": SilStepper steps them
 
 
 class SilRobot:
     """Plant, camera and strut processes of one SIL run."""
 
     def __init__(self, course: Any, library: Any, key_file: Path, workdir: Path, opts: SilOptions,
-                 state_root: Path | None = None):
+                 state_root: Path | None = None, clock: Any = None):
+        if opts.clock not in ("real", "stepped"):
+            raise InputError(f"--sil-clock {opts.clock!r}: choose 'real' or 'stepped'")
+        if opts.clock == "stepped" and not getattr(clock, "stepped", False):
+            raise ValueError("a stepped SIL robot needs the run's SteppedClock")
+        if opts.clock == "stepped" and opts.camera != "truth":
+            raise InputError("--sil-clock stepped needs --sil-camera truth: the rendered SIL camera is a "
+                             "30 Hz stream on the wall clock")
+        self.clock = clock
+        self.stepper: Any = None
         self.course, self.library, self.opts = course, library, opts
         rng = np.random.default_rng(opts.seed)
         motions = {p.name: tuple(p.mean) for p in library.primitives}
@@ -63,7 +77,7 @@ class SilRobot:
                                     collides=lambda pose, face: contact(course, pose, face))
         cam_rng = np.random.default_rng(opts.seed + 1)
         if opts.camera == "truth":
-            self.camera: Any = TruthCamera(self.plant, cam_rng)
+            self.camera: Any = TruthCamera(self.plant, cam_rng, clock=clock)
         elif opts.camera == "render":
             self.camera = RenderCamera(self.plant, course, seed=opts.seed + 1)
         else:
@@ -75,10 +89,17 @@ class SilRobot:
 
     def start(self, base_port: int) -> None:
         ports = dict(zip((0, 1, 2), free_udp_ports(3), strict=True))
+        stepped = self.opts.clock == "stepped"
+        step_ports = dict(zip((0, 1, 2), free_udp_ports(3), strict=True)) if stepped else None
         self.struts = StrutSilProcesses(self.binary, self.key_file, base_port, self.workdir, ports,
                                         self.opts.strut_args, args_for=self.opts.args_for,
-                                        state_root=self.state_root)
+                                        state_root=self.state_root, step_ports=step_ports)
         self.struts.start()
+        if stepped:
+            from tensegrity_base.sil.stepper import SilStepper
+
+            self.stepper = SilStepper(self.struts, self.clock)
+            self.stepper.start()
         start_camera = getattr(self.camera, "start", None)
         if start_camera is not None:
             start_camera()  # its first frame is drawn while the struts are discovered and armed
@@ -86,7 +107,15 @@ class SilRobot:
     def restart_strut(self, strut: int) -> None:
         """Kill strut `strut`'s process (power loss) and start it again with the same options."""
         assert self.struts is not None
-        self.struts.restart(strut)
+        if self.stepper is not None:
+            self.stepper.restart(strut)
+        else:
+            self.struts.restart(strut)
+
+    def stop_clock(self) -> None:
+        """Stepped: stop stepping (before the link closes: the steps run its pump)."""
+        if self.stepper is not None:
+            self.stepper.stop()
 
     def on_primitive_start(self, name: str) -> None:
         step = self.plant.prepare(name)
@@ -108,5 +137,8 @@ class SilRobot:
             if close_camera is not None:
                 close_camera()
         finally:
-            if self.struts is not None:
-                self.struts.stop()
+            try:
+                self.stop_clock()
+            finally:
+                if self.struts is not None:
+                    self.struts.stop()

@@ -42,7 +42,10 @@ const char kUsage[] =
     "  --key-file FILE      the robot's 32-byte protocol key as 64 hex digits\n"
     "  --state-dir DIR      where the persisted configuration lives (default: in memory only;\n"
     "                       boot ids then restart at 1, which a base station rejects as replays)\n"
-    "  --clock real|stepped real time, or stepped by the external plant's S lines (default real)\n"
+    "  --clock real|stepped real time, or stepped by S lines: the external plant's (--plant udp:PORT)\n"
+    "                       or, with the built-in plant, a stepper's on --step-port (default real)\n"
+    "  --step-port P        built-in plant on a stepped clock: \"S <time_us>\" lines on 127.0.0.1:P set\n"
+    "                       the clock and run the ticks due; the strut answers an M line each\n"
     "  --plant builtin|udp:PORT  built-in motor+tendon model (default) or an external simulator\n"
     "                       on 127.0.0.1:PORT (line protocol in firmware/README.md)\n"
     "  --plant-init-mm A,B  built-in plant: initial lengths of motor 0 / motor 1 tendons (200,200)\n"
@@ -114,7 +117,7 @@ int main(int argc, char **argv)
     long base_port = 9750;
     const char *key_file = nullptr, *state_dir = nullptr, *status_file = nullptr;
     bool stepped = false, console = false, noise = false;
-    long plant_port = -1;
+    long plant_port = -1, step_port = -1;
     float init0 = 200.0f, init1 = 200.0f, pol0 = 1.0f, pol1 = 1.0f, duration = -1.0f;
     tg::LinkImpairment imp;
 
@@ -130,6 +133,7 @@ int main(int argc, char **argv)
         {"status-file", required_argument, nullptr, 'F'}, {"plant-speed", required_argument, nullptr, 'V'}, {"help", no_argument, nullptr, 'h'},
         {"battery", required_argument, nullptr, 'B'},
         {"duplicate", required_argument, nullptr, 'U'},
+        {"step-port", required_argument, nullptr, 'T'},
         {nullptr, 0, nullptr, 0}};
     float plant_speed = 1.0f;  // built-in plant motor speed multiplier (--plant-speed)
     const char *battery_profile = nullptr;  // --battery
@@ -180,6 +184,10 @@ int main(int argc, char **argv)
                 return fail("--plant-init-mm must be two lengths 80..260 mm like 200,200, got", optarg);
             break;
         case 'N': noise = true; break;
+        case 'T':
+            if (!tg::parse_uint(optarg, &u) || u == 0 || u > 65535) return fail("--step-port must be 1..65535, got", optarg);
+            step_port = (long)u;
+            break;
         case 'Q':
             if (!parse_pair(optarg, &pol0, &pol1) || (pol0 != 1.0f && pol0 != -1.0f) || (pol1 != 1.0f && pol1 != -1.0f))
                 return fail("--plant-polarity must be two of +1/-1 like 1,-1, got", optarg);
@@ -218,7 +226,11 @@ int main(int argc, char **argv)
     if (strut_id < 0) return fail("--strut-id is required", nullptr);
     if (port < 0) return fail("--port is required", nullptr);
     if (key_file == nullptr) return fail("--key-file is required", nullptr);
-    if (stepped && plant_port < 0) return fail("--clock stepped needs --plant udp:PORT (the simulator steps it)", nullptr);
+    if (stepped && plant_port < 0 && step_port < 0)
+        return fail("--clock stepped needs --plant udp:PORT (a simulator steps it) or --step-port P (the built-in plant, stepped)",
+                    nullptr);
+    if (step_port >= 0 && (!stepped || plant_port >= 0))
+        return fail("--step-port is for the built-in plant on a stepped clock (--clock stepped, no --plant udp:PORT)", nullptr);
     uint8_t key[32];
     char err[300];
     if (!read_key(key_file, key, err, sizeof err)) return fail(err, nullptr);
@@ -243,6 +255,7 @@ int main(int argc, char **argv)
         int8_t emap[3] = {-1, -1, -1};
         for (int m = 0; m < 2; ++m) emap[w->motor_sensor[m]] = (int8_t)m;
         plant.use_builtin(ps, init0, init1, emap);
+        if (step_port >= 0 && !plant.use_step_port((uint16_t)step_port)) return fail("cannot bind the step port", nullptr);
     }
     tg::PosixMotorDriver motors(&plant);
     tg::PosixStrainSensor strain(&plant);
@@ -270,7 +283,7 @@ int main(int argc, char **argv)
     signal(SIGPIPE, SIG_IGN);
     fprintf(stderr, "strut-sil: strut %d (node %d) on 127.0.0.1:%u, base %s:%ld, boot %u, clock %s, plant %s\n",
             strut_id, strut_id + 1, net.bound_port(), base_host, base_port, (unsigned)strut.config().boot_count,
-            stepped ? "stepped" : "real", plant.external() ? "udp" : "builtin");
+            stepped ? "stepped" : "real", plant.external() ? "udp" : (plant.has_port() ? "builtin, stepped" : "builtin"));
 
     uint64_t t_start = clock.now64_us();
     while (!g_stop) {
@@ -288,6 +301,7 @@ int main(int argc, char **argv)
             uint64_t t = 0;
             if (plant.receive(&t)) {
                 clock.set_us(t);
+                if (!plant.external()) plant.advance_to(clock.now64_us());  // the built-in model, to t
                 // run every control tick due by t (poll() runs at most one per call)
                 for (int i = 0; i < 1000; ++i) {
                     uint32_t before = strut.ticks();

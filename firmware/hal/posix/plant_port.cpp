@@ -30,6 +30,13 @@ bool PlantPort::use_udp(uint16_t local_port)
     return true;
 }
 
+bool PlantPort::use_step_port(uint16_t local_port)
+{
+    if (!use_udp(local_port)) return false;
+    step_only_ = true;
+    return true;
+}
+
 bool PlantPort::counts(uint16_t out[3])
 {
     if (!external()) {
@@ -59,7 +66,7 @@ void PlantPort::advance_to(uint64_t now_us)
 
 bool PlantPort::receive(uint64_t *t_us)
 {
-    if (!external()) return false;
+    if (!has_port()) return false;
     bool got = false;
     for (;;) {
         char buf[128];
@@ -70,7 +77,15 @@ bool PlantPort::receive(uint64_t *t_us)
         buf[n] = '\0';
         unsigned long long t = 0;
         unsigned c0 = 0, c1 = 0, c2 = 0;
-        if (sscanf(buf, "S %llu %u %u %u", &t, &c0, &c1, &c2) != 4 || c0 > 1023 || c1 > 1023 || c2 > 1023) {
+        int got_fields = sscanf(buf, "S %llu %u %u %u", &t, &c0, &c1, &c2);
+        if (step_only_ && got_fields >= 1) {  // the built-in model makes the counts: only the time counts
+            memcpy(peer_, &from, sizeof from);
+            have_peer_ = true;
+            *t_us = t;
+            got = true;
+            continue;
+        }
+        if (got_fields != 4 || c0 > 1023 || c1 > 1023 || c2 > 1023) {
             fprintf(stderr, "strut-sil: plant port: ignoring malformed line '%.60s'\n", buf);
             continue;
         }
@@ -88,7 +103,7 @@ bool PlantPort::receive(uint64_t *t_us)
 
 void PlantPort::send_commands(uint64_t t_us)
 {
-    if (!external() || !have_peer_) return;
+    if (!has_port() || !have_peer_) return;
     char buf[96];
     int n = snprintf(buf, sizeof buf, "M %llu %.4f %.4f %d\n", (unsigned long long)t_us, (double)cmd_[0],
                      (double)cmd_[1], standby_ ? 1 : 0);
