@@ -20,8 +20,9 @@ def strut_sil() -> Path:
 
 @pytest.fixture
 def one_primitive_sil_spec(tmp_path: Path):
-    """A RunSpec of `tensegrity-base run --robot sil --sil-camera truth` that stops after one
-    primitive, on an empty 2 m x 1.2 m course, with its run folder tmp_path/run (no plot)."""
+    """A RunSpec of `tensegrity-base run --robot sil --sil-camera truth --sil-clock stepped` that
+    stops after one primitive, on an empty 2 m x 1.2 m course, with its run folder tmp_path/run (no
+    plot). On the stepped clock: a hook that waits must use ctx["link"].clock.sleep()."""
     import argparse
     import json
 
@@ -33,7 +34,7 @@ def one_primitive_sil_spec(tmp_path: Path):
                                   "goal": {"position": [1.8, 0.6], "tolerance": 0.33}}))
     p = argparse.ArgumentParser()
     register(p.add_subparsers())
-    args = p.parse_args(["run", "--course", str(course), "--sil-camera", "truth", "--max-primitives", "1",
+    args = p.parse_args(["run", "--course", str(course), "--sil-camera", "truth", "--max-primitives", "1", "--sil-clock", "stepped",
                          "--tendon-speed", "3"])
     spec = build_spec(args, tmp_path / "run")
     spec.plot = False

@@ -3,7 +3,6 @@ are counted on the strut, reported in its HEALTH frames, shown in the daemon's h
 printed in strut-sil's exit line."""
 import json
 import socket
-import time
 
 import pytest
 from tensegrity_base.daemon.session import run_session
@@ -21,7 +20,7 @@ def test_rejected_and_oversized_datagrams_reach_the_health_records(strut_sil, on
         s.sendto(bytes(range(40)), ("127.0.0.1", port))     # not a frame: BAD_MAGIC
         s.sendto(b"TG", ("127.0.0.1", port))                # TRUNCATED
         s.close()
-        time.sleep(1.2)  # a HEALTH frame (1 Hz) after them
+        ctx["link"].clock.sleep(1.2)  # a HEALTH frame (1 Hz) after them (stepped seconds)
     spec.on_started = attack
     run_session(spec)
     records = [json.loads(x) for x in (spec.run_dir / "log.jsonl").read_text().splitlines()]

@@ -5,13 +5,18 @@ safely and the other struts stop; Ctrl-C stops the motors and leaves a complete 
 from another message table (or holding another key) is refused by name; an unreachable goal ends
 the run with that reason; 20 % datagram loss each way still reaches the goal and no motor runs
 without heartbeats.
+
+Clock: the tests of the daemon's logic run on the stepped SIL clock (`--sil-clock stepped`: the
+struts and the daemon advance together in 5 ms steps, sil/stepper.py), so a loaded machine cannot
+make a heartbeat late or a watcher miss its moment: their hooks run as clock drivers, inside the
+step, at a stepped time. Two stay on the real clock on purpose: the rendered camera (a 30 Hz stream
+on the wall clock, the robot's timing) and Ctrl-C (a real signal to the real-time daemon).
 """
 import json
 import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -39,6 +44,9 @@ def last(records: list[dict], kind: str) -> dict:
     return next(r for r in reversed(records) if r["kind"] == kind)
 
 
+STEPPED = ["--sil-clock", "stepped"]
+
+
 def _cli(args, env=None, timeout=120):
     e = dict(os.environ, **(env or {}))
     return subprocess.run([sys.executable, "-m", "tensegrity_base.cli", "run", *args], capture_output=True, text=True,
@@ -50,14 +58,20 @@ def _spec(tmp_path, course, *extra):
 
     p = argparse.ArgumentParser()
     register(p.add_subparsers())
-    args = p.parse_args(["run", "--course", str(course), "--sil-camera", "truth", *extra])
+    args = p.parse_args(["run", "--course", str(course), "--sil-camera", "truth", *STEPPED, *extra])
     return build_spec(args, tmp_path / "run")
+
+
+def at_each_step(ctx, check) -> None:
+    """Run check() in every step of the stepped clock, after the link's pump (a clock driver): it
+    sees the link as the daemon will at that stepped time, whatever the machine's load."""
+    ctx["link"].clock.drivers.append(check)
 
 
 def running(link, strut) -> bool:
     """Strut `strut`'s latest telemetry (at most 0.2 s old) says RUNNING: a primitive is under way."""
     h = link.health.get(strut)
-    return h is not None and h.state == "RUNNING" and h.age_s() < 0.2
+    return h is not None and h.state == "RUNNING" and h.age_s(link.clock.now()) < 0.2
 
 
 def _assert_all_stopped(records, struts=(0, 1, 2)):
@@ -100,13 +114,14 @@ def test_a_strut_killed_mid_primitive_ends_the_run_and_the_others_stop(strut_sil
     spec.plot = False
 
     def kill_later(ctx):
-        def go():
-            deadline = time.monotonic() + 30
+        killed = []
+
+        def check():
             # inside the second primitive (about 5 s at real motor speed), past its first step
-            while time.monotonic() < deadline and not mid_primitive(ctx["link"], ctx["navigator"], 1, 1):
-                time.sleep(0.01)
-            ctx["robot"].struts.kill(1)
-        threading.Thread(target=go, daemon=True).start()
+            if not killed and mid_primitive(ctx["link"], ctx["navigator"], 1, 1):
+                ctx["robot"].struts.kill(1)
+                killed.append(ctx["link"].clock.now())
+        at_each_step(ctx, check)
 
     spec.on_started = kill_later
     t0 = time.monotonic()
@@ -160,7 +175,7 @@ def test_firmware_from_another_message_table_is_refused_by_name(strut_sil, tmp_p
     other = tmp_path / "messages.json"
     other.write_text(json.dumps(table))
     run = tmp_path / "run"
-    r = _cli(["--course", str(write_course(tmp_path / "c.json")), "--log", str(run), "--sil-camera", "truth"],
+    r = _cli(["--course", str(write_course(tmp_path / "c.json")), "--log", str(run), "--sil-camera", "truth", *STEPPED],
              env={"TG_MESSAGES_JSON": str(other)}, timeout=60)
     assert r.returncode == 1
     end = last(read_records(run), "end")
@@ -186,7 +201,7 @@ def test_an_unreachable_goal_ends_the_run_with_that_reason(strut_sil, tmp_path):
              (([1.5, 0.95], [0.6, 0.1]), ([1.5, 0.25], [0.6, 0.1]), ([1.25, 0.6], [0.1, 0.8]),
               ([1.75, 0.6], [0.1, 0.8]))]
     course = write_course(tmp_path / "walled.json", obstacles=walls, goal=(1.5, 0.6))
-    r = _cli(["--course", str(course), "--log", str(tmp_path / "run"), "--sil-camera", "truth", "--json"], timeout=90)
+    r = _cli(["--course", str(course), "--log", str(tmp_path / "run"), "--sil-camera", "truth", *STEPPED, "--json"], timeout=90)
     assert r.returncode == 1
     end = json.loads(r.stdout.strip().splitlines()[-1])
     assert end["ended_by"] == "planning" and "goal_unreachable" in end["reason"]
@@ -197,7 +212,7 @@ def test_an_unreachable_goal_ends_the_run_with_that_reason(strut_sil, tmp_path):
 def test_twenty_percent_loss_each_way_still_reaches_the_goal_with_heartbeats_kept(strut_sil, tmp_path):
     course = write_course(tmp_path / "short.json")
     run = tmp_path / "run"
-    r = _cli(["--course", str(course), "--log", str(run), "--tendon-speed", "2", "--sil-camera", "truth",
+    r = _cli(["--course", str(course), "--log", str(run), "--tendon-speed", "2", "--sil-camera", "truth", *STEPPED,
               "--loss", "0.2", "--seed", "5", "--json"])
     assert r.returncode == 0, r.stdout + r.stderr
     records = read_records(run)
@@ -221,19 +236,14 @@ def mid_primitive(link, nav, strut, after_exec_id=0) -> bool:
 def _restart_when_running(ctx, strut, times, done):
     """Restart `strut` `times` times, each in the middle of a primitive started after the last one."""
     link, nav, robot = ctx["link"], ctx["navigator"], ctx["robot"]
+    last_exec = [1]  # not during the first primitive: the loop has a completed one behind it
 
-    def go():
-        deadline = time.monotonic() + 60
-        last_exec = 1  # not during the first primitive: the loop has a completed one behind it
-        for _ in range(times):
-            while time.monotonic() < deadline and not mid_primitive(link, nav, strut, last_exec):
-                time.sleep(0.01)
-            if time.monotonic() >= deadline:
-                break
-            last_exec = nav.exec_id
+    def check():
+        if len(done) < times and mid_primitive(link, nav, strut, last_exec[0]):
+            last_exec[0] = nav.exec_id
             robot.restart_strut(strut)
-            done.append(time.monotonic())
-    threading.Thread(target=go, daemon=True).start()
+            done.append(link.clock.now())
+    at_each_step(ctx, check)
 
 
 def test_a_strut_rebooted_mid_primitive_is_recovered_and_the_run_reaches_the_goal(strut_sil, tmp_path):

@@ -1,10 +1,11 @@
 """A strut dies mid-primitive (kill -9 of its strut-sil): the session notices its telemetry stop
 and stops the other two within 300 ms of its last telemetry (issue 20 item 2), with a
 `strut_lost` record; the run then ends naming it (the recovery waits for it and gives up).
+
+On the stepped SIL clock (sil/stepper.py): the 300 ms are the struts' and the daemon's own time, so
+a loaded machine cannot stretch them, and the kill happens inside a step (a clock driver).
 """
 import json
-import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -26,7 +27,8 @@ def _spec(tmp_path, *extra):
 
     p = argparse.ArgumentParser()
     register(p.add_subparsers())
-    args = p.parse_args(["run", "--course", str(_course(tmp_path / "c.json")), "--sil-camera", "truth", *extra])
+    args = p.parse_args(["run", "--course", str(_course(tmp_path / "c.json")), "--sil-camera", "truth", "--sil-clock", "stepped",
+                         *extra])
     spec = build_spec(args, tmp_path / "run")
     spec.plot = False
     return spec
@@ -46,17 +48,13 @@ def test_survivors_stop_within_300_ms_of_a_dead_struts_last_telemetry(strut_sil,
             seen.append((health.telemetry_rx_t, strut, health.state, list(frame.message["motor_cmd"])))
         link.session._on_telemetry = record
 
-        def kill():
-            deadline = time.monotonic() + 40
-            while time.monotonic() < deadline:
-                h = link.health.get(1)
-                if (nav.exec_id >= 2 and h is not None and h.state == "RUNNING" and h.telemetry["step"] == 1
-                        and h.age_s() < 0.1):
-                    ctx["robot"].struts.kill(1)
-                    killed.append(time.monotonic())
-                    return
-                time.sleep(0.01)
-        threading.Thread(target=kill, daemon=True).start()
+        def kill():  # a clock driver: in every step, after the link's pump
+            h = link.health.get(1)
+            if (not killed and nav.exec_id >= 2 and h is not None and h.state == "RUNNING"
+                    and h.telemetry["step"] == 1 and h.age_s(link.clock.now()) < 0.1):
+                ctx["robot"].struts.kill(1)
+                killed.append(link.clock.now())
+        link.clock.drivers.append(kill)
 
     spec.on_started = watch
     end = run_session(spec)
