@@ -52,6 +52,8 @@ const char kUsage[] =
     "  --plant-noise        built-in plant: +-1 count sensor noise\n"
     "  --plant-speed F      built-in plant: motor speed x F (default 1; the SIL demo runs faster)\n"
     "  --plant-polarity A,B built-in plant: motor wiring polarity, +1 or -1 each (1,1)\n"
+    "  --plant-jam M@T_S    built-in plant: motor M's winch (0 or 1) jams T_S seconds of strut time\n"
+    "                       after start, its tendon held still whatever the command (a fault test)\n"
     "  --battery PROFILE    pack voltage: V, or steps V@T_S,... (volts from T_S seconds after start,\n"
     "                       e.g. 7.8,6.2@5); below 6.6 V for 1 s the strut brakes, FAULT BATTERY_LOW\n"
     "                       (default: not measured, TELEMETRY battery_dv 0)\n"
@@ -118,6 +120,8 @@ int main(int argc, char **argv)
     const char *key_file = nullptr, *state_dir = nullptr, *status_file = nullptr;
     bool stepped = false, console = false, noise = false;
     long plant_port = -1, step_port = -1;
+    int jam_motor = -1;  // --plant-jam
+    float jam_after_s = 0.0f;
     float init0 = 200.0f, init1 = 200.0f, pol0 = 1.0f, pol1 = 1.0f, duration = -1.0f;
     tg::LinkImpairment imp;
 
@@ -134,6 +138,7 @@ int main(int argc, char **argv)
         {"battery", required_argument, nullptr, 'B'},
         {"duplicate", required_argument, nullptr, 'U'},
         {"step-port", required_argument, nullptr, 'T'},
+        {"plant-jam", required_argument, nullptr, 'J'},
         {nullptr, 0, nullptr, 0}};
     float plant_speed = 1.0f;  // built-in plant motor speed multiplier (--plant-speed)
     const char *battery_profile = nullptr;  // --battery
@@ -184,6 +189,15 @@ int main(int argc, char **argv)
                 return fail("--plant-init-mm must be two lengths 80..260 mm like 200,200, got", optarg);
             break;
         case 'N': noise = true; break;
+        case 'J': {
+            const char *at = strchr(optarg, '@');
+            if (at == nullptr || at - optarg != 1 || (optarg[0] != '0' && optarg[0] != '1') ||
+                !tg::parse_float(at + 1, &f) || f < 0.0f)
+                return fail("--plant-jam must be MOTOR@SECONDS with motor 0 or 1, like 0@2.5, got", optarg);
+            jam_motor = optarg[0] - '0';
+            jam_after_s = f;
+            break;
+        }
         case 'T':
             if (!tg::parse_uint(optarg, &u) || u == 0 || u > 65535) return fail("--step-port must be 1..65535, got", optarg);
             step_port = (long)u;
@@ -229,6 +243,8 @@ int main(int argc, char **argv)
     if (stepped && plant_port < 0 && step_port < 0)
         return fail("--clock stepped needs --plant udp:PORT (a simulator steps it) or --step-port P (the built-in plant, stepped)",
                     nullptr);
+    if (jam_motor >= 0 && plant_port >= 0)
+        return fail("--plant-jam is for the built-in plant (an external simulator jams its own winches)", nullptr);
     if (step_port >= 0 && (!stepped || plant_port >= 0))
         return fail("--step-port is for the built-in plant on a stepped clock (--clock stepped, no --plant udp:PORT)", nullptr);
     uint8_t key[32];
@@ -294,6 +310,10 @@ int main(int argc, char **argv)
         }
         uint64_t now = clock.now64_us();
         if (duration > 0.0f && (float)(now - t_start) * 1.0e-6f >= duration) break;
+        if (jam_motor >= 0 && (float)(now - t_start) * 1.0e-6f >= jam_after_s) {
+            plant.model().jam((uint8_t)jam_motor, true);
+            jam_motor = -1;
+        }
         if (!plant.external()) plant.advance_to(now);
         if (stepped) {
             pollfd pf[1] = {{plant.fd(), POLLIN, 0}};  // only an S line moves a stepped strut

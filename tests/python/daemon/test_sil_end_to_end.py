@@ -291,3 +291,19 @@ def test_a_strut_that_keeps_rebooting_ends_the_run_with_that_reason(strut_sil, t
     assert steps.count("done") == 1 and steps[-1] == "gave_up"
     assert last(records, "estop")["unacknowledged"] == []
     _assert_all_stopped(records)
+
+
+def test_a_jammed_winch_raises_motor_stall_and_the_run_ends_with_the_motors_stopped(strut_sil, tmp_path):
+    # every strut's motor 0 jams 1.5 s of strut time after start, in the first primitive (strut-sil
+    # --plant-jam): winding one in then stalls it; on the stepped clock, as the twin's jam test
+    # (tests/python/sim/test_twin.py) is on the physics'
+    spec = _spec(tmp_path, write_course(tmp_path / "c.json", goal=(1.8, 0.6)), "--strut-arg=--plant-jam=0@1.5")
+    spec.plot = False
+    end = run_session(spec)
+    assert not end["success"] and end["ended_by"] == "strut" and "MOTOR_STALL" in end["reason"], end
+    records = read_records(spec.run_dir)
+    assert any(r["kind"] == "strut_fault" and r["message"]["fault_flags"] for r in records)
+    assert [r for r in records if r["kind"] == "execute"], "the fault came before any primitive"
+    assert records[-1]["kind"] == "end"
+    stopped = last(records, "stopped")["struts"]
+    assert all(st is not None and st["motor_cmd"] == [0, 0] for st in stopped.values()), stopped
