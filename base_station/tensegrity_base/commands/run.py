@@ -180,6 +180,9 @@ def build_spec(args: argparse.Namespace, run_dir: Path, robot: str = "sil") -> o
     if args.reboot_wait_s <= 0 or args.max_reboots < 0:
         raise InputError(f"--reboot-wait-s {args.reboot_wait_s} / --max-reboots {args.max_reboots}: "
                          "the wait must be positive and the count zero or more")
+    if robot == "sil" and args.sil_clock == "stepped" and args.sil_camera != "truth":
+        raise InputError("--sil-clock stepped needs --sil-camera truth: the rendered SIL camera is a 30 Hz "
+                         "stream on the wall clock")
     if args.heartbeat_hz < 10:
         raise InputError(f"--heartbeat-hz {args.heartbeat_hz}: the struts need at least 10 Hz")
     loop = LoopConfig(mode=args.mode, max_pose_age_s=args.max_pose_age_s,

@@ -307,3 +307,38 @@ def test_a_jammed_winch_raises_motor_stall_and_the_run_ends_with_the_motors_stop
     assert records[-1]["kind"] == "end"
     stopped = last(records, "stopped")["struts"]
     assert all(st is not None and st["motor_cmd"] == [0, 0] for st in stopped.values()), stopped
+
+
+#: log fields that hold wall-clock seconds or OS-chosen ports (as tests/python/sim/test_twin.py)
+WALL_FIELDS = {"wall_time", "addr", "startup_s", "compute_s", "sim_s", "time_s", "wall_s", "latency_parts"}
+
+
+def _comparable(v):
+    if isinstance(v, dict):
+        return {k: _comparable(x) for k, x in v.items() if k not in WALL_FIELDS}
+    if isinstance(v, list):
+        return [_comparable(x) for x in v]
+    return v
+
+
+def test_two_stepped_runs_with_one_seed_give_the_same_log(strut_sil, tmp_path):
+    course = write_course(tmp_path / "short.json")
+    logs = []
+    for name in ("a", "b"):
+        run = tmp_path / name
+        r = _cli(["--course", str(course), "--log", str(run), "--sil-camera", "truth", *STEPPED, "--seed", "7",
+                  "--loss", "0.05", "--no-plot", "--quiet"])
+        assert r.returncode == 0, r.stdout + r.stderr
+        logs.append(_comparable(read_records(run)))
+    a, b = logs
+    assert {"telemetry", "plan", "execute", "primitive", "strut_step_reached", "health", "end"} <= {r["kind"] for r in a}
+    assert len(a) == len(b)
+    for ra, rb in zip(a, b, strict=True):
+        assert ra == rb, (ra, rb)
+
+
+def test_the_stepped_clock_with_the_rendered_camera_is_refused_before_anything_starts(tmp_path):
+    r = _cli(["--course", str(write_course(tmp_path / "c.json")), "--log", str(tmp_path / "run"), *STEPPED,
+              "--sil-camera", "render"], timeout=60)
+    assert r.returncode == 2 and "--sil-clock stepped needs --sil-camera truth" in r.stderr
+    assert not (tmp_path / "run").exists()
