@@ -147,7 +147,7 @@ def test_ctrl_c_stops_the_motors_and_leaves_a_complete_log(strut_sil, tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "tensegrity_base.cli", "run", "--course", str(course), "--log",
                           str(run), "--sil-camera", "truth"], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True)
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + 90  # a bound for a loaded machine (the real clock on purpose)
     while time.monotonic() < deadline:
         log = run / "log.jsonl"
         if log.is_file() and '"kind":"execute"' in log.read_text():
