@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from tensegrity_base.sil.launcher import find_strut_sil
 from tensegrity_sim.cli_common import PRIMITIVES_DT_S
 from tensegrity_sim.firmware_plant import (
     FirmwareRun,
@@ -31,7 +32,6 @@ from tensegrity_sim.firmware_plant import (
     load_primitive_targets,
     run_on_firmware,
 )
-from tensegrity_sim.firmware_rig import load_sil_base
 from tensegrity_sim.physics import end_caps, tendon_lengths
 from tensegrity_sim.primitives import Perturbation, perturbed_starts
 from tensegrity_sim.rest import face_of
@@ -195,7 +195,7 @@ def main() -> int:
     torch.set_num_threads(args.threads)
     names = [n.strip() for n in args.primitives.split(",") if n.strip()]
     faces = [f.strip() for f in args.faces.replace(";", " ").split() if f.strip()]
-    exe = load_sil_base().strut_sil_binary()
+    exe = find_strut_sil()
     print(f"firmware: {exe} (built {time.strftime('%Y-%m-%d %H:%M:%S', time.localtime(exe.stat().st_mtime))})"
           f"{', mirror PID settings sent by CONFIG' if args.match_gains else ', firmware default PID settings'}")
     sim = default_simulator(args.dt)

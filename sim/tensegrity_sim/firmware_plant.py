@@ -152,7 +152,7 @@ def run_on_firmware(name: str, face: str, sim: Simulator | None = None, start: S
     call as two 2.5 ms physics steps); start: the start state
     (B = 1; default: `sim.reset(face)`, the settled rest state). config_entries: CONFIG entries sent
     to every strut after its calibration (e.g. other PID gains; {"param", "index", "value"}).
-    exe: strut-sil (default: sil_base.strut_sil_binary(): $TG_STRUT_SIL or build/host). progress:
+    exe: strut-sil (default: sil.launcher.find_strut_sil(): $TG_STRUT_SIL or build/host). progress:
     called with 1 per physics step. Raises RuntimeError when a strut-sil process dies, does not
     answer, or refuses a command.
     """

@@ -4,17 +4,14 @@
 built for the host, build/host/firmware/strut-sil) and exchanges S / M lines with them
 (firmware/README.md, "Plant interface"); `Wiring` maps the physics' nine tendon lengths onto each
 strut's three electrodes' MPR121 counts and the struts' motor commands onto the six actuated tendons
-(robot_3bar.json motors, the reference strain calibration); `load_sil_base` loads the minimal base
-station of firmware/tools/sil_base.py. Every port is chosen by the OS; datagrams stay on 127.0.0.1.
+(robot_3bar.json motors, the reference strain calibration). Every port is chosen by the OS;
+datagrams stay on 127.0.0.1.
 """
 from __future__ import annotations
 
-import importlib.util
 import subprocess
-import sys
 from dataclasses import dataclass
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 from tensegrity_base.daemon.strain_cal import COUNTS_TO_PF as COUNTS_PF  # counts x pF (42 uA, 1 us, 3.3 V)
@@ -22,20 +19,6 @@ from tensegrity_base.dispatch.load import driven_tendons
 from tensegrity_base.link.provision import default_calibration_path, load_calibration, sensors_of
 from tensegrity_base.sil.launcher import StrutSilProcesses
 from tensegrity_base.sil.plant_port import PlantPorts, free_udp_port
-
-REPO = Path(__file__).resolve().parents[2]
-
-
-def load_sil_base() -> ModuleType:
-    """firmware/tools/sil_base.py as a module (it is a script folder, not a package)."""
-    name = "tg_sil_base"
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, REPO / "firmware" / "tools" / "sil_base.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @dataclass(frozen=True)

@@ -1,33 +1,26 @@
-"""Shared fixtures of the firmware's Python tests: the sil_base helper module and strut-sil."""
+"""Shared fixtures of the firmware's Python tests: the strut-sil binary (built on demand)."""
 from __future__ import annotations
 
-import importlib.util
-import sys
+import subprocess
 from pathlib import Path
 
 import pytest
+from tensegrity_base.errors import InputError
+from tensegrity_base.sil.launcher import find_strut_sil
 
 REPO = Path(__file__).resolve().parents[3]
 
 
-def _load_sil_base():
-    path = REPO / "firmware" / "tools" / "sil_base.py"
-    spec = importlib.util.spec_from_file_location("tg_sil_base", path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["tg_sil_base"] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
 @pytest.fixture(scope="session")
-def sil_base():
-    """firmware/tools/sil_base.py as a module."""
-    return _load_sil_base()
-
-
-@pytest.fixture(scope="session")
-def strut_sil(sil_base) -> Path:
-    """The strut-sil executable (built on demand in build/host when missing)."""
-    exe = sil_base.strut_sil_binary()
-    assert exe.exists(), f"strut-sil not found at {exe}"
-    return exe
+def strut_sil() -> Path:
+    """The strut-sil executable: $TG_STRUT_SIL or build/host/firmware (CMake builds it here when missing)."""
+    try:
+        return find_strut_sil()
+    except InputError:
+        pass
+    build = REPO / "build" / "host"
+    if not (build / "build.ninja").exists():
+        subprocess.run(["cmake", "-S", str(REPO), "-B", str(build), "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Debug"],
+                       check=True, capture_output=True)
+    subprocess.run(["cmake", "--build", str(build), "--target", "strut-sil", "-j2"], check=True, capture_output=True)
+    return find_strut_sil()

@@ -1,10 +1,13 @@
-"""End to end: three `strut-sil` processes on loopback UDP, driven by a Python base station.
+"""End to end: three `strut-sil` processes on loopback UDP, driven by the base station's own link.
 
-The struts are provisioned over the protocol (CONFIG with the reference calibration), armed, loaded
-with the published forward roll (robot_3bar.json gaits_normalised.roll, RANGE 100 mm) and run
-through it with the step-synchronisation rule of protocol/SPEC.md section 7, on a clean loopback and on one
-with 5 % loss and 8 ms delay each way (strut-sil --loss / --delay-ms). Then the base station dies
-in the middle of a move and the struts must stop their motors within 250 ms of the last heartbeat.
+The base station is the real one (tensegrity_base.link.StrutLink on the session of link/session.py:
+discovery, heartbeats, retries; dispatch.execute: the step-synchronisation rule of protocol/SPEC.md
+section 7), not a second one written for this test. The struts are provisioned over the protocol
+(CONFIG with the reference calibration, provision.push_calibration), armed, loaded with the
+published forward roll (roll_100_100: RANGE 100 mm) and run through it, on a clean loopback and on
+one with 5 % loss and 8 ms delay each way (strut-sil --loss / --delay-ms). Then the base station
+dies in the middle of a move (its heartbeats stop without a DISARM) and the struts must stop their
+motors within 500 ms of the last heartbeat. Real time on purpose: the struts' own clocks time it.
 """
 from __future__ import annotations
 
@@ -15,6 +18,12 @@ import socket
 import time
 
 import pytest
+from tensegrity_base.dispatch.execute import execute
+from tensegrity_base.dispatch.load import CANONICAL_FACE, load_messages, n_steps
+from tensegrity_base.link.keys import next_boot_id
+from tensegrity_base.link.link import CommandRejected, StrutLink
+from tensegrity_base.link.provision import default_calibration_path, load_calibration, push_calibration
+from tensegrity_base.sil.launcher import StrutSilProcesses
 from tensegrity_protocol import decode
 
 pytestmark = pytest.mark.slow
@@ -26,100 +35,95 @@ pytestmark = pytest.mark.slow
 #: this tests is that the struts stop on their own, within a fraction of a second, not the latency.
 STOP_AFTER_HEARTBEAT_MS = 500
 
-STEP_RE = re.compile(rb"step_start exec=(\d+) prim=(\d+) step=(\d+) t_ms=(\d+)")
-DONE_RE = re.compile(rb"primitive_done exec=(\d+) prim=(\d+) t_ms=(\d+)")
+STEP_RE = re.compile(r"step_start exec=(\d+) prim=(\d+) step=(\d+) t_ms=(\d+)")
+DONE_RE = re.compile(r"primitive_done exec=(\d+) prim=(\d+) t_ms=(\d+)")
+ROLL = "roll_100_100"
 
 
 # A clean loopback, and one that drops 5 % of the datagrams each way and delays them by 8 ms. No
 # jitter: jitter reorders a sender's datagrams and the replay guard then drops the older one by
 # design (SPEC section 4), which loses stream frames such as the LOG events this test reads.
 LINKS = {"clean": [], "lossy": ["--loss", "0.05", "--delay-ms", "8", "--seed", "3"]}
-# STEP_ADVANCE start time ahead of now: three sends (0, 50, 100 ms) plus the 8 ms delay fit in it, so
-# at 5 % loss a strut begins late only when all three are lost (about 1e-4 per strut and step)
-ADVANCE_LEAD_MS = 120
+
+
+class Records:
+    """What the link records (its on_record), kept for the test."""
+
+    def __init__(self) -> None:
+        self.items: list[tuple[str, dict]] = []
+
+    def __call__(self, kind: str, **fields) -> None:
+        self.items.append((kind, fields))
+
+    def of(self, kind: str) -> list[dict]:
+        return [f for k, f in self.items if k == kind]
 
 
 @pytest.fixture(params=sorted(LINKS))
-def robot(request, tmp_path, sil_base, strut_sil):
+def robot(request, tmp_path, strut_sil):
     key = secrets.token_bytes(32)
     key_file = tmp_path / "robot.key"
     key_file.write_text(key.hex() + "\n")
-    base = sil_base.SilBase(key)
-    procs = sil_base.launch_struts(strut_sil, key_file, base.port, tmp_path, extra=LINKS[request.param])
-    # This base station heartbeats from the test's own thread every 20 ms, against the struts' 200 ms
+    rec = Records()
+    link = StrutLink(key, next_boot_id(), on_record=rec)
+    procs = StrutSilProcesses(strut_sil, key_file, link.port, tmp_path, {s: 0 for s in range(3)},
+                              extra_args=LINKS[request.param],
+                              args_for={s: ["--status-file", str(tmp_path / f"status{s}.txt")] for s in range(3)})
+    procs.start()
+    # The link heartbeats from a timer thread of this process every 20 ms, against the struts' 200 ms
     # timeout. A full collection of the garbage collector in a pytest process that has imported the
     # whole suite can hold the GIL for about that long, and did once in CI (both struts faulted
     # HEARTBEAT_LOST at 202 and 204 ms mid-roll). So no collection runs while the struts do: the
     # objects made so far are frozen out of the collector's reach and automatic collection is off
-    # until the struts have stopped. (The daemon heartbeats from a separate process for this reason.)
+    # until the struts have stopped.
     gc.collect()
     gc.freeze()
     gc.disable()
     try:
-        yield base, procs, key, tmp_path, request.param
+        yield link, rec, procs, key, tmp_path, request.param
     finally:
-        sil_base.stop_struts(procs)
+        link.close()
+        procs.stop()
         gc.enable()
         gc.unfreeze()
 
 
-def run_primitive(base, exec_id: int, prim: int, nsteps: int, timeout_s: float = 30.0) -> None:
-    """EXECUTE, then STEP_ADVANCE each step once STEP_REACHED came from all three struts."""
-    t_exec = time.monotonic()
-    base.command(15, "EXECUTE", {"primitive_id": prim, "exec_id": exec_id, "start_time_ms": base.base_ms() + 300})
-    step = 0
-    end = time.monotonic() + timeout_s
-    while step < nsteps:
-        assert time.monotonic() < end, f"primitive stuck at step {step}"
-        base.pump(0.005)
-        reached = {e.src for e in base.of("STEP_REACHED") if e.msg["exec_id"] == exec_id and e.msg["step"] == step}
-        # LOOP_OVERRUN (bit 9) is a warning that stops nothing: a loaded 2-core CI machine may
-        # deschedule a strut-sil process for more than two ticks.
-        faults = [e for e in base.of("FAULT") if e.t >= t_exec and e.msg["cause"] != 9]
-        assert not faults, (f"a strut faulted: {faults[0]}; the longest gap between this base station's "
-                            f"heartbeats so far: {1e3 * base.max_hb_gap_s:.0f} ms")
-        if reached == {1, 2, 3}:
-            step += 1
-            # every strut begins the step at this base-clock time, a retried one included (SPEC section 7)
-            base.command(15, "STEP_ADVANCE", {"exec_id": exec_id, "primitive_id": prim, "step": step,
-                                              "start_time_ms": base.base_ms() + ADVANCE_LEAD_MS})
-
-
-def test_three_struts_roll_in_lockstep_then_stop_when_base_dies(robot, sil_base):
-    base, procs, key, tmp, link = robot
-    base.wait_for(lambda: {e.src for e in base.of("HELLO")} == {1, 2, 3}, 10.0, "HELLO from all three struts")
-    hello = {e.src: e.msg for e in base.of("HELLO")}
-    assert {h["strut_id"] for h in hello.values()} == {0, 1, 2}
+def test_three_struts_roll_in_lockstep_then_stop_when_base_dies(robot):
+    link, rec, procs, key, tmp, kind = robot
+    found = link.discover(timeout_s=10.0)
+    assert sorted(found) == [0, 1, 2]
 
     # Unprovisioned calibration: ARM must be refused (FAULT_ACTIVE, detail CONFIG_INVALID).
-    refused = base.command(15, "ARM", {})
-    assert refused.result == "NACK" and refused.nack.message["error"] == 7
+    with pytest.raises(CommandRejected) as refused:
+        link.arm()
+    assert refused.value.code == "FAULT_ACTIVE"
 
-    for s in range(3):
-        assert base.command(s + 1, "CONFIG", {"op": 0, "entries": sil_base.calibration_entries(s)}).result == "ACK"
-    armed = base.command(15, "ARM", {})
-    assert armed.result == "ACK" and set(armed.by) == {1, 2, 3}
-    steps = {s: sil_base.roll_steps(s, tolerance_mm=5.0) for s in range(3)}
-    for s in range(3):
-        out = base.command(s + 1, "LOAD_PRIMITIVE", {"primitive_id": 0, "flags": 0, "steps": steps[s]})
-        assert out.result == "ACK"
+    push_calibration(link, load_calibration(default_calibration_path()))
+    link.arm()
+    msgs = load_messages(0, ROLL, CANONICAL_FACE, step_timeout_s=6.0)
+    link.command_each(msgs, "LOAD_PRIMITIVE")
+    tolerances = {s: [st["tolerance_dmm"] for st in m["steps"]] for s, m in msgs.items()}
 
     # idle link traffic, for the record (the benchmark script prints it)
-    base.pump(1.0)
-    run_primitive(base, exec_id=1, prim=0, nsteps=3)
-    base.pump(0.3)
+    time.sleep(1.0)
+    res = execute(link, 0, n_steps(ROLL), exec_id=1, step_timeout_s=6.0, tolerances_dmm=tolerances)
+    # LOOP_OVERRUN is a warning that stops nothing: a loaded 2-core CI machine may deschedule a
+    # strut-sil process for more than two ticks (dispatch.execute keeps it as a warning)
+    assert res.status == "done", f"{res.status}: {res.detail}"
+    time.sleep(0.3)
+    nsteps = n_steps(ROLL)
 
     # every strut ran every step; the steps began, and the primitive ended, within 20 ms across the
     # three struts (each strut's own estimate of the base clock, from its LOG events)
     starts: dict[int, dict[int, int]] = {}
     done: dict[int, int] = {}
-    for e in base.of("LOG"):
-        m = STEP_RE.match(e.msg["text"])
+    for e in rec.of("strut_log"):
+        m = STEP_RE.match(e["text"])
         if m and int(m.group(1)) == 1:
-            starts.setdefault(int(m.group(3)), {})[e.src] = int(m.group(4))
-        d = DONE_RE.match(e.msg["text"])
+            starts.setdefault(int(m.group(3)), {})[e["strut"]] = int(m.group(4))
+        d = DONE_RE.match(e["text"])
         if d and int(d.group(1)) == 1:
-            done[e.src] = int(d.group(3))
+            done[e["strut"]] = int(d.group(3))
     # LOG is a stream (never retried), so on the lossy link any LOG may be missing: with 5 % loss,
     # two of a step's three LOGs are lost about once in 140 steps, which made a ">= 2 loggers per
     # step" assertion fail about 2 % of CI runs. That every strut ran every step is checked below
@@ -127,10 +131,10 @@ def test_three_struts_roll_in_lockstep_then_stop_when_base_dies(robot, sil_base)
     # Step 0 starts at the EXECUTE's start time on each strut's synchronised clock, later steps at
     # the STEP_ADVANCE's start time (protocol version 2), so a lost STEP_ADVANCE no longer costs
     # that strut a 50 ms retry (SPEC sections 7-8).
-    lossy = link == "lossy"
-    assert set(starts) <= {0, 1, 2}
+    lossy = kind == "lossy"
+    assert set(starts) <= set(range(nsteps))
     if not lossy:
-        assert sorted(starts) == [0, 1, 2]
+        assert sorted(starts) == list(range(nsteps))
         assert all(len(by) == 3 for by in starts.values()), starts
         assert len(done) == 3, done
     compared = {k: v for k, v in starts.items() if len(v) >= 2}
@@ -141,26 +145,27 @@ def test_three_struts_roll_in_lockstep_then_stop_when_base_dies(robot, sil_base)
     if len(done) >= 2:
         assert max(done.values()) - min(done.values()) <= 20, f"finish spread {done}"
     # every strut reported every step (commands: retried until ACKed, so none may be missing)
-    for step in range(3):
-        assert {e.src for e in base.of("STEP_REACHED") if e.msg["exec_id"] == 1 and e.msg["step"] == step} == {1, 2, 3}
+    for step in range(nsteps):
+        assert {e["strut"] for e in rec.of("strut_step_reached")
+                if e["message"]["exec_id"] == 1 and e["message"]["step"] == step} == {0, 1, 2}
     spreads = {k: max(v.values()) - min(v.values()) for k, v in compared.items()}
     finish = max(done.values()) - min(done.values()) if len(done) >= 2 else None
-    print(f"\n[{link}] step start spread ms {spreads}, finish spread ms {finish}")
+    print(f"\n[{kind}] step start spread ms {spreads}, finish spread ms {finish}")
     # the last shape was reached: every tendon within tolerance of the roll's final row
     for s in range(3):
-        t = base.latest_telemetry(s + 1)
-        assert t["state"] == 2  # HOLDING
+        t = link.health[s].telemetry
+        assert link.health[s].state == "HOLDING"
         assert all(abs(err) <= 60 for err in t["error_dmm"]), t
 
     # a long move, then the base station dies without a word
     targets = [1200] * 6
-    assert base.command(15, "SET_TARGETS", {"targets_dmm": targets}).result == "ACK"
-    base.pump(0.4)
-    moving = [base.latest_telemetry(s + 1)["motor_cmd"] for s in range(3)]
+    link.command([0, 1, 2], "SET_TARGETS", {"targets_dmm": targets})
+    time.sleep(0.4)
+    moving = [link.health[s].telemetry["motor_cmd"] for s in range(3)]
     assert any(abs(c) > 300 for cmds in moving for c in cmds), moving
-    last_hb = base.last_hb_sent
-    port = base.port
-    base.close()
+    port = link.port
+    link.close()  # heartbeats stop at once, no DISARM: a crashed base station
+    last_hb = max(link.last_heartbeat_t.values())
 
     # a passive listener on the base station's port sees what the struts do next
     listen = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -193,9 +198,9 @@ def test_three_struts_roll_in_lockstep_then_stop_when_base_dies(robot, sil_base)
         assert all(t["state"] == 0 and t["motor_cmd"] == [0, 0] for t in tel), tel[-1]
         assert all(t["fault_flags"] & 1 for t in tel)  # HEARTBEAT_LOST reported
     # and nothing odd on the wire: no bad MACs, no replays
-    for p in procs:
-        assert p.poll() is None, "a strut-sil process died"
-    sil_base.stop_struts(procs)
+    for s in range(3):
+        assert procs.alive(s), "a strut-sil process died"
+    procs.stop()
     for i in range(3):
         status = (tmp / f"status{i}.txt").read_text()
         assert "rx_bad_mac 0" in status, status

@@ -14,8 +14,7 @@ import importlib.util
 import json
 import secrets
 import socket
-import subprocess
-import sys
+import threading
 import time
 from pathlib import Path
 
@@ -122,8 +121,10 @@ def test_the_strut_firmware_reports_the_robot_files_nine_numbers(tmp_path):
     """Three strut-sil processes on an external plant: each is given the MPR121 counts of its three
     sensed tendons' lengths (through the robot file's calibration, as the SIL plant does) and must
     report those lengths, to within what one count of the sensor resolves."""
-    sys.path.insert(0, str(ROOT / "firmware" / "tools"))
-    import sil_base
+    from tensegrity_base.link.keys import next_boot_id
+    from tensegrity_base.link.link import StrutLink
+    from tensegrity_base.link.provision import push_calibration
+    from tensegrity_base.sil.launcher import StrutSilProcesses, find_strut_sil
 
     doc = _robot()
     m, b = np.asarray(doc["sensors"]["cal_m_pF_per_mm"]), np.asarray(doc["sensors"]["cal_b_pF"])
@@ -132,22 +133,19 @@ def test_the_strut_firmware_reports_the_robot_files_nine_numbers(tmp_path):
     counts = {s: [int(np.rint(COUNTS_PF / (m[t] * expected[t] + b[t]))) for t in ts] for s, ts in sensed.items()}
     key = secrets.token_bytes(32)
     (tmp_path / "robot.key").write_text(key.hex() + "\n")
-    base = sil_base.SilBase(key)
-    plants, procs = {}, []
-    try:
-        for s in range(3):
-            plant = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            plant.bind(("127.0.0.1", 0))
-            plant.setblocking(False)
-            port = free_udp_port()
-            plants[s] = (plant, port)
-            procs.append(subprocess.Popen(
-                [str(sil_base.strut_sil_binary()), "--strut-id", str(s), "--port", "0", "--base",
-                 f"127.0.0.1:{base.port}", "--key-file", str(tmp_path / "robot.key"), "--plant", f"udp:{port}"],
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL))
-        time.sleep(0.2)
+    link = StrutLink(key, next_boot_id())  # the base station's own link
+    plants = {}
+    for s in range(3):
+        plant = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        plant.bind(("127.0.0.1", 0))
+        plant.setblocking(False)
+        plants[s] = (plant, free_udp_port())
+    procs = StrutSilProcesses(find_strut_sil(), tmp_path / "robot.key", link.port, tmp_path, {s: 0 for s in range(3)},
+                              args_for={s: ["--plant", f"udp:{port}"] for s, (_, port) in plants.items()})
+    stop = threading.Event()
 
-        def feed():  # the plant's S lines (real clock: the strut uses the latest each tick)
+    def feed():  # the plant's S lines (real clock: the strut uses the latest each tick)
+        while not stop.is_set():
             for s, (plant, port) in plants.items():
                 c = counts[s]
                 plant.sendto(f"S 0 {c[0]} {c[1]} {c[2]}\n".encode(), ("127.0.0.1", port))
@@ -156,25 +154,25 @@ def test_the_strut_firmware_reports_the_robot_files_nine_numbers(tmp_path):
                         plant.recv(200)  # its M lines (disarmed: standby)
                 except BlockingIOError:
                     pass
-            return False
+            stop.wait(0.005)
 
-        base.wait_for(lambda: feed() or {e.src for e in base.of("HELLO")} == {1, 2, 3}, 10.0, "HELLO from 3 struts")
-        for s in range(3):
-            entries = []
-            for e, t in enumerate(sensed[s]):
-                entries += [{"param": 4, "index": e, "value": float(m[t])}, {"param": 5, "index": e, "value": float(b[t])}]
-            assert base.command(s + 1, "CONFIG", {"op": 0, "entries": entries}).result == "ACK"
-        t_cal = time.monotonic()
-        base.wait_for(lambda: feed() or time.monotonic() - t_cal > 1.0, 5.0, "a second of telemetry")
+    feeder = threading.Thread(target=feed, daemon=True)
+    try:
+        procs.start()
+        feeder.start()
+        link.discover(timeout_s=10.0)
+        push_calibration(link, {"m": [float(v) for v in m], "b": [float(v) for v in b]})
+        time.sleep(1.0)  # a second of telemetry with that calibration
         got = np.full(9, np.nan)
         for s in range(3):
-            tel = base.latest_telemetry(s + 1)
+            tel = link.health[s].telemetry
             assert tel is not None and tel["raw_counts"] == counts[s], (s, tel)
             for t, dmm in zip(sensed[s], tel["length_dmm"], strict=True):
                 got[t] = dmm / 10.0
     finally:
-        sil_base.stop_struts(procs)
-        base.close()
+        stop.set()
+        link.close()
+        procs.stop()
         for plant, _ in plants.values():
             plant.close()
     # half a count either way, in mm at this length, plus the telemetry's 0.1 mm
