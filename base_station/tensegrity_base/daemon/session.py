@@ -60,9 +60,15 @@ def _sigterm(signum: int, frame: Any) -> None:
     raise _Terminated()
 
 
-def make_planner(library: Any, course: Any, config: Any = None) -> Any:
+def make_planner(library: Any, course: Any, config: Any = None, worker: bool = False) -> Any:
+    """The run's planner; with `worker` its searches run in a worker process (daemon/planner_worker.py:
+    on the real clock a search in this process starves the heartbeat thread on a loaded machine)."""
     from tensegrity_base.planner import Planner, PlannerConfig
 
+    if worker:
+        from tensegrity_base.daemon.planner_worker import PlannerWorker
+
+        return PlannerWorker(library, course, config or PlannerConfig())
     return Planner(library, course, config or PlannerConfig())
 
 
@@ -81,6 +87,7 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
     log.save_json("course.json", spec.course.to_dict())
     log.save_json("library.json", library_to_dict(spec.library))
     robot = None
+    planner: Any = None
     link: StrutLink | None = None
     nav: Navigator | None = None
     private: Path | None = None
@@ -117,6 +124,11 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
             from tensegrity_base.view.frames import attach_frames
 
             attach_frames(camera, log, spec.frame_hz)
+        # Built before discovery starts the heartbeats (building it holds this process's interpreter
+        # lock for a while). Its searches run in a worker process on the real clock; on a stepped clock
+        # a search takes no stepped time and cannot delay a heartbeat, so it stays in this process.
+        planner = make_planner(spec.library, inflate(spec.course, spec.plan_margin_m), spec.planner_config,
+                               worker=not getattr(clock, "stepped", False))
         found = link.discover(timeout_s=spec.discover_timeout_s)
         log.write("discovered", struts={s: {"fw": i.fw, "addr": list(i.addr), "boot_id": i.boot_id}
                                         for s, i in found.items()})
@@ -129,7 +141,6 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
             log.write("calibration_pushed", source=str(spec.calibration))
             hooks.reconfigure = _repush(link, cal, log, str(spec.calibration))
         link.arm(found)
-        planner = make_planner(spec.library, inflate(spec.course, spec.plan_margin_m), spec.planner_config)
         nav = Navigator(spec.course, spec.library, planner, link, camera, log, spec.loop, hooks=hooks)
         if spec.on_started is not None:
             spec.on_started({"link": link, "robot": robot, "navigator": nav})
@@ -181,6 +192,8 @@ def run_session(spec: RunSpec) -> dict[str, Any]:
                 link.close()
             if robot is not None:
                 robot.close()
+            if hasattr(planner, "close"):
+                planner.close()
             if private is not None:
                 shutil.rmtree(private, ignore_errors=True)
             if old_term is not None:

@@ -102,7 +102,9 @@ def _children_named(parent: int, name: str) -> list[int]:
 def test_the_daemon_killed_by_sigkill_mid_run_leaves_no_strut_sil(strut_sil, tmp_path):
     """`tensegrity-base run --robot sil` has no chance to stop its struts when it is killed -9: they
     must notice by themselves (motors to standby). Its heartbeats come from a thread of its own
-    process (link.link), so nothing of it may be left running either."""
+    process (link.link); its only Python children are the planner's worker process
+    (daemon/planner_worker.py) and multiprocessing's resource tracker, which end when the pipe to
+    it closes: nothing of it may be left running either."""
     root = Path(__file__).resolve().parents[3]
     run = tmp_path / "run"
     course = tmp_path / "c.json"
@@ -113,6 +115,7 @@ def test_the_daemon_killed_by_sigkill_mid_run_leaves_no_strut_sil(strut_sil, tmp
                                str(run), "--sil-camera", "truth", "--strut-sil", str(strut_sil)], cwd=root,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     struts: list[int] = []
+    helpers: list[int] = []
     try:
         deadline = time.monotonic() + 60
         log = run / "log.jsonl"
@@ -122,10 +125,10 @@ def test_the_daemon_killed_by_sigkill_mid_run_leaves_no_strut_sil(strut_sil, tmp
         struts = _children_named(daemon.pid, "strut-sil")
         assert len(struts) == 3, f"expected the run's three strut-sil processes, found {struts}"
         helpers = _children_named(daemon.pid, "python") + _children_named(daemon.pid, "python3")
-        assert helpers == [], f"heartbeats come from the daemon's own process, yet it has children {helpers}"
+        assert 1 <= len(helpers) <= 2, f"expected the planner worker (and a resource tracker), found {helpers}"
         daemon.send_signal(signal.SIGKILL)
         daemon.wait(timeout=10)
-        left = _left_after(struts, GONE_WITHIN_S)
+        left = _left_after(struts + helpers, GONE_WITHIN_S)
         assert not left, f"{left} still running {GONE_WITHIN_S} s after the daemon was killed -9"
     finally:
-        _kill_all(daemon, struts)
+        _kill_all(daemon, struts + helpers)
