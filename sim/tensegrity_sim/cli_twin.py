@@ -62,9 +62,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "every tick sees fresh tendon lengths; 2 halves the round trips on a loaded machine, "
                         "with readings up to 5 ms old)")
     p.add_argument("--realtime", action="store_true",
-                   help="pace the twin to the wall clock (never faster than real time). Without it (default) "
+                   help="pace the twin to the wall clock (never faster than real time); the rendered camera is "
+                        "then a 30 Hz stream whose frames age while they are drawn, as the robot's. Without it (default) "
                         "the plant owns the clock and the daemon steps with it: nothing waits on the wall "
-                        "clock and the same seed gives the same log.jsonl apart from wall-clock fields")
+                        "clock, the camera renders a fresh frame for each read (at least one after each primitive) "
+                        "and the same seed gives the same log.jsonl apart from wall-clock fields")
     p.add_argument("--strut-sil", default=None, help="path of the strut-sil binary (default: build/host/firmware)")
     p.add_argument("--no-plot", action="store_true", help="do not draw trajectory.png")
     p.add_argument("--json", action="store_true", help="print the end record as JSON")

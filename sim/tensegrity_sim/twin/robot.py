@@ -159,6 +159,11 @@ class TwinRenderCamera:
         snap = wait_for_tick(self.shared, not_before, self.stall_s, self.poll_s, self.clock)
         if snap is None:
             return PoseReading(self.clock.now(), False, None, reason=f"twin plant: no new tick for {self.stall_s:.1f} s")
+        return self.measure(snap)
+
+    def measure(self, snap: dict) -> PoseReading:
+        """Render the plant snapshot `snap` and estimate the pose on it (also the 30 Hz stream's
+        frame, twin/stream_camera.py)."""
         g = self.glue
         t0 = time.monotonic()
         x, y, h = snap["pose"]

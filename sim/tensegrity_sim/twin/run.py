@@ -128,8 +128,13 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
 
     loop = LoopConfig(mode=opts.mode, max_primitives=opts.max_primitives, step_timeout_s=opts.step_timeout_s,
                       plan_budget_s=opts.plan_budget_s, max_pose_age_s=opts.max_pose_age_s, start_face=opts.start_face)
-    camera = TwinRenderCamera(shared, course, opts.seed, clock) if opts.camera == "render" \
-        else TwinCamera(shared, opts.seed, clock)
+    if opts.camera == "render" and opts.realtime:  # the wall-paced twin: a 30 Hz stream, as the robot's camera
+        from tensegrity_sim.twin.stream_camera import TwinStreamCamera
+
+        camera: Any = TwinStreamCamera(shared, course, opts.seed, clock)
+    else:  # stepped: rendered on demand, a fresh frame for each read (at least one after each primitive)
+        camera = TwinRenderCamera(shared, course, opts.seed, clock) if opts.camera == "render" \
+            else TwinCamera(shared, opts.seed, clock)
     spec = RunSpec(course=course, course_path=str(opts.course), library=library, library_path=str(opts.library),
                    run_dir=run_dir, robot="twin", loop=loop, key_file=key_file, bind=("127.0.0.1", port),
                    camera=camera, calibration=default_calibration_path(),
@@ -143,7 +148,9 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
     try:
         end = run_session(spec)
     finally:
-        clock.leave()
+        clock.leave()  # first: the plant ticks on without this thread, so the camera's sleep ends
+        if hasattr(camera, "close"):
+            camera.close()  # the --realtime stream's thread
         daemon_cpu_s = time.process_time() - cpu0
         stop_plant(proc, shared)
         ticking.clear()
