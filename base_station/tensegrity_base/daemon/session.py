@@ -65,7 +65,10 @@ def make_planner(library: Any, course: Any, config: Any = None, worker: bool = F
     on the real clock a search in this process starves the heartbeat thread on a loaded machine)."""
     from tensegrity_base.planner import Planner, PlannerConfig
 
-    if worker:
+    import multiprocessing
+
+    # a daemonic process (a pool's worker) may not start processes of its own: it plans in process
+    if worker and not multiprocessing.current_process().daemon:
         from tensegrity_base.daemon.planner_worker import PlannerWorker
 
         return PlannerWorker(library, course, config or PlannerConfig())
