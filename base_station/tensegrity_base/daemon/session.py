@@ -63,9 +63,9 @@ def _sigterm(signum: int, frame: Any) -> None:
 def make_planner(library: Any, course: Any, config: Any = None, worker: bool = False) -> Any:
     """The run's planner; with `worker` its searches run in a worker process (daemon/planner_worker.py:
     on the real clock a search in this process starves the heartbeat thread on a loaded machine)."""
-    from tensegrity_base.planner import Planner, PlannerConfig
-
     import multiprocessing
+
+    from tensegrity_base.planner import Planner, PlannerConfig
 
     # a daemonic process (a pool's worker) may not start processes of its own: it plans in process
     if worker and not multiprocessing.current_process().daemon:
