@@ -64,6 +64,8 @@ class SteppedClock:
         #: run at each advance before any sleeper wakes (a stepped link's pump: datagrams and timers
         #: due at the new time are handled first, whatever the threads' scheduling)
         self.drivers: list[Callable[[], None]] = []
+        #: set by fail(): why the owner stopped advancing; every sleeper raises it at once
+        self.failure: str | None = None
 
     # -- lockstep: the owner advances only once every member thread waits for a later time
     def join(self) -> None:
@@ -97,6 +99,14 @@ class SteppedClock:
     def now(self) -> float:
         return self._t
 
+    def fail(self, why: str) -> None:
+        """The owner cannot advance any more (a stepped strut hung, say): every thread asleep on
+        this clock, and every later sleep(), raises RuntimeError(why) instead of waiting for its
+        wall-clock timeout."""
+        with self._cond:
+            self.failure = why
+            self._cond.notify_all()
+
     def advance(self, dt: float) -> float:
         """Move time forward by dt (>= 0) and wake the sleepers now due; returns the new time."""
         if dt < 0:
@@ -129,6 +139,8 @@ class SteppedClock:
             self._cond.notify_all()  # an owner in wait_idle() may go on
             try:
                 while self._released < wake:
+                    if self.failure is not None:
+                        raise RuntimeError(self.failure)
                     left = deadline - time.monotonic()
                     if left <= 0:
                         raise TimeoutError(f"stepped clock stuck at {self._t:.3f} s, waiting for {wake:.3f} s "

@@ -76,8 +76,9 @@ class SilStepper:
                 self.clock.advance_to(self.clock_time(t))
                 while not self._stop.is_set() and not self.clock.wait_idle(wall_timeout_s=0.5):
                     pass
-        except BaseException as exc:  # noqa: BLE001 - the daemon's next sleep times out and names it
+        except BaseException as exc:  # noqa: BLE001 - the daemon's sleep raises it (SteppedClock.fail)
             self.error = exc
+            self.clock.fail(f"the SIL stepper stopped at strut time {self.t_us / 1e6:.3f} s: {exc}")
 
     def restart(self, strut: int) -> None:
         """Kill strut `strut` and start it again (same port, key, state: a board that lost power),

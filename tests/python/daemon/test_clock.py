@@ -2,6 +2,7 @@
 it; the owner's wait_idle() returns once every member thread sleeps past the current time, and the
 drivers run before any sleeper wakes."""
 import threading
+import time
 
 import pytest
 from tensegrity_base.clock import MonotonicClock, SteppedClock
@@ -67,3 +68,23 @@ def test_time_never_goes_back_and_an_unadvanced_sleep_says_so():
     auto.sleep(0.25)
     assert auto.now() == 0.25
     assert MonotonicClock().now() > 0
+
+
+def test_an_owner_that_fails_wakes_its_sleepers_with_the_reason_at_once():
+    clock = SteppedClock(wall_timeout_s=30.0)
+    got: list[BaseException] = []
+
+    def sleeper():
+        try:
+            clock.sleep(1.0)
+        except RuntimeError as exc:
+            got.append(exc)
+    t = threading.Thread(target=sleeper)
+    t.start()
+    t0 = time.monotonic()
+    clock.fail("strut 1 hung")
+    t.join(timeout=5.0)
+    assert got and "strut 1 hung" in str(got[0])
+    assert time.monotonic() - t0 < 2.0  # not the 30 s wall-clock timeout
+    with pytest.raises(RuntimeError, match="strut 1 hung"):
+        clock.sleep(0.1)
