@@ -2,7 +2,7 @@
 """SIL statistics of the navigation daemon: many closed-loop and open-loop runs on one course, with
 and without datagram loss, each a full `tensegrity-base run --robot sil` (three strut-sil processes,
 the primitive-level plant, the SIL camera), seeds 0..N-1; or, with `--courses COURSE_SET`, one run
-per course of any course-set file (seed 0), reporting per configuration the courses the planner
+per course of any course-set file (seeds 0..--seeds-1), reporting per configuration the courses the planner
 proved unreachable, success over the rest, collisions and boundary exits, primitives executed
 against the first plan's, and per course the end -> EXECUTE median.
 
@@ -90,6 +90,10 @@ def summarize(rows: list[dict]) -> dict:
             "collisions": sum(r["collisions"] for r in rows),
             "boundary_exits": sum(r["ended_by"] == "boundary" for r in rows),
             "median_executed_over_first_plan": float(np.median(ratios)) if ratios else None,
+            "max_executed_over_first_plan": float(np.max(ratios)) if ratios else None,
+            "success_not_proven_by_seed": {str(s): [sum(r["success"] for r in open_rows if r["seed"] == s),
+                                                    sum(r["seed"] == s for r in open_rows)]
+                                           for s in sorted({r["seed"] for r in rows})},
             "per_course": [{"course": r.get("course"), "seed": r["seed"], "success": r["success"],
                             "ended_by": r["ended_by"], "primitives": r["primitives"],
                             "first_plan_primitives": r.get("first_plan_primitives"), "collisions": r["collisions"],
@@ -118,9 +122,11 @@ def main() -> int:
                     help="comma list of closed, open, closed-loss20, open-loss20")
     ap.add_argument("--courses", default=None, metavar="COURSE_SET",
                     help="a course-set file ({\"set\": [course, ...]}, e.g. base_station/bench/course_sets/"
-                         "sil_six_box.json): one run per course and configuration (seed 0) instead of --trials seeds "
+                         "sil_six_box.json): one run per course, configuration and seed (--seeds) instead of --trials seeds "
                          "on the default course")
     ap.add_argument("--limit", type=int, default=None, help="with --courses: only the first N courses")
+    ap.add_argument("--seeds", type=int, default=1,
+                    help="with --courses: runs per course and configuration, seeds 0..N-1 (default 1)")
     ap.add_argument("--runs-dir", default="runs/bench_sil", help="where the run folders go")
     ap.add_argument("--out", default="runs/bench_sil.json", help="JSON results")
     ap.add_argument("run_args", nargs=argparse.REMAINDER,
@@ -154,7 +160,9 @@ def main() -> int:
             path = cdir / f"course{i:03d}.json"
             save_course(c, path)
             course_files.append(path)
-    seeds = range(a.trials) if not a.courses else range(1)
+    if a.seeds < 1:
+        ap.error(f"--seeds: must be at least 1, got {a.seeds}")
+    seeds = range(a.trials) if not a.courses else range(a.seeds)
     jobs = [(c, s, f) for c in cfgs for f in course_files for s in seeds]
     results: dict[str, list] = {c["name"]: [] for c in cfgs}
     with ThreadPoolExecutor(max_workers=a.jobs) as pool, tqdm(total=len(jobs), desc="SIL trials") as bar:

@@ -8,9 +8,13 @@ The first plan gets `first_plan_tries` tries, each with `first_plan_growth` time
 the last; a failed first plan ends the run only when the planner proved the goal unreachable (or
 after the last try). When a later re-plan fails, the next primitive of the last plan is executed
 only if its motion is collision-free from the measured pose (the planner's check); otherwise the
-robot stays stopped while one search with 16 times the budget runs, then (if that found no path and
-no proof for any motion) the same search with a third of the collision slack (Planner.fine_planner),
-and the run ends if that fails too. Progress watch: when the best distance to the goal over the last `progress_window` primitives
+robot stays stopped (a `safe_stop` record says why) while one search with 16 times the budget runs,
+then (if that found no path and no proof for any motion) the same search with a third of the
+collision slack (Planner.fine_planner, CPU cap `fine_budget_s`), and the run ends if that fails too.
+A fine-margin plan is then kept for up to `fine_hold` primitives: each re-plan tracks it with the
+fine planner (cheap, no flood) and tries a short default-margin search beside it, which takes over as
+soon as it finds a path; so the expensive searches run once, not after every primitive of a narrow
+stretch (they made the p95 of end -> EXECUTE 5.6 s). Progress watch: when the best distance to the goal over the last `progress_window` primitives
 is not `progress_min_m` better than before, the next searches get 4 times (up to 64 times) the
 budget and the lattice flood. Open loop (the paper's baseline): plan once and execute every
 primitive without feedback.
@@ -85,6 +89,8 @@ class LoopConfig:
     commit_margin: float = 0.15  # a fresh plan replaces the tracked one only if this much cheaper (fraction)
     progress_window: int = 6  # primitives without progress towards the goal before the search widens
     progress_min_m: float = 0.05
+    fine_budget_s: float = 4.0  # CPU cap of the fine-margin last-resort search
+    fine_hold: int = 8  # primitives a fine-margin plan is tracked before the default margins are asked again
 
 
 @dataclass
@@ -144,6 +150,9 @@ class Navigator:
         self.clock = clock_of(link)
         self.last_pose: PoseReading | None = None  # the last pose the loop used (for an interrupted run's record)
         self._unrecorded = False  # a completed primitive whose record waits for the pose after it
+        self._fine: Any = None  # the fine-margin planner while its plan is being followed
+        self._fine_left = 0  # primitives the fine-margin plan is still followed for
+        self._owner: Any = planner  # the planner whose plan the loop follows (its checker judges the fallback)
 
     @property
     def exec_id(self) -> int:
@@ -207,9 +216,13 @@ class Navigator:
                     break
             self._parts["plan_s"] = time.monotonic() - t0
             return result
+        base = getattr(self.planner.config, "max_expansions", 2000)
+        if self._fine is not None and self._fine_left > 0:
+            followed = self._follow_fine(pose, t0, base)
+            if followed is not None:
+                return followed
         tracked = self.planner.replan(pose, self.cfg.plan_budget_s)
         self._log_plan(tracked, pose, time.monotonic() - t0, "tracked")
-        base = getattr(self.planner.config, "max_expansions", 2000)
         widened = widen > 1 or not tracked.success
         # a fresh search every step (cheap); the lattice flood only when tracking failed or progress stalled
         fresh = self.planner.plan(pose, self.cfg.plan_budget_s * (2 if widened else 1),
@@ -224,8 +237,31 @@ class Navigator:
             result = tracked
         self.log.write("commit", kept=not better, tracked_cost_s=getattr(tracked, "cost_s", None) if tracked.success
                        else None, fresh_cost_s=fresh.cost_s if fresh.success else None)
+        self._owner = self.planner
         self._parts["plan_s"] = time.monotonic() - t0
         return result
+
+    def _follow_fine(self, pose: tuple[float, float, float], t0: float, base: int) -> Any:
+        """While a fine-margin plan is followed: a short default-margin search (no flood) takes over when
+        it finds a path; else the fine plan, tracked from `pose` by the fine planner. None when neither
+        did (the fine mode ends, the usual re-plan follows)."""
+        fresh = self.planner.plan(pose, self.cfg.plan_budget_s, max_expansions=base, flood=False)
+        self._log_plan(fresh, pose, time.monotonic() - t0, "fresh, default margins beside a fine plan")
+        if fresh.success and fresh.primitives:
+            self._fine, self._fine_left, self._owner = None, 0, self.planner
+            self.log.write("fine_margins", step="end", why="the default margins found a path again")
+            self._parts["plan_s"] = time.monotonic() - t0
+            return fresh
+        tracked = self._fine.replan(pose, self.cfg.plan_budget_s, flood=False)
+        self._log_plan(tracked, pose, time.monotonic() - t0, "tracked, fine margins")
+        self._parts["plan_s"] = time.monotonic() - t0
+        if tracked.success and tracked.primitives:
+            self._fine_left -= 1
+            self._owner = self._fine
+            return tracked
+        self._fine, self._fine_left, self._owner = None, 0, self.planner
+        self.log.write("fine_margins", step="end", why="the fine plan no longer tracks from the measured pose")
+        return None
 
     def run_primitive(self, name: str, before: PoseReading | None) -> tuple[bool, str, str]:
         """Load and execute `name`; log it. Returns (ok, reason if not ok, status: "done", "load",
@@ -370,30 +406,37 @@ class Navigator:
         base = getattr(getattr(self.planner, "config", None), "max_expansions", None)
         if base is None:
             return self.planner.plan(pose, self.cfg.plan_budget_s)
+        self.log.write("safe_stop", pose=list(pose), why="no plan from the measured pose and no collision-free "
+                       "primitive of the last plan: the robot stays stopped while a larger search runs")
         result = self.planner.plan(pose, 5 * self.cfg.plan_budget_s, max_expansions=16 * base, exact_start=True)
         self._log_plan(result, pose, time.monotonic() - t0, "last resort")
+        self._owner = self.planner
         fine = getattr(self.planner, "fine_planner", None)
         if not result.success and fine is not None and "for any motion" not in getattr(result, "detail", ""):
             # the same search with a third of the collision slack: a drift off a marginal passage can
             # leave the robot where the default margins close every way on (a proof for any motion
             # closes it for this one too, so that is not tried)
             t1 = time.monotonic()
-            result = fine().plan(pose, 5 * self.cfg.plan_budget_s, max_expansions=16 * base, exact_start=True)
+            planner = fine()
+            result = planner.plan(pose, self.cfg.fine_budget_s, max_expansions=16 * base, exact_start=True)
             self._log_plan(result, pose, time.monotonic() - t1, "last resort, fine margins")
+            if result.success and result.primitives:
+                self._fine, self._fine_left, self._owner = planner, self.cfg.fine_hold, planner
+                self.log.write("fine_margins", step="start", hold=self.cfg.fine_hold)
         self._parts["plan_s"] = self._parts.get("plan_s", 0.0) + time.monotonic() - t0
         return result
 
     def _fallback(self, pose: PoseReading, last_plan: list[str], next_index: int) -> str | None:
         """The next primitive of the last plan, only when its motion from the measured pose is
         collision-free (the planner's own conservative check)."""
-        if next_index >= len(last_plan) or not hasattr(self.planner, "checker"):
+        owner = self._owner  # the planner that made the plan, with its own margins
+        if next_index >= len(last_plan) or not hasattr(owner, "checker"):
             return None
         name = last_plan[next_index]
         x, y, th = pose.pose
         try:
-            k = self.planner.motions.names.index(name)
-            free = bool(self.planner.checker.motions_free(
-                np.array([x]), np.array([y]), np.array([th]), self.planner.swept)[0, k])
+            k = owner.motions.names.index(name)
+            free = bool(owner.checker.motions_free(np.array([x]), np.array([y]), np.array([th]), owner.swept)[0, k])
         except (ValueError, IndexError):
             return None
         if not free:

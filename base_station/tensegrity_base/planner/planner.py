@@ -217,14 +217,15 @@ class Planner:
             last.detail = "start hugs an obstacle: first motions checked by exact geometry; " + last.detail
         return last
 
-    def replan(self, measured_pose: Sequence[float], budget_s: float | None = None, executed: int = 1
-               ) -> PlanResult:
+    def replan(self, measured_pose: Sequence[float], budget_s: float | None = None, executed: int = 1,
+               flood: bool | None = None) -> PlanResult:
         """Plan again from a measured pose after ``executed`` primitives of the last plan ran.
 
         Reuses the grids and the heuristic and (``config.replan_repair``) the last plan itself: the
         measured pose tracks it primitive by primitive, with short bridging searches where tracking
         fails and a search to the goal from the end (replan.py). If that fails, or there is no usable
-        last plan, a full search from the measured pose follows within the same budget."""
+        last plan, a full search from the measured pose follows within the same budget (``flood``, default
+        ``config.flood``: with the lattice flood after A* or not, as in :meth:`plan`)."""
         t0, c0 = time.perf_counter(), time.thread_time()
         budget = self.config.budget_s if budget_s is None else budget_s
         pose = np.asarray(measured_pose, dtype=float)
@@ -239,7 +240,7 @@ class Planner:
                 self.annotate(repaired)
                 self.last_result = repaired
                 return repaired
-        result = self.plan(pose, _left(c0, budget))
+        result = self.plan(pose, _left(c0, budget), flood=flood)
         result.time_s = time.perf_counter() - t0
         result.cpu_time_s = time.thread_time() - c0
         return result

@@ -86,3 +86,32 @@ def test_contact_kind_tells_the_boundary_from_an_obstacle():
     assert contact_kind(course, (0.05, 0.8, 0.0), "0,2,5") == "boundary"
     assert contact_kind(course, (2.0, 0.8, 0.0), "0,2,5") == "obstacle"
     assert contact_kind(course, (1.0, 0.8, 0.0), "0,2,5") is None
+
+
+def test_a_fine_margin_plan_is_followed_without_running_the_large_searches_again():
+    # a gap 4 cm wider than the robot: only the fine margins pass it (tests/python/planner/test_fine_margins.py)
+    lib = load_library(reference_file("primitive_tables.json"))
+    lo, hi = 0.8 - 0.185, 0.8 + 0.185
+    course = course_from_dict({"version": 1, "boundary": {"xmin": 0, "xmax": 3, "ymin": 0, "ymax": 1.6},
+                               "obstacles": [{"type": "box", "center": [1.5, lo / 2], "size": [0.1, lo], "yaw": 0.0},
+                                             {"type": "box", "center": [1.5, (1.6 + hi) / 2], "size": [0.1, 1.6 - hi],
+                                              "yaw": 0.0}],
+                               "start": [0.4, 0.8, 0.0], "goal": {"position": [2.6, 0.8], "tolerance": 0.1}}, "gap")
+    planner = Planner(lib, course)
+    nav = _navigator(course, planner)
+    first = nav._last_resort(course.start)
+    assert first.success
+    stages = [r.get("stage") for r in nav.log.records if r["kind"] == "plan"]
+    assert stages == ["last resort", "last resort, fine margins"]
+    assert any(r["kind"] == "safe_stop" for r in nav.log.records)
+    assert nav._owner is planner.fine_planner()
+    # after the first primitive (as predicted), the loop tracks the fine plan: no flood, no last resort
+    nav.log.records.clear()
+    nxt = nav.plan(tuple(first.poses[1]), first=False)
+    assert nxt.success and nxt.primitives
+    stages = [r.get("stage") for r in nav.log.records if r["kind"] == "plan"]
+    assert stages == ["fresh, default margins beside a fine plan", "tracked, fine margins"]
+    assert nav._fine_left == nav.cfg.fine_hold - 1
+    # the stale-plan fallback is judged with the margins of the planner that made the plan
+    k = nxt.primitives[0]
+    assert nav._fallback(_reading(tuple(first.poses[1])), [first.primitives[0], k], 1) == k
