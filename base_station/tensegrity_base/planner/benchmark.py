@@ -64,7 +64,9 @@ def run_course(library: PrimitiveLibrary, course: Course, config: PlannerConfig,
                            "cost_s": result.cost_s, "states_expanded": result.states_expanded,
                            "time_s": total, "cpu_time_s": cpu, "search_time_s": result.time_s,
                            "setup_time_s": result.setup_time_s, "risk": result.risk,
-                           "risk_open_loop": result.risk_open_loop, "min_clearance_m": result.min_clearance_m}
+                           "risk_open_loop": result.risk_open_loop, "min_clearance_m": result.min_clearance_m,
+                           "risk_first": result.risk_first, "margin_m": result.margin_m,
+                           "risk_bounded": result.risk_bounded}
     if compare_w1 and result.success:
         # the best plan weight 1 finds with 10x the expansion budget (no flood, no anytime)
         ref_cfg = replace(config, weight=1.0, anytime=False, flood=False, max_expansions=10 * config.max_expansions)
@@ -105,6 +107,9 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "median_cpu_time_success_s": _percentile([r["cpu_time_s"] for r in ok], 50),
         "median_cpu_time_proof_s": _percentile([r["cpu_time_s"] for r in proven], 50),
         "median_risk": _percentile([r["risk"] for r in ok if r.get("risk") is not None], 50),
+        "risk_bounded_share": (sum(bool(r.get("risk_bounded")) for r in ok) / len(ok)) if ok else float("nan"),
+        "median_risk_first": _percentile([r["risk_first"] for r in ok if r.get("risk_first") is not None], 50),
+        "median_margin_m": _percentile([r.get("margin_m", 0.0) for r in ok], 50),
         "median_min_clearance_m": _percentile([r["min_clearance_m"] for r in ok if r.get("min_clearance_m") is not None], 50),
         "median_cost_over_w1": _percentile(ratios, 50),
         "max_cost_over_w1": max(ratios) if ratios else float("nan"),

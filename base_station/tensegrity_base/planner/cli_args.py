@@ -56,6 +56,13 @@ def add_planner_arguments(parser: argparse.ArgumentParser) -> None:
                         help="cost factor of grid cells too narrow for the circumscribed disc in the heuristic "
                              "(1 = plain distance)")
     parser.add_argument("--batch", type=int, default=None, help="open nodes expanded per vectorised step")
+    parser.add_argument("--endpoint-check-only", action="store_true",
+                        help="THE PAPER'S LOOSER CHECK, for comparison only: a primitive is free when the footprint "
+                             "at its end pose is clear, whatever it sweeps on the way (plans may pass through "
+                             "obstacles); the default checks the whole motion")
+    parser.add_argument("--risk-bound", type=float, default=None,
+                        help="chance constraint: largest estimated closed-loop chance of contact per plan before "
+                             "the search is repeated with extra margins (default 0.01; 0 = off)")
     parser.add_argument("--goal-tolerance", type=float, default=None,
                         help="goal tolerance in metres, overriding the course's")
 
@@ -70,6 +77,10 @@ def config_from_args(args: argparse.Namespace) -> PlannerConfig:
         value = getattr(args, arg, None)
         if value is not None:
             changes[field] = value
+    if getattr(args, "endpoint_check_only", False):
+        changes["endpoint_check_only"] = True
+    if getattr(args, "risk_bound", None) is not None:
+        changes["risk_bound"] = args.risk_bound
     if getattr(args, "no_flood", False):
         changes["flood"] = False
     if getattr(args, "anytime", False):

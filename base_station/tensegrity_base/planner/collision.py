@@ -102,16 +102,17 @@ class CollisionChecker:
     """Footprint-against-course checks on a clearance grid (see the module docstring)."""
 
     def __init__(self, course: Course, footprint: Footprint, resolution_m: float = 0.01,
-                 motion_step_m: float = 0.01, max_disc_radius_m: float = 0.0) -> None:
+                 motion_step_m: float = 0.01, max_disc_radius_m: float = 0.0, extra_margin_m: float = 0.0) -> None:
         """``max_disc_radius_m``: the largest disc any caller will test (e.g. a swept area's bounding
-        disc); the clearance grid's cutoff is set above it, so such tests can pass at all."""
+        disc); the clearance grid's cutoff is set above it, so such tests can pass at all.
+        ``extra_margin_m``: clearance demanded on top of the check's own slack (a hard safety margin)."""
         self.course = course
         self.footprint = footprint
         self.motion_step_m = motion_step_m
-        cutoff = max(footprint.cover_reach, max_disc_radius_m) + 2 * resolution_m + motion_step_m
+        cutoff = max(footprint.cover_reach, max_disc_radius_m) + 2 * resolution_m + motion_step_m + extra_margin_m
         # pad: one primitive plus the footprint beyond the boundary stays on the grid
         self.grid = ClearanceGrid.build(course, resolution_m, cutoff, pad_m=0.5 + footprint.cover_reach)
-        self.margin = self.grid.error + 0.5 * motion_step_m
+        self.margin = self.grid.error + 0.5 * motion_step_m + extra_margin_m
         self._free_above = footprint.circumscribed_radius + self.margin
         self._hit_below = footprint.inscribed_radius - self.grid.error
         self._cx, self._cy = footprint.disc_centers[:, 0], footprint.disc_centers[:, 1]
@@ -194,3 +195,26 @@ class CollisionChecker:
     def clearance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Clearance (m) of points, from the grid (error at most ``grid.error``)."""
         return self.grid.lookup(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+
+
+class EndpointOnlyChecker(CollisionChecker):
+    """The paper's looser check, for benchmarks only (``PlannerConfig.endpoint_check_only``): a
+    primitive counts as free when the footprint at its **end pose** is clear, whatever it sweeps on the
+    way (the published planner checks collisions only at primitive end points; shared/reference
+    README "Known defects"). Its plans may cut through obstacles between end poses."""
+
+    def __init__(self, course: Course, footprint: Footprint, resolution_m: float, motion_step_m: float,
+                 max_disc_radius_m: float, extra_margin_m: float, means: np.ndarray) -> None:
+        super().__init__(course, footprint, resolution_m, motion_step_m, max_disc_radius_m, extra_margin_m)
+        self._means = np.asarray(means, dtype=float)  # (P, 3) primitive end poses in the start frame
+
+    def motions_free(self, x: np.ndarray, y: np.ndarray, th: np.ndarray, swept: SweptCovers) -> np.ndarray:
+        m = self._means
+        c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+        ex = (x[:, None] + c * m[None, :, 0] - s * m[None, :, 1]).ravel()
+        ey = (y[:, None] + s * m[None, :, 0] + c * m[None, :, 1]).ravel()
+        et = (th[:, None] + m[None, :, 2]).ravel()
+        return self.poses_xyz_free(ex, ey, et).reshape(len(x), len(m))
+
+    def motion_free(self, x: float, y: float, th: float, k: int, swept: SweptCovers) -> bool:
+        return bool(self.motions_free(np.array([x]), np.array([y]), np.array([th]), swept)[0, k])

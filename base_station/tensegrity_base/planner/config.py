@@ -55,6 +55,16 @@ class PlannerConfig:
     cspace_cell_m / cspace_heading_bins: before the flood, the quick pose-space proof (cspace.py) on
     cells of that size (a whole number of ``collision_resolution_m``; 0 turns it off): when no chain of
     free pose cells joins start and goal, ``goal_unreachable`` at once, for any primitives.
+    risk_bound / risk_margins_m: the chance constraint. When a found plan's estimated closed-loop chance
+    of contact (risk.py) exceeds ``risk_bound``, the same search runs again (no flood, the same
+    expansion budget, within the CPU cap) with each extra collision margin of ``risk_margins_m`` in
+    turn, and the first plan within the bound is kept, else the plan of least risk, marked
+    ``risk_bounded = False``; 0 turns the bound off. ``extra_margin_m``: clearance the collision check
+    demands on top of its own slack (what those searches set).
+    endpoint_check_only: the paper's looser collision check (only each primitive's end pose, not what it
+    sweeps on the way; shared/reference README "Known defects"), for benchmarks that compare with the
+    paper: its plans may pass through obstacles between end poses. Never the default; the pose-space
+    proof (for continuous motion) is off with it.
     anytime: after the first plan, search again with each of ``anytime_weights`` (up to
     ``anytime_max_expansions`` each, within the CPU cap) and keep the cheapest plan.
     replan_repair, replan_heading_weight_m_per_rad, replan_max_error_m: re-plans track the last plan
@@ -88,6 +98,10 @@ class PlannerConfig:
     flood_fine_below_m: float = 0.25
     cspace_cell_m: float = 0.02
     cspace_heading_bins: int = 32
+    risk_bound: float = 0.01
+    risk_margins_m: tuple[float, ...] = (0.01, 0.02)
+    extra_margin_m: float = 0.0
+    endpoint_check_only: bool = False
     anytime: bool = False
     anytime_weights: tuple[float, ...] = (2.0, 1.5, 1.0)
     anytime_max_expansions: int = 20_000
@@ -118,6 +132,11 @@ class PlannerConfig:
         if self.max_expansions < 1 or self.flood_max_cells < 1 or self.anytime_max_expansions < 1:
             raise InputError("planner config: max_expansions, flood_max_cells and anytime_max_expansions must be at "
                              f"least 1, got {self.max_expansions}, {self.flood_max_cells}, {self.anytime_max_expansions}")
+        if not 0.0 <= self.risk_bound <= 1.0:
+            raise InputError(f"planner config: risk_bound: must be a chance between 0 and 1, got {self.risk_bound}")
+        if self.extra_margin_m < 0 or any(not (m > 0 and math.isfinite(m)) for m in self.risk_margins_m):
+            raise InputError("planner config: extra_margin_m must be >= 0 and each of risk_margins_m positive, got "
+                             f"{self.extra_margin_m}, {self.risk_margins_m}")
         if any(not w >= 1.0 for w in self.anytime_weights):
             raise InputError(f"planner config: anytime_weights: each must be at least 1, got {self.anytime_weights}")
         if self.narrow_factor < 1.0:
@@ -142,8 +161,9 @@ def config_from_dict(data: dict[str, Any], source: str = "<memory>") -> PlannerC
     unknown = sorted(set(data) - known)
     if unknown:
         raise InputError(f"{source}: unknown planner setting(s) {unknown} (known: {sorted(known)})")
-    if isinstance(data.get("anytime_weights"), list):
-        data = {**data, "anytime_weights": tuple(data["anytime_weights"])}
+    for key in ("anytime_weights", "risk_margins_m"):
+        if isinstance(data.get(key), list):
+            data = {**data, key: tuple(data[key])}
     try:
         return PlannerConfig(**data)
     except TypeError as exc:

@@ -20,7 +20,7 @@ import numpy as np
 
 from tensegrity_base.course import Course
 from tensegrity_base.errors import InputError
-from tensegrity_base.planner.collision import CollisionChecker
+from tensegrity_base.planner.collision import CollisionChecker, EndpointOnlyChecker
 from tensegrity_base.planner.config import PlannerConfig
 from tensegrity_base.planner.cspace import PoseSpaceCut, inner_discs
 from tensegrity_base.planner.flood import flood
@@ -70,8 +70,14 @@ class Planner:
         self.motions = MotionTable.build(library, self.footprint.circumscribed_radius,
                                          self.config.motion_step_m, self.config.turn_penalty_s)
         self.swept = swept_covers(self.footprint, self.motions, self.config.swept_cell_m)
-        self.checker = CollisionChecker(course, self.footprint, self.config.collision_resolution_m,
-                                        self.config.motion_step_m, float(self.swept.radius.max()))
+        if self.config.endpoint_check_only:  # the paper's looser check, benchmarks only (collision.py)
+            self.checker = EndpointOnlyChecker(course, self.footprint, self.config.collision_resolution_m,
+                                               self.config.motion_step_m, float(self.swept.radius.max()),
+                                               self.config.extra_margin_m, self.motions.means)
+        else:
+            self.checker = CollisionChecker(course, self.footprint, self.config.collision_resolution_m,
+                                            self.config.motion_step_m, float(self.swept.radius.max()),
+                                            self.config.extra_margin_m)
         if self.config.heuristic == "grid":
             self.distance: ObstacleHeuristic | EuclideanHeuristic = ObstacleHeuristic(
                 self.checker.grid, course.boundary, course.goal, self.tolerance, self.footprint.inscribed_radius,
@@ -84,6 +90,7 @@ class Planner:
         self.heuristic = TimeHeuristic(self.distance, self.motions.speed, table)
         self._cut: PoseSpaceCut | None = None  # built on the first failed A* (cspace.py)
         self._fine: Planner | None = None
+        self._margined: dict[float, Planner] = {}  # the risk bound's planners with an extra margin
         self._pending_setup_s = time.perf_counter() - t0
         self.last_result: PlanResult | None = None
 
@@ -101,7 +108,7 @@ class Planner:
     def pose_space_proof(self, start: Sequence[float]) -> str | None:
         """cspace.py's quick proof that no motion at all joins ``start`` to the goal, or None. The
         pose-space components are built once per planner (goal and obstacles fixed)."""
-        if self.config.cspace_cell_m <= 0:
+        if self.config.cspace_cell_m <= 0 or self.config.endpoint_check_only:  # a proof for continuous motion
             return None
         if self._cut is None:
             self._cut = PoseSpaceCut(self.checker.grid, self.course.boundary, self.course.goal, self.tolerance,
@@ -139,10 +146,12 @@ class Planner:
             result = self._escape(np.asarray(start), result, t0, c0, budget, expansions, use_flood)
         if result.success and self.config.anytime:
             result = self._improve(start, result, c0, budget)
-        result.time_s = time.perf_counter() - t0
-        result.cpu_time_s = time.thread_time() - c0
         if result.success:
             self.annotate(result)
+            if self.config.risk_bound > 0:
+                result = self._bound_risk(start, result, c0, budget, expansions)
+        result.time_s = time.perf_counter() - t0
+        result.cpu_time_s = time.thread_time() - c0
         result.setup_time_s = self._take_setup_time()
         self.last_result = result
         return result
@@ -189,10 +198,43 @@ class Planner:
         return best
 
     def annotate(self, result: PlanResult) -> None:
-        """Fill in the plan's smallest footprint clearance and its estimated chance of contact."""
+        """Fill in the plan's smallest footprint clearance and its estimated chances of contact."""
         from tensegrity_base.planner.risk import plan_risk
 
-        result.min_clearance_m, result.risk, result.risk_open_loop = plan_risk(self, result)
+        result.min_clearance_m, result.risk, result.risk_open_loop, result.risk_first = plan_risk(self, result)
+        result.margin_m = self.config.extra_margin_m
+        if self.config.risk_bound > 0 and result.risk is not None:
+            result.risk_bounded = result.risk <= self.config.risk_bound
+
+    def _bound_risk(self, start: tuple[float, ...], best: PlanResult, c0: float, budget: float, expansions: int
+                    ) -> PlanResult:
+        """The chance constraint (PlannerConfig.risk_bound): while the plan's closed-loop risk is over the
+        bound, search again with each extra margin of ``risk_margins_m`` (A* only, the same expansions,
+        within the CPU cap); keep the first plan within the bound, else the one of least risk."""
+        bound = self.config.risk_bound
+        tried = []
+        for m in self.config.risk_margins_m:
+            if best.risk is None or best.risk <= bound or _left(c0, budget) <= 0:
+                break
+            if m not in self._margined:
+                cfg = dataclasses.replace(self.config, extra_margin_m=self.config.extra_margin_m + m, risk_bound=0.0,
+                                          anytime=False, flood=False)
+                self._margined[m] = Planner(self.library, self.course, cfg, self.footprint)
+            r = self._margined[m]._search(start, c0, budget, expansions, False)
+            if not r.success:
+                tried.append(f"+{m * 100:g} cm: {r.reason.value}")
+                continue
+            self.annotate(r)  # this planner's footprint and bound, the margined planner's margin
+            r.margin_m = self._margined[m].config.extra_margin_m
+            tried.append(f"+{m * 100:g} cm: risk {r.risk:.3f}")
+            if r.risk is not None and r.risk < best.risk:
+                r.states_expanded += best.states_expanded
+                r.states_generated += best.states_generated
+                r.detail = best.detail
+                best = r
+        if tried:
+            best.detail = (best.detail + "; " if best.detail else "") + "risk bound " + ", ".join(tried)
+        return best
 
     def _escape(self, start: np.ndarray, failed: PlanResult, t0: float, c0: float, budget: float,
                 expansions: int, use_flood: bool) -> PlanResult:

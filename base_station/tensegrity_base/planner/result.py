@@ -36,7 +36,10 @@ class PlanResult:
     failure, what was checked (e.g. how many lattice cells were exhausted); ``risk`` /
     ``risk_open_loop``: estimated chance of contact along the plan executed closed / open loop, and
     ``min_clearance_m``: the smallest footprint clearance at the planned poses (risk.py; filled in by
-    Planner when a plan is found).
+    Planner when a plan is found); ``risk_first``: the first primitive's share of ``risk`` (what is
+    committed before the next measured pose); ``margin_m``: the extra collision margin the plan was
+    searched with (the risk bound's, 0 by default); ``risk_bounded``: whether ``risk`` is within
+    ``PlannerConfig.risk_bound`` (None when no bound was asked for).
     """
 
     success: bool
@@ -54,6 +57,9 @@ class PlanResult:
     risk: float | None = None
     risk_open_loop: float | None = None
     min_clearance_m: float | None = None
+    risk_first: float | None = None
+    margin_m: float = 0.0
+    risk_bounded: bool | None = None
 
     @property
     def total_time_s(self) -> float:
@@ -65,4 +71,5 @@ class PlanResult:
                 "poses": [list(p) for p in self.poses], "cost_s": self.cost_s,
                 "states_expanded": self.states_expanded, "states_generated": self.states_generated,
                 "time_s": self.time_s, "setup_time_s": self.setup_time_s, "cpu_time_s": self.cpu_time_s,
-                "detail": self.detail, "risk": self.risk, "risk_open_loop": self.risk_open_loop, "min_clearance_m": self.min_clearance_m}
+                "detail": self.detail, "risk": self.risk, "risk_open_loop": self.risk_open_loop, "min_clearance_m": self.min_clearance_m,
+                "risk_first": self.risk_first, "margin_m": self.margin_m, "risk_bounded": self.risk_bounded}
