@@ -47,10 +47,19 @@ def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str], course: Path |
     t0 = time.monotonic()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
     wall = time.monotonic() - t0
+    return read_trial(run_dir, seed, course.stem if course is not None else None, r.returncode, wall,
+                      (r.stderr or r.stdout)[-300:])
+
+
+def read_trial(run_dir: Path, seed: int, course: str | None, rc: int | None = None, wall: float | None = None,
+               output: str = "") -> dict:
+    """One run's row, from its folder's log.jsonl (a run without a log counts as a crash)."""
     log = run_dir / "log.jsonl"
     records = [json.loads(x) for x in log.read_text().splitlines() if x.strip()] if log.is_file() else []
     if not records:  # the run died before its log: count it as a failure, say why
-        records = [{"kind": "end", "success": False, "ended_by": "crash", "reason": (r.stderr or r.stdout)[-300:]}]
+        records = [{"kind": "end", "success": False, "ended_by": "crash", "reason": output}]
+    if wall is None:
+        wall = records[-1].get("t", 0.0) - records[0].get("t", 0.0)
     end = next((x for x in reversed(records) if x["kind"] == "end"), {})
     ex = [x for x in records if x["kind"] == "execute" and x.get("latency_s") is not None]
     lat = [x["latency_s"] - (x.get("sim_s") or 0.0) for x in ex]
@@ -62,7 +71,7 @@ def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str], course: Path |
     first_fail = plans[0] if plans and not plans[0].get("success") else None
     proven = (not end.get("success") and end.get("ended_by") == "planning" and first is None and first_fail is not None
               and any(x.get("reason") in ("goal_unreachable", "start_in_collision") for x in plans))
-    return {"seed": seed, "course": course.stem if course is not None else None, "rc": r.returncode, "wall_s": wall,
+    return {"seed": seed, "course": course, "rc": rc, "wall_s": wall,
             "success": bool(end.get("success")),
             "first_plan_primitives": len(first["primitives"]) if first is not None else None,
             "proven_unreachable": proven,
@@ -128,6 +137,9 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=1,
                     help="with --courses: runs per course and configuration, seeds 0..N-1 (default 1)")
     ap.add_argument("--runs-dir", default="runs/bench_sil", help="where the run folders go")
+    ap.add_argument("--summarise-only", action="store_true",
+                    help="run nothing: summarise the finished run folders already under --runs-dir (those with an "
+                         "end record), e.g. of a batch that was stopped early")
     ap.add_argument("--out", default="runs/bench_sil.json", help="JSON results")
     ap.add_argument("run_args", nargs=argparse.REMAINDER,
                     help="after --: options passed to every `tensegrity-base run` (e.g. --sil-camera truth)")
@@ -165,11 +177,22 @@ def main() -> int:
     seeds = range(a.trials) if not a.courses else range(a.seeds)
     jobs = [(c, s, f) for c in cfgs for f in course_files for s in seeds]
     results: dict[str, list] = {c["name"]: [] for c in cfgs}
-    with ThreadPoolExecutor(max_workers=a.jobs) as pool, tqdm(total=len(jobs), desc="SIL trials") as bar:
-        futures = {pool.submit(one_trial, c, s, runs, extra, f): c["name"] for c, s, f in jobs}
-        for f in futures:
-            results[futures[f]].append(f.result())
-            bar.update(1)
+    if a.summarise_only:
+        for c, s, f in jobs:
+            d = runs / run_name(c, s, f)
+            log = d / "log.jsonl"
+            if log.is_file() and '"kind":"end"' in log.read_text().replace(" ", ""):
+                results[c["name"]].append(read_trial(d, s, f.stem if f is not None else None))
+        jobs = [(c, s, f) for c, s, f in jobs if (runs / run_name(c, s, f) / "log.jsonl").is_file()]
+        if not any(results.values()):
+            print(f"run_trials: no finished run folder under {runs}", file=sys.stderr)
+            return 2
+    else:
+        with ThreadPoolExecutor(max_workers=a.jobs) as pool, tqdm(total=len(jobs), desc="SIL trials") as bar:
+            futures = {pool.submit(one_trial, c, s, runs, extra, f): c["name"] for c, s, f in jobs}
+            for f in futures:
+                results[futures[f]].append(f.result())
+                bar.update(1)
     out = {"version": 1, "run_args": extra, "trials": a.trials, "courses": a.courses,
            "configs": {k: {"summary": summarize(v), "runs": v} for k, v in results.items()}}
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)

@@ -68,8 +68,10 @@ def run_course(library: PrimitiveLibrary, course: Course, config: PlannerConfig,
                            "risk_first": result.risk_first, "margin_m": result.margin_m,
                            "risk_bounded": result.risk_bounded}
     if compare_w1 and result.success:
-        # the best plan weight 1 finds with 10x the expansion budget (no flood, no anytime)
-        ref_cfg = replace(config, weight=1.0, anytime=False, flood=False, max_expansions=10 * config.max_expansions)
+        # the best plan weight 1 finds with 10x the expansion budget (no flood, no anytime, no risk bound:
+        # the cheapest, so the ratio includes what the risk bound's margins cost)
+        ref_cfg = replace(config, weight=1.0, anytime=False, flood=False, risk_bound=0.0,
+                          max_expansions=10 * config.max_expansions)
         ref = Planner(library, course, ref_cfg).plan(budget_s=10 * config.budget_s)
         row.update({"w1_success": ref.success, "w1_cost_s": ref.cost_s if ref.success else None,
                     "w1_primitives": len(ref.primitives) if ref.success else None,

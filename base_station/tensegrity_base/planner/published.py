@@ -3,7 +3,7 @@
 The authors' ``primitive_tables.json`` (packaged byte for byte under ``data/reference/``) is turned
 into one file of our library format per build by the importer (``library.import_published``), and
 its ``source`` block says where the numbers came from: the file, its SHA-256, the paper and the
-importer's choices (frame rotation, durations, zero covariance). The packaged files are made by::
+importer's choices (frame rotation, durations, a covariance derived from Table II, library.TABLE_II_COV_RULE). The packaged files are made by::
 
     python -m tensegrity_base.planner.published            # rewrite them
     python -m tensegrity_base.planner.published --check    # exit 1 if one differs
