@@ -26,7 +26,7 @@ from tensegrity_base.planner.cspace import PoseSpaceCut, inner_discs
 from tensegrity_base.planner.flood import flood
 from tensegrity_base.planner.footprint import Footprint, named_footprint
 from tensegrity_base.planner.heuristic import EuclideanHeuristic, ObstacleHeuristic, TimeHeuristic
-from tensegrity_base.planner.library import PrimitiveLibrary
+from tensegrity_base.planner.library import DEFAULT_PLATFORM, PrimitiveLibrary
 from tensegrity_base.planner.motion import MotionTable, compose
 from tensegrity_base.planner.primitive_heuristic import primitive_cost_table
 from tensegrity_base.planner.replan import repair
@@ -240,13 +240,23 @@ class Planner:
                 expansions: int, use_flood: bool) -> PlanResult:
         """The start is so close to an obstacle that the conservative grid check blocks every motion:
         check the first motion by exact geometry instead (poses 1 cm apart), and search on from the
-        end of each motion found free, cheapest first."""
+        end of each motion found free, cheapest first. When the footprint at the start itself touches
+        (a measured pose can put the planning footprint, which is larger than the robot, a few mm into
+        an obstacle or over the boundary while the robot touches nothing), a first motion is taken if
+        its end pose is clear for the planning footprint and the poses on the way are clear for the
+        ``caps`` footprint (the end-cap hull, which holds every resting outline of the robot)."""
         order = np.argsort(self.motions.costs)
         last = failed
-        grazing = self.course.contains_collision(start, self.footprint)  # then judge the motion after its start
+        grazing = self.course.contains_collision(start, self.footprint)
+        way = self.footprint
+        if grazing:
+            way = named_footprint("caps", platform=self.library.platform or DEFAULT_PLATFORM)
+            if self.course.contains_collision(start, way):
+                return failed  # the robot's own cap hull touches: no way out that is not a contact
         for k in order.tolist():
             poses = compose(start[None, :], np.concatenate([np.zeros((1, 3)), self.motions.samples[k]]))
-            if any(self.course.contains_collision(p, self.footprint) for p in (poses[1:] if grazing else poses)):
+            if (self.course.contains_collision(poses[-1], self.footprint)
+                    or any(self.course.contains_collision(p, way) for p in poses[:-1])):
                 continue
             end = poses[-1]
             rest = self._search(tuple(end), c0, budget, expansions, use_flood)
