@@ -34,3 +34,20 @@ def test_aligned_sets_keep_the_rules_with_axis_aligned_boxes():
         for o in c.obstacles:
             assert o.yaw == 0.0 and tuple(o.size) == (0.4, 0.27)
             assert o.distance(pts).min() >= KEEP_OUT_M
+
+
+def test_every_committed_benchmark_course_uses_the_papers_box_size():
+    # the paper's obstacles are 0.4 m x 0.27 m boxes (robot_3bar.json obstacle_size_m)
+    import json
+    from pathlib import Path
+
+    from tensegrity_base.course import load_course_set
+    from tensegrity_base.data_files import reference_file
+    from tensegrity_base.planner.random_courses import BOX_SIZE_M
+
+    robot = json.loads(reference_file("robot_3bar.json").read_text())
+    assert tuple(robot["published_planner_defaults"]["obstacle_size_m"]) == BOX_SIZE_M == (0.4, 0.27)
+    sets = Path(__file__).resolve().parents[3] / "base_station" / "bench" / "course_sets"
+    for name in ("paper_as_drawn.json", "paper_aligned.json", "sil_six_box.json"):
+        courses = [c for cs in load_course_set(sets / name).values() for c in cs]
+        assert courses and all(tuple(o.size) == (0.4, 0.27) for c in courses for o in c.obstacles), name
