@@ -16,12 +16,12 @@ count the executions in which
 
 "Closed loop" is a fresh start at the planned pose before every primitive (what re-planning after
 each primitive approximates); "open loop" executes the whole plan blind from the start, --samples
-times, and counts chains with any outline contact. Printed: predicted expected contacts per plan
+times (--chains), and counts chains with any outline contact. Printed: predicted expected contacts per plan
 (sum of the per-primitive chances) against the counted ones, pooled over the courses, and the
 predicted against counted chance of at least one contact per plan.
 
     .venv/bin/python base_station/bench/risk_calibration.py base_station/bench/course_sets/sil_six_box.json \
-        --samples 200 --out runs/risk_calibration.json
+        --samples 100 --out runs/risk_calibration.json
 """
 from __future__ import annotations
 
@@ -61,7 +61,8 @@ def _outline_hit(course, before, after, face_before: str, face_after: str, steps
     return False
 
 
-def calibrate_course(planner: Planner, samples: int, rng: np.random.Generator, start_face: str) -> dict | None:
+def calibrate_course(planner: Planner, samples: int, rng: np.random.Generator, start_face: str, chains: int = 50
+                     ) -> dict | None:
     result = planner.plan()
     if not result.success:
         return None
@@ -88,15 +89,15 @@ def calibrate_course(planner: Planner, samples: int, rng: np.random.Generator, s
         got_fp.append(float(_footprint_hits(planner, ends).mean()))
         got_outline.append(float(np.mean([_outline_hit(planner.course, tuple(poses[k]), tuple(e), faces[k], faces[k + 1])
                                            for e in ends])))
-    chains = 0
-    for _ in range(samples):  # open loop: the whole plan blind
+    hit_chains = 0
+    for _ in range(chains):  # open loop: the whole plan blind
         pose = tuple(poses[0])
         for k, name in enumerate(result.primitives):
             m = compose(pose, planner.library.by_name(name).mean)
             e = noise.draw(rng)
             after = (m[0] + e[0], m[1] + e[1], wrap_angle(m[2] + e[2]))
             if _outline_hit(planner.course, pose, after, faces[k], faces[k + 1]):
-                chains += 1
+                hit_chains += 1
                 break
             pose = after
     return {"course": planner.course.name, "primitives": len(result.primitives), "margin_m": result.margin_m,
@@ -105,7 +106,7 @@ def calibrate_course(planner: Planner, samples: int, rng: np.random.Generator, s
             "predicted_contacts": float(sum(pred)), "outline_contacts": float(sum(got_outline)),
             "footprint_contacts": float(sum(got_fp)),
             "outline_any": 1.0 - float(np.prod([1.0 - g for g in got_outline])),
-            "open_loop_any": chains / samples}
+            "open_loop_any": hit_chains / chains if chains else None}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -113,7 +114,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("course_set", help="course-set file (e.g. base_station/bench/course_sets/sil_six_box.json)")
     ap.add_argument("--sets", default=None, help="comma list of set names in the file (default: all)")
     ap.add_argument("--limit", type=int, default=None, help="only the first N courses of each set")
-    ap.add_argument("--samples", type=int, default=200, help="sampled executions per primitive (and open-loop chains)")
+    ap.add_argument("--samples", type=int, default=100, help="sampled executions per primitive")
+    ap.add_argument("--chains", type=int, default=50, help="open-loop executions of each whole plan")
     ap.add_argument("--risk-bound", type=float, default=None,
                     help="the planner's chance constraint (default PlannerConfig's 0.01; 0 = off)")
     ap.add_argument("--seed", type=int, default=0, help="random seed of the sampled executions")
@@ -137,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.process_time()
     for name, courses in sets.items():
         for c in courses[: a.limit]:
-            row = calibrate_course(Planner(lib, c, cfg), a.samples, rng, a.start_face)
+            row = calibrate_course(Planner(lib, c, cfg), a.samples, rng, a.start_face, a.chains)
             if row is not None:
                 rows.append({"set": name, **row})
     if not rows:
@@ -152,7 +154,8 @@ def main(argv: list[str] | None = None) -> int:
           f"counted on the SIL outline along the motion {tot['outline_contacts']:.3f}")
     print(f"chance of >= 1 contact per plan, mean: predicted closed loop {np.mean([r['risk'] for r in rows]):.4f}, "
           f"counted {np.mean([r['outline_any'] for r in rows]):.4f}; predicted open loop "
-          f"{np.mean([r['risk_open_loop'] for r in rows]):.3f}, counted {np.mean([r['open_loop_any'] for r in rows]):.3f}")
+          f"{np.mean([r['risk_open_loop'] for r in rows]):.3f}, counted ({a.chains} chains per plan) "
+          f"{np.mean([r['open_loop_any'] or 0.0 for r in rows]):.3f}")
     print(f"plans within the bound: {sum(r['risk'] <= cfg.risk_bound for r in rows)} of {len(rows)}; "
           f"median margin {np.median([r['margin_m'] for r in rows]) * 100:.1f} cm; median risk {np.median([r['risk'] for r in rows]):.4f}, "
           f"max {max(r['risk'] for r in rows):.4f}; median first-primitive risk {np.median([r['risk_first'] for r in rows]):.5f}")
