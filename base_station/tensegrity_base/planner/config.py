@@ -56,9 +56,9 @@ class PlannerConfig:
     cells of that size (a whole number of ``collision_resolution_m``; 0 turns it off): when no chain of
     free pose cells joins start and goal, ``goal_unreachable`` at once, for any primitives.
     risk_bound / risk_margins_m: the chance constraint. When a found plan's estimated closed-loop chance
-    of contact (risk.py) exceeds ``risk_bound``, the same search runs again (no flood, the same
-    expansion budget, within the CPU cap) with each extra collision margin of ``risk_margins_m`` in
-    turn, and the first plan within the bound is kept, else the plan of least risk, marked
+    of contact (risk.py) exceeds ``risk_bound``, the same search runs again (A* only, twice the first
+    plan's expansions, within the CPU cap) with each extra collision margin of ``risk_margins_m`` in
+    turn until one finds no path, and the first plan within the bound is kept, else the plan of least risk, marked
     ``risk_bounded = False``; 0 turns the bound off. ``extra_margin_m``: clearance the collision check
     demands on top of its own slack (what those searches set).
     endpoint_check_only: the paper's looser collision check (only each primitive's end pose, not what it

@@ -209,8 +209,9 @@ class Planner:
     def _bound_risk(self, start: tuple[float, ...], best: PlanResult, c0: float, budget: float, expansions: int
                     ) -> PlanResult:
         """The chance constraint (PlannerConfig.risk_bound): while the plan's closed-loop risk is over the
-        bound, search again with each extra margin of ``risk_margins_m`` (A* only, the same expansions,
-        within the CPU cap); keep the first plan within the bound, else the one of least risk."""
+        bound, search again with each extra margin of ``risk_margins_m`` in turn (A* only, twice the first
+        plan's expansions, at least 200, within the CPU cap; the first margin that finds no path ends it);
+        keep the first plan within the bound, else the one of least risk."""
         bound = self.config.risk_bound
         tried = []
         for m in self.config.risk_margins_m:
@@ -220,10 +221,12 @@ class Planner:
                 cfg = dataclasses.replace(self.config, extra_margin_m=self.config.extra_margin_m + m, risk_bound=0.0,
                                           anytime=False, flood=False)
                 self._margined[m] = Planner(self.library, self.course, cfg, self.footprint)
-            r = self._margined[m]._search(start, c0, budget, expansions, False)
+            # about the first plan's effort each (a margin that fails to find a path in it is not worth more:
+            # a wider one closes more)
+            r = self._margined[m]._search(start, c0, budget, min(expansions, max(200, 2 * best.states_expanded)), False)
             if not r.success:
                 tried.append(f"+{m * 100:g} cm: {r.reason.value}")
-                continue
+                break
             self.annotate(r)  # this planner's footprint and bound, the margined planner's margin
             r.margin_m = self._margined[m].config.extra_margin_m
             tried.append(f"+{m * 100:g} cm: risk {r.risk:.3f}")
