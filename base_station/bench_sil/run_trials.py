@@ -77,6 +77,8 @@ def read_trial(run_dir: Path, seed: int, course: str | None, rc: int | None = No
             "proven_unreachable": proven,
             "ended_by": end.get("ended_by"), "reason": end.get("reason"), "primitives": end.get("primitives", 0),
             "collisions": end.get("collisions", 0), "latencies_s": lat,
+            "predicted_contacts": sum(x.get("risk") or 0.0 for x in records if x["kind"] == "execute"),
+            "estimated_primitives": sum(x.get("risk") is not None for x in records if x["kind"] == "execute"),
             "latencies_wall_s": [x["latency_s"] for x in ex], "latency_parts": parts, "fault_causes": faults,
             "motor_without_heartbeat": sum(h.get("motor_without_heartbeat", 0) for h in health.values()),
             "max_motor_heartbeat_gap_s": max([h.get("max_motor_heartbeat_gap_s", 0.0) for h in health.values()] or [0]),
@@ -98,6 +100,8 @@ def summarize(rows: list[dict]) -> dict:
                                                     if open_rows else None),
             "collisions": sum(r["collisions"] for r in rows),
             "boundary_exits": sum(r["ended_by"] == "boundary" for r in rows),
+            "predicted_contacts": sum(r.get("predicted_contacts", 0.0) for r in rows),
+            "estimated_primitives": sum(r.get("estimated_primitives", 0) for r in rows),
             "median_executed_over_first_plan": float(np.median(ratios)) if ratios else None,
             "max_executed_over_first_plan": float(np.max(ratios)) if ratios else None,
             "success_not_proven_by_seed": {str(s): [sum(r["success"] for r in open_rows if r["seed"] == s),
@@ -217,6 +221,8 @@ def main() -> int:
         print(f"{k}: {s['proven_unreachable']} proven unreachable; success over the rest "
               f"{'-' if ok is None else f'{ok:.0%}'}; collisions {s['collisions']}, boundary exits {s['boundary_exits']}; "
               f"median primitives executed / first plan {'-' if ratio is None else f'{ratio:.2f}'}")
+        print(f"{k}: contacts predicted by the planner for the executed primitives (sum of each one's chance, "
+              f"{s['estimated_primitives']} with an estimate) {s['predicted_contacts']:.3f}; seen {s['collisions']}")
     print(f"results: {a.out}")
     print_table([runs / run_name(c, s, f) for c, s, f in jobs], runs / "table.md")
     return 0

@@ -153,6 +153,7 @@ class Navigator:
         self._fine: Any = None  # the fine-margin planner while its plan is being followed
         self._fine_left = 0  # primitives the fine-margin plan is still followed for
         self._owner: Any = planner  # the planner whose plan the loop follows (its checker judges the fallback)
+        self._next_risk: float | None = None  # the planner's chance of contact for the primitive about to run
 
     @property
     def exec_id(self) -> int:
@@ -192,6 +193,7 @@ class Navigator:
                        states_expanded=getattr(result, "states_expanded", None),
                        time_s=getattr(result, "time_s", wall), wall_s=wall, start=list(pose), stage=stage,
                        detail=getattr(result, "detail", ""), risk=getattr(result, "risk", None),
+                       risk_first=getattr(result, "risk_first", None), margin_m=getattr(result, "margin_m", None),
                        min_clearance_m=getattr(result, "min_clearance_m", None),
                        cost_s=getattr(result, "cost_s", None))
 
@@ -298,7 +300,7 @@ class Navigator:
                                                    ("settle_s", "pose_s", "plan_s", "load_s"))
             parts = {k: round(v, 6) for k, v in self._parts.items()}
         self.log.write("execute", name=name, primitive_id=pid, exec_id=self._exec_id, face=face,
-                       latency_s=latency, sim_s=self._sim_s if latency is not None else None,
+                       latency_s=latency, sim_s=self._sim_s if latency is not None else None, risk=self._next_risk,
                        load_s=res.t_execute - t_before_exec, latency_parts=parts)
         if not res.ok:
             if self.hooks.on_aborted is not None:
@@ -484,9 +486,11 @@ class Navigator:
                                  "planning", pose)
             first = False
             widen = 1 if widen == 1 else max(1, widen // 2)
+            self._next_risk = None  # a fallback step has no estimate of its own
             if result.success and result.primitives:
                 last_plan, next_index = list(result.primitives), 1
                 name = last_plan[0]
+                self._next_risk = getattr(result, "risk_first", None)
             else:
                 name = self._fallback(pose, last_plan, next_index)
                 if name is None:
@@ -499,6 +503,7 @@ class Navigator:
                                          "plan is left", "planning", pose)
                     last_plan, next_index = list(result.primitives), 1
                     name = last_plan[0]
+                    self._next_risk = getattr(result, "risk_first", None)
                 else:
                     next_index += 1
                     self.log.write("fallback", name=name, index=next_index - 1, used=True,
