@@ -181,6 +181,7 @@ def plan_risk(planner: Planner, result: PlanResult) -> tuple[float, float, float
     if not len(poses):
         return math.inf, 0.0, 0.0, 0.0
     clear = footprint_clearances(planner, poses).tolist()
+    r = planner.footprint.circumscribed_radius
     sigma = np.zeros((3, 3))
     survive_closed = survive_open = 1.0
     first = 0.0
@@ -193,11 +194,24 @@ def plan_risk(planner: Planner, result: PlanResult) -> tuple[float, float, float
         R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         q = R @ np.asarray(prim.cov, dtype=float) @ R.T
         sigma = J @ sigma @ J.T + q
-        if clear[k + 1] >= CLEARANCE_CAP_M:
+        d = clear[k + 1]
+        if d >= CLEARANCE_CAP_M:
             continue
-        p_closed = pose_contact_chance(planner, poses[k + 1], q)
-        if k == 0:
-            first = p_closed
-        survive_closed *= 1.0 - p_closed
-        survive_open *= 1.0 - pose_contact_chance(planner, poses[k + 1], sigma)
+        # beyond NEGLIGIBLE_SIGMAS of the largest possible one-dimensional spread the chance is below 1e-8
+        if d < NEGLIGIBLE_SIGMAS * _largest_spread(q, r):
+            p_closed = pose_contact_chance(planner, poses[k + 1], q)
+            if k == 0:
+                first = p_closed
+            survive_closed *= 1.0 - p_closed
+        if d < NEGLIGIBLE_SIGMAS * _largest_spread(sigma, r):
+            survive_open *= 1.0 - pose_contact_chance(planner, poses[k + 1], sigma)
     return float(min(clear)), 1.0 - survive_closed, 1.0 - survive_open, first
+
+
+NEGLIGIBLE_SIGMAS = 5.7
+
+
+def _largest_spread(cov: np.ndarray, r: float) -> float:
+    """An upper bound on the standard deviation of the approach towards any obstacle: the position
+    block's largest axis plus the circumscribed radius times the heading's standard deviation."""
+    return math.sqrt(max(float(np.linalg.eigvalsh(cov[:2, :2]).max()), 0.0)) + r * math.sqrt(max(float(cov[2, 2]), 0.0))
