@@ -223,7 +223,8 @@ class Navigator:
             followed = self._follow_fine(pose, t0, base)
             if followed is not None:
                 return followed
-        tracked = self.planner.replan(pose, self.cfg.plan_budget_s)
+        # tracking and a short search only: when it fails, the fresh search below runs the lattice flood (once)
+        tracked = self.planner.replan(pose, self.cfg.plan_budget_s, flood=False)
         self._log_plan(tracked, pose, time.monotonic() - t0, "tracked")
         widened = widen > 1 or not tracked.success
         # a fresh search every step (cheap); the lattice flood only when tracking failed or progress stalled
