@@ -32,6 +32,7 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.special import erfc
 
 from tensegrity_base.course import Box
 
@@ -82,90 +83,96 @@ def footprint_clearances(planner: Planner, poses: np.ndarray) -> np.ndarray:
     return np.maximum(d, 0.0)
 
 
-def _closest_on_polygon(points: np.ndarray, poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For points (Q, 2) and a convex polygon (V, 2): distance to its boundary (Q,) and the closest
-    boundary point (Q, 2)."""
-    a = poly[None, :, :]
-    e = np.roll(poly, -1, axis=0)[None, :, :] - a
-    d = points[:, None, :] - a
+def _closest(points: np.ndarray, polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points (n, Q, 2) against convex polygons (n, E, 2) (either may have n = 1 and broadcast):
+    distance to each polygon's boundary (n, Q) and the closest boundary point (n, Q, 2)."""
+    a = polys[:, None, :, :]
+    e = np.roll(polys, -1, axis=1)[:, None, :, :] - a
+    d = points[:, :, None, :] - a
     t = np.clip(np.sum(d * e, axis=-1) / np.maximum(np.sum(e * e, axis=-1), 1e-18), 0.0, 1.0)
-    foot = a + t[..., None] * e  # (Q, V, 2)
-    dist = np.hypot(*(points[:, None, :] - foot).transpose(2, 0, 1))
-    k = np.argmin(dist, axis=1)
-    idx = np.arange(len(points))
-    return dist[idx, k], foot[idx, k]
+    foot = a + t[..., None] * e  # (n, Q, E, 2)
+    gap = points[:, :, None, :] - foot
+    dist = np.sqrt(np.sum(gap * gap, axis=-1))
+    k = np.argmin(dist, axis=-1)[..., None]
+    return np.take_along_axis(dist, k, axis=-1)[..., 0], np.take_along_axis(foot, k[..., None], axis=2)[:, :, 0, :]
 
 
 TIE_M = 0.005  # contact points this close to the nearest one count too (an edge parallel to the obstacle)
 
 
-def _near_pairs(robot: np.ndarray, other: np.ndarray) -> list[tuple[float, np.ndarray, np.ndarray]]:
-    """Near points of two disjoint convex polygons: (distance, point on ``robot``, point on ``other``)
-    for the nearest pair and for every vertex of either within TIE_M of that distance (so an edge
-    facing the obstacle contributes both ends, whose heading errors act in opposite senses)."""
-    d1, f1 = _closest_on_polygon(robot, other)  # robot vertices to the obstacle
-    d2, f2 = _closest_on_polygon(other, robot)  # obstacle vertices to the robot
-    lim = min(float(d1.min()), float(d2.min())) + TIE_M
-    return ([(float(d1[i]), robot[i], f1[i]) for i in np.flatnonzero(d1 <= lim)]
-            + [(float(d2[j]), f2[j], other[j]) for j in np.flatnonzero(d2 <= lim)])
+def _chance(d: np.ndarray, p: np.ndarray, n: np.ndarray, centre: np.ndarray, cov: np.ndarray, mask: np.ndarray
+            ) -> np.ndarray:
+    """Summed over the last axis where ``mask``: the chance that the error (covariance ``cov``, (N, 3, 3))
+    moves point ``p`` (N, K, 2) more than ``d`` (N, K) along the unit normal ``n`` (N, K, 2), to first
+    order (position error plus heading error times the lever arm from ``centre`` (N, 2)). Shape (N,)."""
+    lever = p - centre[:, None, :]
+    J = np.stack([n[..., 0], n[..., 1], -n[..., 0] * lever[..., 1] + n[..., 1] * lever[..., 0]], axis=-1)
+    var = np.einsum("nki,nij,nkj->nk", J, cov, J)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ch = np.where(var > 0, 0.5 * erfc(d / np.sqrt(2.0 * np.maximum(var, 1e-300))), (d <= 0).astype(float))
+    return np.sum(np.where(mask, ch, 0.0), axis=-1)
 
 
-def _gaps(planner: Planner, pose: np.ndarray) -> list[tuple[float, np.ndarray, np.ndarray]]:
-    """For the footprint at one collision-free pose: (clearance d, footprint point p, unit normal n
-    from p towards the obstacle or out of the boundary) for each obstacle and each boundary side within
-    CLEARANCE_CAP_M."""
-    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-    c, s = math.cos(th), math.sin(th)
-    poly = planner.footprint.polygon @ np.array([[c, s], [-s, c]]) + np.array([x, y])
-    out = []
+def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    fb = fallback / np.maximum(np.linalg.norm(fallback, axis=-1, keepdims=True), 1e-12)
+    return np.where(norm > 1e-12, v / np.maximum(norm, 1e-12), fb)
+
+
+def poses_contact_chance(planner: Planner, poses: np.ndarray, covs: np.ndarray) -> np.ndarray:
+    """Estimated chance, per collision-free pose (N, 3), that an execution error of covariance ``covs``
+    (N, 3, 3, world frame: x, y, heading) brings the footprint into contact. For each nearby obstacle
+    or boundary side (its nearest points, and both ends of an edge that faces it), the error's
+    first-order approach towards it, a = n . (dx, dy) + dtheta * n . perp(p - c) (p the footprint's near
+    point, c the robot's centre, n the unit normal towards the obstacle), is a one-dimensional Gaussian
+    of variance J cov J^T with J = (n_x, n_y, n . perp(p - c)); its chance of exceeding the clearance d
+    is 0.5 erfc(d / (sigma sqrt 2)); the near points are combined by the union bound (sum, capped at 1)."""
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    covs = np.broadcast_to(np.asarray(covs, dtype=float), (len(poses), 3, 3))
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    fp = planner.footprint.polygon
+    poly = np.stack([poses[:, 0:1] + c * fp[None, :, 0] - s * fp[None, :, 1],
+                     poses[:, 1:2] + s * fp[None, :, 0] + c * fp[None, :, 1]], axis=-1)  # (N, V, 2)
+    centre = poses[:, :2]
+    total = np.zeros(len(poses))
     b = planner.course.boundary
     for axis, sign, wall in ((0, -1.0, b.xmin), (0, 1.0, b.xmax), (1, -1.0, b.ymin), (1, 1.0, b.ymax)):
-        gap = sign * (wall - poly[:, axis])
-        n = np.zeros(2)
-        n[axis] = sign
-        for k in np.flatnonzero((gap <= gap.min() + TIE_M) & (gap < CLEARANCE_CAP_M)):
-            out.append((max(float(gap[k]), 0.0), poly[k], n))
+        gap = sign * (wall - poly[..., axis])  # (N, V)
+        mask = (gap <= gap.min(axis=1, keepdims=True) + TIE_M) & (gap < CLEARANCE_CAP_M)
+        n = np.zeros_like(poly)
+        n[..., axis] = sign
+        total += _chance(np.maximum(gap, 0.0), poly, n, centre, covs, mask)
     reach = planner.footprint.circumscribed_radius + CLEARANCE_CAP_M
-    centre = np.array([x, y])
     for o in planner.course.obstacles:
         size = 0.5 * math.hypot(*o.size) if isinstance(o, Box) else o.radius
-        if math.hypot(x - o.center[0], y - o.center[1]) > reach + size:
+        near = np.flatnonzero(np.hypot(poses[:, 0] - o.center[0], poses[:, 1] - o.center[1]) <= reach + size)
+        if not near.size:
             continue
+        sub, cen, cov = poly[near], centre[near], covs[near]
         if isinstance(o, Box):
-            pairs = _near_pairs(poly, o.corners())
+            corners = o.corners()[None, :, :]
+            dA, qA = _closest(sub, corners)  # footprint vertices to the box: (n, V)
+            dB, pB = _closest(corners, sub)  # box corners to the footprint: (n, 4)
+            lim = np.minimum(dA.min(axis=1), dB.min(axis=1))[:, None] + TIE_M
+            d = np.concatenate([dA, dB], axis=1)
+            p = np.concatenate([sub, pB], axis=1)
+            q = np.concatenate([qA, np.broadcast_to(corners, pB.shape)], axis=1)
+            mask = (d <= lim) & (d < CLEARANCE_CAP_M)
         else:
-            dc, foot = _closest_on_polygon(np.asarray([o.center], dtype=float), poly)
-            pairs = [(float(dc[0]) - o.radius, foot[0], np.asarray(o.center, dtype=float))]
-        for d, pa, pb in pairs:
-            if d >= CLEARANCE_CAP_M:
-                continue
-            v = pb - pa
-            norm = math.hypot(v[0], v[1])
-            if norm < 1e-12:  # touching: the direction away from the centre
-                v = pa - centre
-                norm = max(math.hypot(v[0], v[1]), 1e-12)
-            out.append((max(d, 0.0), pa, v / norm))
-    return out
+            ctr = np.asarray(o.center, dtype=float)[None, None, :]
+            dc, p = _closest(ctr, sub)  # (n, 1)
+            d = dc - o.radius
+            q = np.broadcast_to(ctr, p.shape)
+            mask = d < CLEARANCE_CAP_M
+        n = _unit(q - p, p - cen[:, None, :])
+        total[near] += _chance(np.maximum(d, 0.0), p, n, cen, cov, mask)
+    return np.minimum(total, 1.0)
 
 
 def pose_contact_chance(planner: Planner, pose: np.ndarray, cov: np.ndarray) -> float:
-    """Estimated chance that an execution error of covariance ``cov`` (3x3, world frame: x, y,
-    heading) at ``pose`` brings the footprint into contact: for each nearby obstacle or boundary side
-    (its nearest points, and both ends of an edge that faces it), the error's first-order approach towards it, a = n . (dx, dy) + dtheta * n . perp(p - c) (p the
-footprint's nearest point, c the robot's centre, n the unit normal towards the obstacle), is a
-    one-dimensional Gaussian of variance J cov J^T with J = (n_x, n_y, n . perp(p - c)); its chance of
-    exceeding the clearance d is 0.5 erfc(d / (sigma sqrt 2)); the obstacles are combined by the union
-    bound (sum, capped at 1)."""
-    total = 0.0
-    for d, p, n in _gaps(planner, pose):
-        lever = p - pose[:2]
-        J = np.array([n[0], n[1], -n[0] * lever[1] + n[1] * lever[0]])
-        var = float(J @ cov @ J)
-        if var <= 0.0:
-            total += 1.0 if d <= 0.0 else 0.0
-        else:
-            total += 0.5 * math.erfc(d / math.sqrt(2.0 * var))
-    return min(total, 1.0)
+    """:func:`poses_contact_chance` for one pose (3,) and covariance (3, 3)."""
+    return float(poses_contact_chance(planner, np.asarray(pose, dtype=float)[None, :],
+                                      np.asarray(cov, dtype=float)[None, :, :])[0])
 
 
 def plan_risk(planner: Planner, result: PlanResult) -> tuple[float, float, float, float]:
@@ -180,11 +187,11 @@ def plan_risk(planner: Planner, result: PlanResult) -> tuple[float, float, float
     poses = np.asarray(result.poses, dtype=float)
     if not len(poses):
         return math.inf, 0.0, 0.0, 0.0
-    clear = footprint_clearances(planner, poses).tolist()
-    r = planner.footprint.circumscribed_radius
-    sigma = np.zeros((3, 3))
-    survive_closed = survive_open = 1.0
-    first = 0.0
+    clear = footprint_clearances(planner, poses)
+    K = len(result.primitives)
+    q = np.zeros((K, 3, 3))
+    sigma = np.zeros((K, 3, 3))
+    acc = np.zeros((3, 3))
     for k, name in enumerate(result.primitives):
         prim = planner.library.by_name(name)
         th = poses[k, 2]
@@ -192,26 +199,26 @@ def plan_risk(planner: Planner, result: PlanResult) -> tuple[float, float, float
         dx, dy = prim.mean[0], prim.mean[1]
         J = np.array([[1.0, 0.0, -s * dx - c * dy], [0.0, 1.0, c * dx - s * dy], [0.0, 0.0, 1.0]])
         R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        q = R @ np.asarray(prim.cov, dtype=float) @ R.T
-        sigma = J @ sigma @ J.T + q
-        d = clear[k + 1]
-        if d >= CLEARANCE_CAP_M:
-            continue
-        # beyond NEGLIGIBLE_SIGMAS of the largest possible one-dimensional spread the chance is below 1e-8
-        if d < NEGLIGIBLE_SIGMAS * _largest_spread(q, r):
-            p_closed = pose_contact_chance(planner, poses[k + 1], q)
-            if k == 0:
-                first = p_closed
-            survive_closed *= 1.0 - p_closed
-        if d < NEGLIGIBLE_SIGMAS * _largest_spread(sigma, r):
-            survive_open *= 1.0 - pose_contact_chance(planner, poses[k + 1], sigma)
-    return float(min(clear)), 1.0 - survive_closed, 1.0 - survive_open, first
+        q[k] = R @ np.asarray(prim.cov, dtype=float) @ R.T
+        acc = J @ acc @ J.T + q[k]
+        sigma[k] = acc
+    ends, d = poses[1:K + 1], clear[1:K + 1]
+    r = planner.footprint.circumscribed_radius
+    p_closed, p_open = np.zeros(K), np.zeros(K)
+    # beyond NEGLIGIBLE_SIGMAS of the largest possible one-dimensional spread the chance is below 1e-8
+    for p_out, covs in ((p_closed, q), (p_open, sigma)):
+        look = np.flatnonzero((d < CLEARANCE_CAP_M) & (d < NEGLIGIBLE_SIGMAS * _largest_spread(covs, r)))
+        if look.size:
+            p_out[look] = poses_contact_chance(planner, ends[look], covs[look])
+    return (float(clear.min()), 1.0 - float(np.prod(1.0 - p_closed)), 1.0 - float(np.prod(1.0 - p_open)),
+            float(p_closed[0]) if K else 0.0)
 
 
 NEGLIGIBLE_SIGMAS = 5.7
 
 
-def _largest_spread(cov: np.ndarray, r: float) -> float:
-    """An upper bound on the standard deviation of the approach towards any obstacle: the position
-    block's largest axis plus the circumscribed radius times the heading's standard deviation."""
-    return math.sqrt(max(float(np.linalg.eigvalsh(cov[:2, :2]).max()), 0.0)) + r * math.sqrt(max(float(cov[2, 2]), 0.0))
+def _largest_spread(covs: np.ndarray, r: float) -> np.ndarray:
+    """Per covariance (K, 3, 3): an upper bound on the standard deviation of the approach towards any
+    obstacle, the position block's largest axis plus the circumscribed radius times the heading's."""
+    return (np.sqrt(np.maximum(np.linalg.eigvalsh(covs[:, :2, :2])[:, -1], 0.0))
+            + r * np.sqrt(np.maximum(covs[:, 2, 2], 0.0)))
