@@ -99,6 +99,9 @@ def add_common_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--footprint", choices=("reference", "caps", "rectangle"), default=None,
                    help="planner footprint: reference (end-cap hull united with the paper's rectangle, default), "
                         "caps (the end-cap hull alone, 0.30 x 0.28 m) or rectangle (the paper's 0.33 x 0.15 m)")
+    p.add_argument("--risk-bound", type=float, default=None,
+                   help="planner's chance constraint: largest estimated closed-loop chance of contact per plan "
+                        "before it searches again with extra margins (default 0.01; 0 = off)")
     p.add_argument("--max-primitives", type=int, default=80, help="end the run after this many primitives")
     p.add_argument("--step-timeout-s", type=float, default=8.0,
                    help="per-step timeout loaded into the struts (s); the base gives up 1 s later")
@@ -198,12 +201,14 @@ def build_spec(args: argparse.Namespace, run_dir: Path, robot: str = "sil") -> o
 
 
 def _planner_config(args: argparse.Namespace) -> Any:
-    """PlannerConfig with --footprint, or None (the default config) without it."""
-    if getattr(args, "footprint", None) is None:
+    """PlannerConfig with --footprint and --risk-bound, or None (the default config) without them."""
+    changes = {k: v for k, v in (("footprint", getattr(args, "footprint", None)),
+                                 ("risk_bound", getattr(args, "risk_bound", None))) if v is not None}
+    if not changes:
         return None
     from tensegrity_base.planner import PlannerConfig
 
-    return PlannerConfig(footprint=args.footprint)
+    return PlannerConfig(**changes)
 
 
 def _check_udp(args: argparse.Namespace) -> None:
