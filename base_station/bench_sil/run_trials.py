@@ -2,7 +2,7 @@
 """SIL statistics of the navigation daemon: many closed-loop and open-loop runs on one course, with
 and without datagram loss, each a full `tensegrity-base run --robot sil` (three strut-sil processes,
 the primitive-level plant, the SIL camera), seeds 0..N-1; or, with `--courses COURSE_SET`, one run
-per course of any course-set file (seed 0), reporting per configuration the courses the planner
+per course of any course-set file (seeds 0..--seeds-1), reporting per configuration the courses the planner
 proved unreachable, success over the rest, collisions and boundary exits, primitives executed
 against the first plan's, and per course the end -> EXECUTE median.
 
@@ -47,10 +47,19 @@ def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str], course: Path |
     t0 = time.monotonic()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
     wall = time.monotonic() - t0
+    return read_trial(run_dir, seed, course.stem if course is not None else None, r.returncode, wall,
+                      (r.stderr or r.stdout)[-300:])
+
+
+def read_trial(run_dir: Path, seed: int, course: str | None, rc: int | None = None, wall: float | None = None,
+               output: str = "") -> dict:
+    """One run's row, from its folder's log.jsonl (a run without a log counts as a crash)."""
     log = run_dir / "log.jsonl"
     records = [json.loads(x) for x in log.read_text().splitlines() if x.strip()] if log.is_file() else []
     if not records:  # the run died before its log: count it as a failure, say why
-        records = [{"kind": "end", "success": False, "ended_by": "crash", "reason": (r.stderr or r.stdout)[-300:]}]
+        records = [{"kind": "end", "success": False, "ended_by": "crash", "reason": output}]
+    if wall is None:
+        wall = records[-1].get("t", 0.0) - records[0].get("t", 0.0)
     end = next((x for x in reversed(records) if x["kind"] == "end"), {})
     ex = [x for x in records if x["kind"] == "execute" and x.get("latency_s") is not None]
     lat = [x["latency_s"] - (x.get("sim_s") or 0.0) for x in ex]
@@ -62,12 +71,14 @@ def one_trial(cfg: dict, seed: int, runs: Path, extra: list[str], course: Path |
     first_fail = plans[0] if plans and not plans[0].get("success") else None
     proven = (not end.get("success") and end.get("ended_by") == "planning" and first is None and first_fail is not None
               and any(x.get("reason") in ("goal_unreachable", "start_in_collision") for x in plans))
-    return {"seed": seed, "course": course.stem if course is not None else None, "rc": r.returncode, "wall_s": wall,
+    return {"seed": seed, "course": course, "rc": rc, "wall_s": wall,
             "success": bool(end.get("success")),
             "first_plan_primitives": len(first["primitives"]) if first is not None else None,
             "proven_unreachable": proven,
             "ended_by": end.get("ended_by"), "reason": end.get("reason"), "primitives": end.get("primitives", 0),
             "collisions": end.get("collisions", 0), "latencies_s": lat,
+            "predicted_contacts": sum(x.get("risk") or 0.0 for x in records if x["kind"] == "execute"),
+            "estimated_primitives": sum(x.get("risk") is not None for x in records if x["kind"] == "execute"),
             "latencies_wall_s": [x["latency_s"] for x in ex], "latency_parts": parts, "fault_causes": faults,
             "motor_without_heartbeat": sum(h.get("motor_without_heartbeat", 0) for h in health.values()),
             "max_motor_heartbeat_gap_s": max([h.get("max_motor_heartbeat_gap_s", 0.0) for h in health.values()] or [0]),
@@ -89,7 +100,13 @@ def summarize(rows: list[dict]) -> dict:
                                                     if open_rows else None),
             "collisions": sum(r["collisions"] for r in rows),
             "boundary_exits": sum(r["ended_by"] == "boundary" for r in rows),
+            "predicted_contacts": sum(r.get("predicted_contacts", 0.0) for r in rows),
+            "estimated_primitives": sum(r.get("estimated_primitives", 0) for r in rows),
             "median_executed_over_first_plan": float(np.median(ratios)) if ratios else None,
+            "max_executed_over_first_plan": float(np.max(ratios)) if ratios else None,
+            "success_not_proven_by_seed": {str(s): [sum(r["success"] for r in open_rows if r["seed"] == s),
+                                                    sum(r["seed"] == s for r in open_rows)]
+                                           for s in sorted({r["seed"] for r in rows})},
             "per_course": [{"course": r.get("course"), "seed": r["seed"], "success": r["success"],
                             "ended_by": r["ended_by"], "primitives": r["primitives"],
                             "first_plan_primitives": r.get("first_plan_primitives"), "collisions": r["collisions"],
@@ -118,10 +135,15 @@ def main() -> int:
                     help="comma list of closed, open, closed-loss20, open-loss20")
     ap.add_argument("--courses", default=None, metavar="COURSE_SET",
                     help="a course-set file ({\"set\": [course, ...]}, e.g. base_station/bench/course_sets/"
-                         "sil_six_box.json): one run per course and configuration (seed 0) instead of --trials seeds "
+                         "sil_six_box.json): one run per course, configuration and seed (--seeds) instead of --trials seeds "
                          "on the default course")
     ap.add_argument("--limit", type=int, default=None, help="with --courses: only the first N courses")
+    ap.add_argument("--seeds", type=int, default=1,
+                    help="with --courses: runs per course and configuration, seeds 0..N-1 (default 1)")
     ap.add_argument("--runs-dir", default="runs/bench_sil", help="where the run folders go")
+    ap.add_argument("--summarise-only", action="store_true",
+                    help="run nothing: summarise the finished run folders already under --runs-dir (those with an "
+                         "end record), e.g. of a batch that was stopped early")
     ap.add_argument("--out", default="runs/bench_sil.json", help="JSON results")
     ap.add_argument("run_args", nargs=argparse.REMAINDER,
                     help="after --: options passed to every `tensegrity-base run` (e.g. --sil-camera truth)")
@@ -154,14 +176,27 @@ def main() -> int:
             path = cdir / f"course{i:03d}.json"
             save_course(c, path)
             course_files.append(path)
-    seeds = range(a.trials) if not a.courses else range(1)
+    if a.seeds < 1:
+        ap.error(f"--seeds: must be at least 1, got {a.seeds}")
+    seeds = range(a.trials) if not a.courses else range(a.seeds)
     jobs = [(c, s, f) for c in cfgs for f in course_files for s in seeds]
     results: dict[str, list] = {c["name"]: [] for c in cfgs}
-    with ThreadPoolExecutor(max_workers=a.jobs) as pool, tqdm(total=len(jobs), desc="SIL trials") as bar:
-        futures = {pool.submit(one_trial, c, s, runs, extra, f): c["name"] for c, s, f in jobs}
-        for f in futures:
-            results[futures[f]].append(f.result())
-            bar.update(1)
+    if a.summarise_only:
+        for c, s, f in jobs:
+            d = runs / run_name(c, s, f)
+            log = d / "log.jsonl"
+            if log.is_file() and '"kind":"end"' in log.read_text().replace(" ", ""):
+                results[c["name"]].append(read_trial(d, s, f.stem if f is not None else None))
+        jobs = [(c, s, f) for c, s, f in jobs if (runs / run_name(c, s, f) / "log.jsonl").is_file()]
+        if not any(results.values()):
+            print(f"run_trials: no finished run folder under {runs}", file=sys.stderr)
+            return 2
+    else:
+        with ThreadPoolExecutor(max_workers=a.jobs) as pool, tqdm(total=len(jobs), desc="SIL trials") as bar:
+            futures = {pool.submit(one_trial, c, s, runs, extra, f): c["name"] for c, s, f in jobs}
+            for f in futures:
+                results[futures[f]].append(f.result())
+                bar.update(1)
     out = {"version": 1, "run_args": extra, "trials": a.trials, "courses": a.courses,
            "configs": {k: {"summary": summarize(v), "runs": v} for k, v in results.items()}}
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
@@ -186,6 +221,8 @@ def main() -> int:
         print(f"{k}: {s['proven_unreachable']} proven unreachable; success over the rest "
               f"{'-' if ok is None else f'{ok:.0%}'}; collisions {s['collisions']}, boundary exits {s['boundary_exits']}; "
               f"median primitives executed / first plan {'-' if ratio is None else f'{ratio:.2f}'}")
+        print(f"{k}: contacts predicted by the planner for the executed primitives (sum of each one's chance, "
+              f"{s['estimated_primitives']} with an estimate) {s['predicted_contacts']:.3f}; seen {s['collisions']}")
     print(f"results: {a.out}")
     print_table([runs / run_name(c, s, f) for c, s, f in jobs], runs / "table.md")
     return 0

@@ -20,13 +20,13 @@ import numpy as np
 
 from tensegrity_base.course import Course
 from tensegrity_base.errors import InputError
-from tensegrity_base.planner.collision import CollisionChecker
+from tensegrity_base.planner.collision import CollisionChecker, EndpointOnlyChecker
 from tensegrity_base.planner.config import PlannerConfig
 from tensegrity_base.planner.cspace import PoseSpaceCut, inner_discs
 from tensegrity_base.planner.flood import flood
 from tensegrity_base.planner.footprint import Footprint, named_footprint
 from tensegrity_base.planner.heuristic import EuclideanHeuristic, ObstacleHeuristic, TimeHeuristic
-from tensegrity_base.planner.library import PrimitiveLibrary
+from tensegrity_base.planner.library import DEFAULT_PLATFORM, PrimitiveLibrary
 from tensegrity_base.planner.motion import MotionTable, compose
 from tensegrity_base.planner.primitive_heuristic import primitive_cost_table
 from tensegrity_base.planner.replan import repair
@@ -70,8 +70,14 @@ class Planner:
         self.motions = MotionTable.build(library, self.footprint.circumscribed_radius,
                                          self.config.motion_step_m, self.config.turn_penalty_s)
         self.swept = swept_covers(self.footprint, self.motions, self.config.swept_cell_m)
-        self.checker = CollisionChecker(course, self.footprint, self.config.collision_resolution_m,
-                                        self.config.motion_step_m, float(self.swept.radius.max()))
+        if self.config.endpoint_check_only:  # the paper's looser check, benchmarks only (collision.py)
+            self.checker = EndpointOnlyChecker(course, self.footprint, self.config.collision_resolution_m,
+                                               self.config.motion_step_m, float(self.swept.radius.max()),
+                                               self.config.extra_margin_m, self.motions.means)
+        else:
+            self.checker = CollisionChecker(course, self.footprint, self.config.collision_resolution_m,
+                                            self.config.motion_step_m, float(self.swept.radius.max()),
+                                            self.config.extra_margin_m)
         if self.config.heuristic == "grid":
             self.distance: ObstacleHeuristic | EuclideanHeuristic = ObstacleHeuristic(
                 self.checker.grid, course.boundary, course.goal, self.tolerance, self.footprint.inscribed_radius,
@@ -84,6 +90,7 @@ class Planner:
         self.heuristic = TimeHeuristic(self.distance, self.motions.speed, table)
         self._cut: PoseSpaceCut | None = None  # built on the first failed A* (cspace.py)
         self._fine: Planner | None = None
+        self._margined: dict[float, Planner] = {}  # the risk bound's planners with an extra margin
         self._pending_setup_s = time.perf_counter() - t0
         self.last_result: PlanResult | None = None
 
@@ -101,7 +108,7 @@ class Planner:
     def pose_space_proof(self, start: Sequence[float]) -> str | None:
         """cspace.py's quick proof that no motion at all joins ``start`` to the goal, or None. The
         pose-space components are built once per planner (goal and obstacles fixed)."""
-        if self.config.cspace_cell_m <= 0:
+        if self.config.cspace_cell_m <= 0 or self.config.endpoint_check_only:  # a proof for continuous motion
             return None
         if self._cut is None:
             self._cut = PoseSpaceCut(self.checker.grid, self.course.boundary, self.course.goal, self.tolerance,
@@ -139,10 +146,12 @@ class Planner:
             result = self._escape(np.asarray(start), result, t0, c0, budget, expansions, use_flood)
         if result.success and self.config.anytime:
             result = self._improve(start, result, c0, budget)
-        result.time_s = time.perf_counter() - t0
-        result.cpu_time_s = time.thread_time() - c0
         if result.success:
             self.annotate(result)
+            if self.config.risk_bound > 0:
+                result = self._bound_risk(start, result, c0, budget, expansions)
+        result.time_s = time.perf_counter() - t0
+        result.cpu_time_s = time.thread_time() - c0
         result.setup_time_s = self._take_setup_time()
         self.last_result = result
         return result
@@ -189,22 +198,68 @@ class Planner:
         return best
 
     def annotate(self, result: PlanResult) -> None:
-        """Fill in the plan's smallest footprint clearance and its estimated chance of contact."""
+        """Fill in the plan's smallest footprint clearance and its estimated chances of contact."""
         from tensegrity_base.planner.risk import plan_risk
 
-        result.min_clearance_m, result.risk, result.risk_open_loop = plan_risk(self, result)
+        result.min_clearance_m, result.risk, result.risk_open_loop, result.risk_first = plan_risk(self, result)
+        result.margin_m = self.config.extra_margin_m
+        if self.config.risk_bound > 0 and result.risk is not None:
+            result.risk_bounded = result.risk <= self.config.risk_bound
+
+    def _bound_risk(self, start: tuple[float, ...], best: PlanResult, c0: float, budget: float, expansions: int
+                    ) -> PlanResult:
+        """The chance constraint (PlannerConfig.risk_bound): while the plan's closed-loop risk is over the
+        bound, search again with each extra margin of ``risk_margins_m`` in turn (A* only, twice the first
+        plan's expansions, at least 200, within the CPU cap; the first margin that finds no path ends it);
+        keep the first plan within the bound, else the one of least risk."""
+        bound = self.config.risk_bound
+        tried = []
+        for m in self.config.risk_margins_m:
+            if best.risk is None or best.risk <= bound or _left(c0, budget) <= 0:
+                break
+            if m not in self._margined:
+                cfg = dataclasses.replace(self.config, extra_margin_m=self.config.extra_margin_m + m, risk_bound=0.0,
+                                          anytime=False, flood=False)
+                self._margined[m] = Planner(self.library, self.course, cfg, self.footprint)
+            # about the first plan's effort each (a margin that fails to find a path in it is not worth more:
+            # a wider one closes more)
+            r = self._margined[m]._search(start, c0, budget, min(expansions, max(200, 2 * best.states_expanded)), False)
+            if not r.success:
+                tried.append(f"+{m * 100:g} cm: {r.reason.value}")
+                break
+            self.annotate(r)  # this planner's footprint and bound, the margined planner's margin
+            r.margin_m = self._margined[m].config.extra_margin_m
+            tried.append(f"+{m * 100:g} cm: risk {r.risk:.3f}")
+            if r.risk is not None and r.risk < best.risk:
+                r.states_expanded += best.states_expanded
+                r.states_generated += best.states_generated
+                r.detail = best.detail
+                best = r
+        if tried:
+            best.detail = (best.detail + "; " if best.detail else "") + "risk bound " + ", ".join(tried)
+        return best
 
     def _escape(self, start: np.ndarray, failed: PlanResult, t0: float, c0: float, budget: float,
                 expansions: int, use_flood: bool) -> PlanResult:
         """The start is so close to an obstacle that the conservative grid check blocks every motion:
         check the first motion by exact geometry instead (poses 1 cm apart), and search on from the
-        end of each motion found free, cheapest first."""
+        end of each motion found free, cheapest first. When the footprint at the start itself touches
+        (a measured pose can put the planning footprint, which is larger than the robot, a few mm into
+        an obstacle or over the boundary while the robot touches nothing), a first motion is taken if
+        its end pose is clear for the planning footprint and the poses on the way are clear for the
+        ``caps`` footprint (the end-cap hull, which holds every resting outline of the robot)."""
         order = np.argsort(self.motions.costs)
         last = failed
-        grazing = self.course.contains_collision(start, self.footprint)  # then judge the motion after its start
+        grazing = self.course.contains_collision(start, self.footprint)
+        way = self.footprint
+        if grazing:
+            way = named_footprint("caps", platform=self.library.platform or DEFAULT_PLATFORM)
+            if self.course.contains_collision(start, way):
+                return failed  # the robot's own cap hull touches: no way out that is not a contact
         for k in order.tolist():
             poses = compose(start[None, :], np.concatenate([np.zeros((1, 3)), self.motions.samples[k]]))
-            if any(self.course.contains_collision(p, self.footprint) for p in (poses[1:] if grazing else poses)):
+            if (self.course.contains_collision(poses[-1], self.footprint)
+                    or any(self.course.contains_collision(p, way) for p in poses[:-1])):
                 continue
             end = poses[-1]
             rest = self._search(tuple(end), c0, budget, expansions, use_flood)
@@ -217,14 +272,15 @@ class Planner:
             last.detail = "start hugs an obstacle: first motions checked by exact geometry; " + last.detail
         return last
 
-    def replan(self, measured_pose: Sequence[float], budget_s: float | None = None, executed: int = 1
-               ) -> PlanResult:
+    def replan(self, measured_pose: Sequence[float], budget_s: float | None = None, executed: int = 1,
+               flood: bool | None = None) -> PlanResult:
         """Plan again from a measured pose after ``executed`` primitives of the last plan ran.
 
         Reuses the grids and the heuristic and (``config.replan_repair``) the last plan itself: the
         measured pose tracks it primitive by primitive, with short bridging searches where tracking
         fails and a search to the goal from the end (replan.py). If that fails, or there is no usable
-        last plan, a full search from the measured pose follows within the same budget."""
+        last plan, a full search from the measured pose follows within the same budget (``flood``, default
+        ``config.flood``: with the lattice flood after A* or not, as in :meth:`plan`)."""
         t0, c0 = time.perf_counter(), time.thread_time()
         budget = self.config.budget_s if budget_s is None else budget_s
         pose = np.asarray(measured_pose, dtype=float)
@@ -239,7 +295,7 @@ class Planner:
                 self.annotate(repaired)
                 self.last_result = repaired
                 return repaired
-        result = self.plan(pose, _left(c0, budget))
+        result = self.plan(pose, _left(c0, budget), flood=flood)
         result.time_s = time.perf_counter() - t0
         result.cpu_time_s = time.thread_time() - c0
         return result
