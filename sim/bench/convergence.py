@@ -175,6 +175,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--friction-passes", type=int, default=None,
                     help="contact.FRICTION_PASSES: passes turning kinetic friction against the slip the impulses "
                          "leave (default: the module's)")
+    ap.add_argument("--friction", choices=("coulomb", "regularised"), default=contact.FRICTION_MODEL,
+                    help="contact.FRICTION_MODEL: coulomb, the per-step cone; regularised, the velocity-continuous "
+                         "law f_t = -mu f_n v_t / sqrt(v_t^2 + v_eps^2) solved implicitly (friction_regularised.py; "
+                         f"torch step only) (default: {contact.FRICTION_MODEL})")
+    ap.add_argument("--friction-veps", type=float, default=contact.FRICTION_VEPS_MPS,
+                    help=f"v_eps of the regularised law, m/s (default {contact.FRICTION_VEPS_MPS})")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                     help="override a physics parameter of the robot file (SimParams names, e.g. friction=5), "
                          "repeatable: a diagnostic (friction=5 keeps every cap sticking)")
@@ -186,6 +192,11 @@ def main(argv: list[str] | None = None) -> int:
     physics.CONTACT_MODEL = args.contact
     if args.friction_passes is not None:
         contact.FRICTION_PASSES = args.friction_passes
+    if not (math.isfinite(args.friction_veps) and args.friction_veps > 0):
+        print(f"--friction-veps must be a velocity > 0 m/s, got {args.friction_veps}", file=sys.stderr)
+        return 2
+    contact.FRICTION_MODEL = args.friction
+    contact.FRICTION_VEPS_MPS = args.friction_veps
     try:
         dts = sorted({float(v) for v in args.dts.split(",") if v.strip()}, reverse=True)
     except ValueError:
@@ -230,7 +241,8 @@ def main(argv: list[str] | None = None) -> int:
     groups = groups_of(names, faces, args.controller)
     print(f"{desc.platform}, {desc.attachment}, controller {args.controller}, start {args.start}, "
           f"{'Baumgarte per time, ' if args.baumgarte_per_time else ''}contact {args.contact}, "
-          f"friction passes {contact.FRICTION_PASSES}, params {args.params} {overrides or ''}, {n} starts per face x {len(faces)} faces = {n * len(faces)} per primitive "
+          f"friction passes {contact.FRICTION_PASSES}, friction law {contact.FRICTION_MODEL}"
+          f"{f' (v_eps {contact.FRICTION_VEPS_MPS:g} m/s)' if contact.FRICTION_MODEL != 'coulomb' else ''}, params {args.params} {overrides or ''}, {n} starts per face x {len(faces)} faces = {n * len(faces)} per primitive "
           f"(yaw, cap jitter {1e3 * pert.cap_jitter_m:g} mm), seed {args.seed}, torch {torch.__version__}")
     deltas: dict[float, dict[str, np.ndarray]] = {}
     cpu: dict[float, float] = {}

@@ -31,6 +31,8 @@ import functools
 
 import torch
 
+from tensegrity_sim.friction_regularised import regularised_impulses
+
 
 @functools.lru_cache(maxsize=32)
 def _eye(n: int, dtype: torch.dtype, device: torch.device) -> torch.Tensor:
@@ -92,6 +94,18 @@ FRICTION_PASSES = 0
 #: goes back to sticking.
 FRICTION_TOL = 1e-6
 
+#: The friction law (issue 17): "coulomb" (default), the cone mu lambda_n with stick or slip decided per
+#: step by the passes above; "regularised", f_t = -mu f_n v_t / sqrt(|v_t|^2 + v_eps^2) solved implicitly
+#: for the post-step slip (friction_regularised.py), the same law at every step. Only the torch step has
+#: it (the fused kernel refuses it).
+FRICTION_MODEL = "coulomb"
+
+#: v_eps (m/s) of the regularised law: a contact held below the cone creeps at up to about this speed.
+FRICTION_VEPS_MPS = 0.005
+
+#: Fixed-point updates of the regularised law's tangential damping per step.
+FRICTION_ITERATIONS = 6
+
 
 def compact(active: torch.Tensor) -> tuple[torch.Tensor, int]:
     """Indices (B,K) of every robot's live contacts first (in contact order), K = the most live in any robot."""
@@ -120,6 +134,8 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
     b, ncon = gap.shape
     dtype, dev = dmat.dtype, dmat.device
     vn, vt = vc[..., 0], vc[..., 1:]
+    if FRICTION_MODEL != "coulomb":
+        return _regularised(dmat, vc, gap, mu, eps, beta, dt, mean_diag, spring)
     diag = dmat.diagonal(dim1=1, dim2=2)
     if spring is None:
         b_n = -eps * vn + beta * torch.relu(-gap) / dt - vn
@@ -254,6 +270,25 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
         pgs = torch.zeros(idx.shape[0], 3 * ncon, dtype=dtype, device=dev).scatter(1, rows, sub)
         out = out.index_put((idx,), pgs)
     return out
+
+
+def _regularised(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: torch.Tensor, eps: torch.Tensor,
+                 beta: torch.Tensor, dt: float, mean_diag: torch.Tensor, spring: tuple | None) -> torch.Tensor:
+    """`solve_impulses` under FRICTION_MODEL "regularised" (friction_regularised.py): the same normal rows."""
+    if FRICTION_MODEL != "regularised":
+        raise ValueError(f"contact.FRICTION_MODEL must be 'coulomb' or 'regularised', got {FRICTION_MODEL!r}")
+    vn = vc[..., 0]
+    d_nn = dmat.diagonal(dim1=1, dim2=2)[:, 0::3]
+    if spring is None:
+        b_n = -eps * vn + beta * torch.relu(-gap) / dt - vn
+        comp_n = torch.zeros_like(d_nn)
+    else:
+        k2, c2 = spring
+        rate = k2 * dt + c2
+        b_n = k2 * torch.relu(-gap) / rate - vn
+        comp_n = d_nn / (dt * rate)
+    return regularised_impulses(dmat, vc, gap, mu, b_n, comp_n, REG * mean_diag, FRICTION_VEPS_MPS,
+                                FRICTION_ITERATIONS)
 
 
 def _reverses_slip(d_minus_eye_t: torch.Tensor, reg: torch.Tensor, lam: torch.Tensor, vt: torch.Tensor,

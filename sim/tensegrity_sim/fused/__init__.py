@@ -64,6 +64,8 @@ def usable(model: RobotModel, params: SimParams, state: State, motor_cmd: torch.
 
     if contact.FRICTION_PASSES:  # the kernel takes the contact-free slip's direction only
         return False
+    if contact.FRICTION_MODEL != "coulomb":  # the kernel has the Coulomb cone only
+        return False
     if torch.is_grad_enabled() and (any(t.requires_grad for t in (pos, state.quat, state.vel, state.omega,
                                                                   state.rest, motor_cmd))
                                     or any(getattr(params, f).requires_grad for f in SimParams.names())):
