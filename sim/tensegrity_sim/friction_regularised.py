@@ -16,14 +16,21 @@ identity row lambda_t = 0 at c = 0, a contact carrying no load). The normal rows
 contact.solve_impulses (the per-step target or, with physics.CONTACT_MODEL "spring", the compliant
 spring-damper), with its active set: contacts that pull are dropped.
 
-c is found by a fixed point, FRICTION_ITERATIONS times: after a solve, each contact's slip without its own
-friction, v* = v_t+ - D_tt lambda_t, and its tangential effective compliance along v*, d = v*^T D_tt v* / |v*|^2,
-give the slip s = |v_t+| of that contact alone as the root of the monotone (increasing, concave) equation
-    s + d mu lambda_n s / sqrt(s^2 + v_eps^2) = |v*|   on [0, |v*|],
-found by bisection (BISECTIONS halvings, no gradient) and then two Newton steps (which carry the gradient
-of the root in mu, lambda_n and v*); then c = mu lambda_n / sqrt(s^2 + v_eps^2) and the step is solved again.
-A contact's own update is exact, so this is block Jacobi on the contacts: it does not oscillate as the
-lagged c = mu lambda_n / sqrt(|v_t+|^2 + v_eps^2) would on a stiff law (small v_eps).
+The solve, in two stages:
+* a fixed point on c, FRICTION_ITERATIONS times (contact.FRICTION_ITERATIONS): after a solve, each
+  contact's slip without its own friction, v* = v_t+ - D_tt lambda_t, and its tangential effective
+  compliance along v*, d = v*^T D_tt v* / |v*|^2, give the slip s = |v_t+| of that contact alone as the
+  root of the monotone (increasing, concave) equation s + d mu lambda_n s / sqrt(s^2 + v_eps^2) = |v*| on
+  [0, |v*|] (bisection, BISECTIONS halvings, then two Newton steps that carry its gradient); then
+  c = mu lambda_n / sqrt(s^2 + v_eps^2) and the step is solved again. This is block Jacobi on the contacts:
+  a good start, but on strongly coupled contacts (three caps on one body) it stalls with some contacts
+  far off the law (up to 25 times the cone in a random test);
+* then NEWTON_ITERATIONS Newton steps on the whole law G(lambda) = 0 (live normal rows (D lambda)_n - b_n,
+  live tangential rows lambda_t + mu lambda_n v_t+ / sqrt(|v_t+|^2 + v_eps^2)), with its exact Jacobian,
+  each step halved until |G| falls (LINE_SEARCH times at most); contacts that pull are dropped. On 64
+  random cases of three coupled contacts the law then holds to a median 5e-7 and at most 0.7 % of
+  mu lambda_n (tests/python/sim/test_friction_regularised.py). All of it is differentiable (the line
+  search's choice of step is not, as the active set is not).
 
 Hand-written: no batched, differentiable solver of this friction law exists for torch. The regularisation
 REG (relative to the mean Delassus diagonal) is added to every diagonal entry, as in the pass systems of
