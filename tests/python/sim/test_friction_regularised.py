@@ -97,3 +97,24 @@ def test_the_fused_kernel_refuses_the_regularised_law(law):
     assert fused.usable(model, params, state, cmd, Flat()) == fused.available()[0]
     contact.FRICTION_MODEL = "regularised"
     assert not fused.usable(model, params, state, cmd, Flat())
+
+
+def test_the_impulses_are_differentiable():
+    """sysid would fit mu through the law: autograd against central differences in mu and the slip of two
+    coupled contacts (the bisection carries no gradient; its two Newton steps and the Newton solve do)."""
+    g = torch.Generator().manual_seed(3)
+    jac = torch.randn(1, 6, 6, generator=g, dtype=torch.float64) * 0.5
+    d = jac @ jac.mT / 0.72 + 0.05 * torch.eye(6, dtype=torch.float64)
+    vn = torch.full((1, 2, 1), -0.03, dtype=torch.float64)
+    gap = torch.full((1, 2), -5e-4, dtype=torch.float64)
+    reg = 1e-4 * d.diagonal(dim1=1, dim2=2).mean(-1)
+
+    def impulses(mu, slip):
+        vc = torch.cat((vn, slip), dim=-1)
+        return regularised_impulses(d, vc, gap, mu, 0.04 - vc[..., 0], torch.zeros_like(gap), reg, V_EPS, 2)
+
+    mu = torch.full((1, 1), 0.5, dtype=torch.float64, requires_grad=True)
+    slip = (torch.randn(1, 2, 2, generator=g, dtype=torch.float64) * 0.02).requires_grad_(True)
+    lam = impulses(mu, slip).detach().view(2, 3)
+    assert bool((lam[:, 0] > 0).all()) and float(lam[:, 1:].abs().max()) > 1e-3   # both push, with friction
+    assert torch.autograd.gradcheck(impulses, (mu, slip), eps=1e-7, atol=1e-5, rtol=1e-3)
