@@ -18,7 +18,7 @@ import time
 import numpy as np
 import torch
 from tensegrity_base.dispatch.load import strut_tolerances_mm
-from tensegrity_base.gaits import PRIMITIVE_NAMES, canonical_face, gait_targets_mm
+from tensegrity_base.gaits import PRIMITIVE_NAMES, canonical_face, execution_targets_mm
 from tensegrity_sim.model import RobotModel, SimParams, State
 from tensegrity_sim.physics import end_caps
 from tensegrity_sim.rest import LANDING_FACES, ROLL_CYCLE_FACES, face_of, rest_states
@@ -31,7 +31,7 @@ from tensegrity_sim.terrain import Flat
 def run_batch(model, params, dt, names, faces, states):
     """Run primitive names[i] with the re-mapping of faces[i] from states[i] (each B = 1), batched:
     (SE(2) changes (N,3), end faces, end state)."""
-    rows = [gait_targets_mm(n, f) for n, f in zip(names, faces, strict=True)]
+    rows = [execution_targets_mm(n, f) for n, f in zip(names, faces, strict=True)]
     steps = max(len(r) for r in rows)
     kw = {"dtype": model.dtype, "device": model.device}
     targets = torch.tensor([r + [r[-1]] * (steps - len(r)) for r in rows], **kw)

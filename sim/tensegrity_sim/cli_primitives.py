@@ -14,7 +14,13 @@ from tqdm import tqdm
 from tensegrity_sim.authors_gait import AUTHORS_SITE_OFFSET_M, AuthorsGaitConfig
 from tensegrity_sim.cli_common import PRIMITIVES_DT_S, add_common, setup
 from tensegrity_sim.model import RobotModel
-from tensegrity_sim.primitives import Perturbation, all_primitive_names, build_library, simulate_primitive
+from tensegrity_sim.primitives import (
+    Perturbation,
+    all_primitive_names,
+    build_library,
+    chain_share,
+    simulate_primitive,
+)
 from tensegrity_sim.rest import FACE_SETS, authors_start, rest_states
 from tensegrity_sim.validation import CRITERIA, HEADER, PUBLISHED_TABLES, compare, load_published, summary
 
@@ -47,6 +53,10 @@ def register(sub) -> None:
                    help="settled starts on: cycle = the gait tables' roll cycle 0,2,5; 1,2,4; 0,3,4 (default); "
                         "landing = the faces a forward roll lands on and keeps to, 1,2,5; 1,3,4; 0,3,5 (what "
                         "every primitive after the first starts from; sim/tensegrity_sim/rest.py); both = all six")
+    p.add_argument("--chainable", type=float, default=None, metavar="SHARE",
+                   help="leave out every primitive of which fewer than SHARE (0-1) of the samples end on a "
+                        "face of the rest faces (--faces) without a fault: after it the next primitive would "
+                        "start where the library has no prediction (e.g. 0.9; default: keep all)")
     p.add_argument("--controller", choices=("authors", "firmware"), default="firmware",
                    help="gait execution: firmware (default) = the strut firmware's PID and STEP_REACHED cycle "
                         "with the robot file's lengths, i.e. what the robot does; authors = the authors' "
@@ -97,6 +107,8 @@ def run_primitives(args) -> int:
     unknown = [n for n in names if n not in all_primitive_names()]
     if unknown:
         raise InputError(f"--only: unknown primitive(s) {unknown}; known: {', '.join(all_primitive_names())}")
+    if args.chainable is not None and not 0.0 <= args.chainable <= 1.0:
+        raise InputError(f"--chainable must be a share between 0 and 1, got {args.chainable}")
     if args.samples < 1:
         raise InputError(f"--samples must be at least 1, got {args.samples}")
     gen = torch.Generator().manual_seed(args.seed)
@@ -121,7 +133,23 @@ def run_primitives(args) -> int:
                "start_faces": args.faces if args.start == "settled" else "authors"}
     if args.controller == "firmware":
         setting["slack_rule"] = not args.no_slack_rule
+    left_out = {}
+    if args.chainable is not None:
+        setting["chainable_share"] = args.chainable
+        orbit = set(rest)
+        for res in results:
+            share = chain_share(res, orbit)
+            if share < args.chainable:
+                left_out[res.name] = (f"{share:.2f} of its samples end on a face of {sorted(orbit)} without a "
+                                      f"fault (needs {args.chainable})")
+        results = [r for r in results if r.name not in left_out]
+        for name, why in left_out.items():
+            print(f"left out {name}: {why}")
+        if not results:
+            raise InputError(f"--chainable {args.chainable}: no primitive is left")
     lib = build_library(model.desc.platform, results, params, args.dt, terrain, pert, setting)
+    if left_out:
+        lib.source["left_out"] = left_out
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     save_library(lib, args.out)
     print(f"\n{'primitive':13s} {'dx m':>7s} {'dy m':>7s} {'dth deg':>8s} {'sd dx':>6s} {'sd dth':>6s} "
@@ -134,7 +162,8 @@ def run_primitives(args) -> int:
               f"{excluded[prim.name]:8d} {faulted[prim.name]:7d}")
     print(f"wrote {args.out} ({len(lib.primitives)} primitives, {results[0].delta.shape[0]} samples each; "
           f"{sum(excluded.values())} non-physical samples excluded, bounds {lib.source['plausibility']}; "
-          f"{sum(faulted.values())} samples with a faulted motor (MOTOR_STALL) excluded)")
+          f"{sum(faulted.values())} samples with a faulted motor (MOTOR_STALL) or sensor (SENSOR_RANGE, "
+          f"{sum(lib.source['sensor_range_samples'].values())}) excluded)")
     if args.compare:
         _print_comparison(lib, load_published(model.desc.platform, Path(args.compare)))
     return 0

@@ -31,9 +31,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="the robot starts H metres above its rest pose and falls at t = 0 (the paper's drop "
                         "test used 0.37 m); default 0")
     p.add_argument("--library", default=str(DEFAULT_LIBRARY),
-                   help="primitive library the daemon plans with (default: sim/libraries/open_source_platform_sim_landing.json, "
-                        "made by `tensegrity-sim primitives --faces landing` with the firmware's controller, from "
-                        "the faces every roll after the first starts on); or "
+                   help="primitive library the daemon plans with (default: "
+                        "sim/libraries/open_source_platform_sim_landing_chainable.json, made by `tensegrity-sim "
+                        "primitives --faces landing --chainable 0.9` with the firmware's controller, from the faces "
+                        "every roll after the first starts on, keeping the 6 primitives that end on one of them); or "
                         "the published tables, e.g. base_station/tensegrity_base/data/libraries/published_original_platform.json")
     p.add_argument("--platform", default=None, help="platform inside primitive_tables.json")
     p.add_argument("--start-face", default=DEFAULT_START_FACE,

@@ -10,7 +10,9 @@ Non-physical samples (a robot thrown by a numerical blow-up, see docs/sim_valida
 detected against `PlausibilityBounds` and left out of the mean and covariance; how many were left
 out, per primitive, is recorded in the library's `source.excluded_samples`. Samples in which a motor
 faulted (the firmware controller's stall fault: the strut would have aborted the primitive) are left
-out too and counted in `source.faulted_samples`.
+out too and counted in `source.faulted_samples`, and so are samples in which a strain sensor would read a
+length outside the firmware's sensor range (SENSOR_RANGE: the strut aborts the primitive), counted in
+`source.sensor_range_samples` as well.
 """
 from __future__ import annotations
 
@@ -22,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 from tensegrity_base.dispatch.load import strut_tolerances_mm
-from tensegrity_base.gaits import PRIMITIVE_NAMES, gait_targets_mm, primitive_info
+from tensegrity_base.gaits import PRIMITIVE_NAMES, execution_targets_mm, primitive_info
 from tensegrity_base.planner.library import Primitive, PrimitiveLibrary
 
 from tensegrity_sim import __version__
@@ -60,6 +62,11 @@ class PlausibilityBounds:
     max_end_speed_mps: float = 1.0     # fastest rod centre at the end
 
 
+#: The strut's default sensor range (firmware/core/config.cpp: sensor_min_mm 60, sensor_max_mm 360; the
+#: base station does not change it): a sensed tendon length outside it for 3 samples faults SENSOR_RANGE.
+SENSOR_RANGE_MM = (60.0, 360.0)
+
+
 @dataclass
 class PrimitiveSamples:
     name: str
@@ -70,7 +77,9 @@ class PrimitiveSamples:
     start_faces: list[str]
     end_faces: list[str]
     end_speed_mps: np.ndarray | None = None   # (N,) fastest rod centre at the end, m/s
-    faulted: np.ndarray | None = None         # (N,) bool: a motor faulted (MOTOR_STALL); None: cannot fault
+    faulted: np.ndarray | None = None         # (N,) bool: a motor faulted (MOTOR_STALL) or a sensor left its
+                                              # range (SENSOR_RANGE); None: cannot fault
+    sensor_range: np.ndarray | None = None    # (N,) bool: a sensed tendon length left SENSOR_RANGE_MM
 
 
 def implausible(s: PrimitiveSamples, bounds: PlausibilityBounds = PlausibilityBounds()) -> np.ndarray:
@@ -152,7 +161,7 @@ def simulate_primitive(model: RobotModel, params: SimParams, rest: dict[str, Sta
             res = run_gait_authors(model, p, starts, targets, ranges, lo, terrain, dt, cfg, settle_s=settle_s,
                                    progress=progress)
         elif controller == "firmware":
-            targets = torch.tensor([gait_targets_mm(name, f) for f in faces for _ in range(n)], **kw)
+            targets = torch.tensor([execution_targets_mm(name, f) for f in faces for _ in range(n)], **kw)
             tol = torch.tensor([strut_tolerances_mm(name, f) for f in faces for _ in range(n)], **kw)
             res = run_gait(model, p, starts, targets, tol, terrain, dt, settle_s=settle_s, progress=progress,
                            slack_rule=slack_rule)
@@ -160,10 +169,17 @@ def simulate_primitive(model: RobotModel, params: SimParams, rest: dict[str, Sta
             raise ValueError(f"controller must be 'firmware' or 'authors', got {controller!r}")
         d = se2_delta(se2_pose(end_caps(model, starts)), se2_pose(end_caps(model, res.state)))
         speed = torch.linalg.vector_norm(res.state.vel, dim=-1).amax(-1)
+    fault = None if res.faulted is None else res.faulted.cpu().numpy()
+    out_of_range = None
+    if res.length_range_mm is not None:
+        lo, hi = SENSOR_RANGE_MM
+        r = res.length_range_mm.cpu().numpy()
+        out_of_range = (r[..., 0] < lo).any(-1) | (r[..., 1] > hi).any(-1)
+        fault = out_of_range if fault is None else fault | out_of_range
     return PrimitiveSamples(name, d.cpu().numpy(), res.done_time_s.cpu().numpy(),
                             res.max_cap_height_m.cpu().numpy(), res.timed_out.cpu().numpy(),
                             [f for f in faces for _ in range(n)], face_of(model, res.state),
-                            speed.cpu().numpy(), None if res.faulted is None else res.faulted.cpu().numpy())
+                            speed.cpu().numpy(), fault, out_of_range)
 
 
 def to_primitive(s: PrimitiveSamples, bounds: PlausibilityBounds = PlausibilityBounds()) -> Primitive:
@@ -215,8 +231,25 @@ def build_library(platform: str, samples: list[PrimitiveSamples], params: SimPar
         "plausibility": dict(bounds.__dict__),
         "excluded_samples": {s.name: int(implausible(s, bounds).sum()) for s in samples},
         "faulted_samples": {s.name: int(faulted(s).sum()) for s in samples},
+        "sensor_range_samples": {s.name: int(0 if s.sensor_range is None else np.sum(s.sensor_range))
+                                 for s in samples},
     }
     return PrimitiveLibrary(platform, tuple(to_primitive(s, bounds) for s in samples), source)
+
+
+def chain_share(s: PrimitiveSamples, orbit: set[str]) -> float:
+    """Share of the samples that end standing on a face of `orbit` (the faces the library's rest
+    states are on) without a fault: after those, the next primitive starts where the library has a
+    prediction for it."""
+    from tensegrity_base.gaits import GaitError, canonical_face
+
+    ok = 0
+    for end, bad in zip(s.end_faces, faulted(s), strict=True):
+        try:
+            ok += int(not bad and canonical_face(end) in orbit)
+        except GaitError:  # between faces (e.g. both caps of one rod down)
+            pass
+    return ok / len(s.end_faces)
 
 
 def all_primitive_names() -> list[str]:

@@ -29,7 +29,9 @@ class GaitResult:
     whether any step timed out, the highest cap-centre height seen (m), and optional cap samples
     (T, B, 6, 3) every `record_every` steps with their times (T,), `step_times_s` (B,S) when each
     shape was reached (s from the start; nan if never). With the firmware's controller also: `faulted` (B,) whether a motor faulted on a stall, `faulted_tendons` (B,6) which, and
-    `slack_holds` (B,6) how many times each tendon was slack-held (None from other controllers)."""
+    `slack_holds` (B,6) how many times each tendon was slack-held (None from other controllers).
+    `length_range_mm` (B,9,2): the shortest and longest length each of the nine sensed tendons had
+    (what its strain sensor read; the strut faults SENSOR_RANGE outside its sensor range)."""
 
     state: State
     done_time_s: torch.Tensor
@@ -41,6 +43,7 @@ class GaitResult:
     faulted: torch.Tensor | None = None
     faulted_tendons: torch.Tensor | None = None
     slack_holds: torch.Tensor | None = None
+    length_range_mm: torch.Tensor | None = None
 
 
 def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: torch.Tensor,
@@ -67,8 +70,12 @@ def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: tor
     max_h = caps[..., 2].amax(-1)
     rec, times = [], []
     t, n = 0.0, 0
+    lo_mm = hi_mm = None
     while True:
-        lengths = tendon_lengths(model, state)[:, :6] * 1000.0
+        all_mm = tendon_lengths(model, state) * 1000.0
+        lo_mm = all_mm.clone() if lo_mm is None else torch.minimum(lo_mm, all_mm)
+        hi_mm = all_mm.clone() if hi_mm is None else torch.maximum(hi_mm, all_mm)
+        lengths = all_mm[:, :6]
         target = targets_mm[ar, idx.clamp(max=n_shapes - 1)]
         # A slack-held tendon counts as arrived, on the target it was held at (a new step's target
         # releases it at the next PID tick; the firmware's sequencer skips it on a step's first update).
@@ -103,4 +110,5 @@ def run_gait(model: RobotModel, params: SimParams, state: State, targets_mm: tor
     return GaitResult(state, done_time, timed_out, max_h,
                       torch.stack(rec) if rec else None,
                       torch.tensor(times, dtype=dtype) if times else None, step_times,
-                      ctrl.faulted.any(-1), ctrl.faulted.clone(), ctrl.rule.holds.clone())
+                      ctrl.faulted.any(-1), ctrl.faulted.clone(), ctrl.rule.holds.clone(),
+                      torch.stack([lo_mm, hi_mm], dim=-1))

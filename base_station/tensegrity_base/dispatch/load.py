@@ -11,7 +11,7 @@ from typing import Any
 
 from tensegrity_base.data_files import robot_reference
 from tensegrity_base.errors import InputError
-from tensegrity_base.gaits import gait_targets_mm, step_tolerances_mm
+from tensegrity_base.gaits import execution_targets_mm, step_tolerances_mm
 from tensegrity_base.gaits.tables import CANONICAL_FACE
 
 MAX_STEPS = 16
@@ -61,7 +61,7 @@ def load_messages(primitive_id: int, name: str, face: str, step_timeout_s: float
     step_timeout_s: how long a strut may take to reach one target shape before it reports the
     step as timed out. Returns {strut: message dict}.
     """
-    targets = gait_targets_mm(name, face)
+    targets = execution_targets_mm(name, face)  # the gait, then back to the rest shape (gaits.api)
     tolerances = strut_tolerances_mm(name, face, robot)
     if len(targets) > MAX_STEPS:
         raise InputError(f"primitive {name}: {len(targets)} steps, LOAD_PRIMITIVE carries at most {MAX_STEPS}")
@@ -79,5 +79,5 @@ def load_messages(primitive_id: int, name: str, face: str, step_timeout_s: float
 
 
 def n_steps(name: str) -> int:
-    """Number of target shapes (steps) of primitive `name`."""
-    return len(gait_targets_mm(name))
+    """Number of target shapes (steps) the robot runs for primitive `name` (gaits.execution_targets_mm)."""
+    return len(execution_targets_mm(name))

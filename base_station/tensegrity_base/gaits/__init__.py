@@ -10,11 +10,13 @@ from tensegrity_base.gaits.api import (
     PRIMITIVE_NAMES,
     GaitError,
     canonical_face,
+    execution_targets_mm,
     face_from_cap_heights,
     gait_targets_mm,
     known_faces,
     next_face_after,
     primitive_info,
+    rest_shape_mm,
     step_tolerances_mm,
 )
 
@@ -22,10 +24,12 @@ __all__ = [
     "PRIMITIVE_NAMES",
     "GaitError",
     "canonical_face",
+    "execution_targets_mm",
     "face_from_cap_heights",
     "gait_targets_mm",
     "known_faces",
     "next_face_after",
     "primitive_info",
+    "rest_shape_mm",
     "step_tolerances_mm",
 ]

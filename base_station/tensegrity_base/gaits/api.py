@@ -85,6 +85,34 @@ def gait_targets_mm(primitive_name: str, ground_face: str = tables.CANONICAL_FAC
             for row in rows]
 
 
+def rest_shape_mm() -> list[float]:
+    """The rest shape (mm, 6 actuated tendons): the published `rest` gait at RANGE 100, 200 mm each,
+    the shape every primitive of a library starts from (the authors' simulated primitives all start
+    from one rest state: data/reference/open_source_platform_primitive_endcaps.json)."""
+    return [tables.ZERO_LENGTH_MM + p * 100.0 for p in tables.GAITS_NORMALISED["rest"][0]]
+
+
+def execution_targets_mm(primitive_name: str, ground_face: str = tables.CANONICAL_FACE) -> list[list[float]]:
+    """The target shapes (mm, steps x 6) the robot runs for `primitive_name` from `ground_face`: the
+    gait's (`gait_targets_mm`), then the rest shape (`rest_shape_mm`) when the gait's last shape is
+    not it.
+
+    Why the extra step: every gait ends on all-ones, 100 + RANGE per tendon, so a RANGE-120/140 roll
+    leaves the robot at 220-240 mm, while the library predicts each primitive from the 200 mm rest
+    shape. Without it, the next primitive started 4-8 cm and up to 14 deg away from its prediction
+    (sim/bench/chained_primitives.py; sim/tensegrity_sim/twin/README.md "Chained primitives").
+    Returning to rest at the end of the primitive, while the robot still stands on the face it
+    landed on, gives the next primitive the start the library was made from. roll_100_100, cw and
+    ccw already end at rest and are unchanged. The library generator (tensegrity-sim primitives)
+    runs these same steps, so its prediction includes the return.
+    """
+    rows = gait_targets_mm(primitive_name, ground_face)
+    rest = rest_shape_mm()
+    if any(abs(a - b) > 1e-9 for a, b in zip(rows[-1], rest, strict=True)):
+        rows.append(rest)
+    return rows
+
+
 def step_tolerances_mm(primitive_name: str, ground_face: str = tables.CANONICAL_FACE) -> list[float]:
     """Done tolerance (mm) per actuated tendon 0..5: 0.15 RANGE, or 0.35 RANGE when RANGE >= 130 mm.
 

@@ -34,8 +34,12 @@ from tensegrity_sim.twin.robot import TwinCamera, TwinHooks, TwinRenderCamera
 
 REPO = Path(__file__).resolve().parents[3]
 #: Made from rest states on the landing faces (1,2,5; 1,3,4; 0,3,5), where every roll after the first
-#: starts (sim/tensegrity_sim/rest.py), and the twin starts the robot on one of them (DEFAULT_START_FACE).
-DEFAULT_LIBRARY = REPO / "sim" / "libraries" / "open_source_platform_sim_landing.json"
+#: starts (sim/tensegrity_sim/rest.py), and the twin starts the robot on one of them (DEFAULT_START_FACE);
+#: every primitive ends back at the rest shape (gaits.execution_targets_mm), and the primitives that do not
+#: leave the robot on a landing face (roll_100_140, roll_120_100, roll_140_100, roll_140_120, cw) are left
+#: out (`tensegrity-sim primitives --faces landing --chainable 0.9`): after them the next primitive would
+#: start where the library has no prediction.
+DEFAULT_LIBRARY = REPO / "sim" / "libraries" / "open_source_platform_sim_landing_chainable.json"
 DEFAULT_START_FACE = "0,3,5"
 
 

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 from tensegrity_base.dispatch.load import driven_tendons, load_messages, strut_tolerances_mm
-from tensegrity_base.gaits import gait_targets_mm, step_tolerances_mm
+from tensegrity_base.gaits import execution_targets_mm, step_tolerances_mm
 from tensegrity_protocol.codec import encode
 from tensegrity_protocol.frame import Frame, Header
 
@@ -22,7 +22,7 @@ def test_struts_drive_the_tendons_of_the_reference_robot():
 @pytest.mark.parametrize("face", ["0,2,5", "1,2,4", "0,3,4"])
 def test_each_strut_gets_its_tendons_targets_for_the_face(face):
     msgs = load_messages(3, "roll_120_100", face)
-    rows = gait_targets_mm("roll_120_100", face)
+    rows = execution_targets_mm("roll_120_100", face)  # the gait, then the rest shape
     for s, (ta, tb) in driven_tendons().items():
         steps = msgs[s]["steps"]
         assert len(steps) == len(rows)
