@@ -55,10 +55,19 @@ def main(argv: list[str] | None = None) -> int:
           f"{'on Ray at ' + args.ray if args.ray else f'on {args.workers} local worker(s)'}")
     t0 = time.monotonic()
 
+    done: list[dict] = []
+    where = f"ray {args.ray}" if args.ray else f"local, {args.workers} worker(s)"
+
     def progress(r: dict) -> None:
         print(f"  {r['experiment']:12} {r['row']:20} {r['course']:18} seed {r['seed']}: "
               f"{'success' if r['success'] else 'failure'}: {r['reason']} ({r['primitives']} primitives, "
               f"rtf {r['real_time_factor']}, {r['wall_s']} s)", flush=True)
+        # the tables so far, after every trial: a run stopped early keeps what finished (in list order)
+        done.append(r)
+        tables.write(done, Path(args.out), {
+            "command": "sim/bench/experiments.py " + " ".join(sys.argv[1:] if argv is None else argv),
+            "where": where, "finished": f"{len(done)} of {len(trials)} trials",
+            "wall_s": round(time.monotonic() - t0, 1)})
 
     if args.ray:
         results = runner.run_ray(trials, args.runs, args.ray, args.cpus_per_trial, progress)
@@ -66,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         results = runner.run_local(trials, args.runs, args.workers, progress)
     doc = tables.write(results, Path(args.out), {
         "command": "sim/bench/experiments.py " + " ".join(sys.argv[1:] if argv is None else argv),
-        "where": f"ray {args.ray}" if args.ray else f"local, {args.workers} worker(s)",
+        "where": where, "finished": f"{len(results)} of {len(trials)} trials",
         "wall_s": round(time.monotonic() - t0, 1)})
     print(tables.markdown(doc["success"], doc["primitive_errors"]))
     print(f"wrote {args.out}/tables.md, results.json, success.png ({doc['wall_s']} s)")

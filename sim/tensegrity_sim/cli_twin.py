@@ -32,9 +32,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "test used 0.37 m); default 0")
     p.add_argument("--library", default=str(DEFAULT_LIBRARY),
                    help="primitive library the daemon plans with (default: "
-                        "sim/libraries/open_source_platform_sim_landing_chainable.json, made by `tensegrity-sim "
-                        "primitives --faces landing --chainable 0.9` with the firmware's controller, from the faces "
-                        "every roll after the first starts on, keeping the 6 primitives that end on one of them); or "
+                        "sim/libraries/open_source_platform_sim_landing_turns.json, made by `tensegrity-sim "
+                        "primitives --faces landing --only ...` with the firmware's controller, from the faces "
+                        "every roll after the first starts on: the 5 rolls that land on one of them, cw and ccw; "
+                        "see twin/run.py DEFAULT_LIBRARY); or "
                         "the published tables, e.g. base_station/tensegrity_base/data/libraries/published_original_platform.json")
     p.add_argument("--platform", default=None, help="platform inside primitive_tables.json")
     p.add_argument("--start-face", default=DEFAULT_START_FACE,

@@ -112,6 +112,8 @@ def write(results: Sequence[dict[str, Any]], out_dir: Path, meta: dict[str, Any]
     success, errors = success_rows(results), primitive_error_rows(results)
     doc = {**meta, "success": success, "primitive_errors": errors, "trials": list(results)}
     (out_dir / "results.json").write_text(json.dumps(doc, indent=1))
-    (out_dir / "tables.md").write_text(markdown(success, errors))
+    head = "".join(f"- {k}: `{v}`\n" if k == "command" else f"- {k}: {v}\n"
+                   for k, v in meta.items() if k in ("command", "where", "finished", "wall_s"))
+    (out_dir / "tables.md").write_text((head + "\n" if head else "") + markdown(success, errors))
     plot(success, out_dir / "success.png")
     return doc

@@ -35,11 +35,14 @@ from tensegrity_sim.twin.robot import TwinCamera, TwinHooks, TwinRenderCamera
 REPO = Path(__file__).resolve().parents[3]
 #: Made from rest states on the landing faces (1,2,5; 1,3,4; 0,3,5), where every roll after the first
 #: starts (sim/tensegrity_sim/rest.py), and the twin starts the robot on one of them (DEFAULT_START_FACE);
-#: every primitive ends back at the rest shape (gaits.execution_targets_mm), and the primitives that do not
-#: leave the robot on a landing face (roll_100_140, roll_120_100, roll_140_100, roll_140_120, cw) are left
-#: out (`tensegrity-sim primitives --faces landing --chainable 0.9`): after them the next primitive would
-#: start where the library has no prediction.
-DEFAULT_LIBRARY = REPO / "sim" / "libraries" / "open_source_platform_sim_landing_chainable.json"
+#: every primitive ends back at the rest shape (gaits.execution_targets_mm). Made by `tensegrity-sim
+#: primitives --faces landing --only roll_100_100,roll_100_120,roll_120_120,roll_120_140,roll_140_140,cw,ccw`:
+#: the other four rolls never end on a landing face (`--chainable 0.9` finds them: roll_100_140,
+#: roll_120_100, roll_140_100, roll_140_120), so after them the next primitive starts where the library
+#: has no prediction. cw ends on a roll-cycle face too (its share is 0.17), but it is the only motion
+#: that backs away from an obstacle: without it 2 of 5 runs on the default course ended with every
+#: motion blocked ("start hugs an obstacle"); the roll after it lands back on a landing face.
+DEFAULT_LIBRARY = REPO / "sim" / "libraries" / "open_source_platform_sim_landing_turns.json"
 DEFAULT_START_FACE = "0,3,5"
 
 
