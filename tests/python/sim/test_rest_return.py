@@ -76,3 +76,31 @@ def test_chain_rule_keeps_the_primitives_that_land_on_the_library_faces(physics)
     assert chain_share(keeps, orbit) == 1.0
     # roll_140_100 from a landing face rolls back and lands on a roll-cycle face or between faces
     assert chain_share(leaves, orbit) == 0.0, leaves.end_faces
+
+
+def test_a_sample_whose_sensor_leaves_its_range_counts_as_faulted(physics, monkeypatch):
+    """The generator mirrors the strut's SENSOR_RANGE: a sample in which a sensed tendon length leaves
+    the sensor range is one the strut would abort, so it is counted faulted and kept out of the mean.
+    roll_140_140 pays its tendons out to 240 mm: inside the strut's 60-360 mm, outside a 230 mm ceiling."""
+    import tensegrity_sim.primitives as prim
+
+    model, params, rest = physics
+    gen = torch.Generator().manual_seed(0)
+    one = Perturbation(samples=1)
+    inside = simulate_primitive(model, params, rest, "roll_140_140", Flat(), DT, one, gen)
+    assert not inside.sensor_range.any() and not inside.faulted.any()
+    monkeypatch.setattr(prim, "SENSOR_RANGE_MM", (60.0, 230.0))
+    outside = simulate_primitive(model, params, rest, "roll_140_140", Flat(), DT, one, gen)
+    assert outside.sensor_range.all() and outside.faulted.all()
+    assert chain_share(outside, set(rest)) == 0.0
+
+
+def test_chainable_share_out_of_range_is_refused(tmp_path):
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "tensegrity_sim.cli", "primitives", "--chainable", "1.5",
+                        "--out", str(tmp_path / "lib.json")], capture_output=True, text=True)
+    assert p.returncode == 2
+    assert "--chainable" in p.stderr and "between 0 and 1" in p.stderr
+    assert not (tmp_path / "lib.json").exists()
