@@ -43,7 +43,7 @@ def test_validate_prints_the_comparison_for_the_committed_library():
 
 
 @pytest.mark.parametrize("name", ["open_source_platform_sim", "open_source_platform_sim_authors_gait",
-                                  "open_source_platform_sim_landing"])
+                                  "open_source_platform_sim_landing", "open_source_platform_sim_landing_turns"])
 def test_the_committed_validation_reports_are_what_the_strict_checker_prints(capsys, name):
     # regenerate with: tensegrity-sim validate sim/libraries/NAME.json > sim/libraries/NAME.validation.txt
     libraries = __import__("pathlib").Path(__file__).resolve().parents[3] / "sim" / "libraries"
