@@ -344,8 +344,9 @@ def test_primitives_cli_reports_faulted_samples_per_primitive(tmp_path, capsys):
     text = capsys.readouterr().out
     header = next(line for line in text.splitlines() if line.startswith("primitive"))
     assert header.split()[-3:] == ["timeouts", "excluded", "faulted"]
-    assert "samples with a faulted motor (MOTOR_STALL) excluded" in text
+    assert "samples with a faulted motor (MOTOR_STALL) or sensor (SENSOR_RANGE, 0) excluded" in text
     doc = json.loads(out.read_text())
+    assert doc["source"]["sensor_range_samples"] == {"roll_100_100": 0}
     assert doc["source"]["params"]["controller"] == "firmware"
     assert doc["source"]["faulted_samples"] == {"roll_100_100": 0}
     assert doc["source"]["params"]["slack_rule"] is True
