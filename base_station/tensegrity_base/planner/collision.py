@@ -200,8 +200,8 @@ class CollisionChecker:
 class EndpointOnlyChecker(CollisionChecker):
     """The paper's looser check, for benchmarks only (``PlannerConfig.endpoint_check_only``): a
     primitive counts as free when the footprint at its **end pose** is clear, whatever it sweeps on the
-    way (the published planner checks collisions only at primitive end points; shared/reference
-    README "Known defects"). Its plans may cut through obstacles between end poses."""
+    way (the published planner checks collisions only at primitive end points; the packaged
+    data/reference/README.md, "Known defects"). Its plans may cut through obstacles between end poses."""
 
     def __init__(self, course: Course, footprint: Footprint, resolution_m: float, motion_step_m: float,
                  max_disc_radius_m: float, extra_margin_m: float, means: np.ndarray) -> None:

@@ -62,7 +62,7 @@ class PlannerConfig:
     ``risk_bounded = False``; 0 turns the bound off. ``extra_margin_m``: clearance the collision check
     demands on top of its own slack (what those searches set).
     endpoint_check_only: the paper's looser collision check (only each primitive's end pose, not what it
-    sweeps on the way; shared/reference README "Known defects"), for benchmarks that compare with the
+    sweeps on the way; data/reference/README.md, "Known defects"), for benchmarks that compare with the
     paper: its plans may pass through obstacles between end poses. Never the default; the pose-space
     proof (for continuous motion) is off with it.
     anytime: after the first plan, search again with each of ``anytime_weights`` (up to
