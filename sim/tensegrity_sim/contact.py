@@ -116,6 +116,34 @@ def compact(active: torch.Tensor) -> tuple[torch.Tensor, int]:
     return torch.argsort(~active, dim=-1, stable=True)[:, :k], k
 
 
+def _solve_pass(eye_c: torch.Tensor, d_minus_eye_t: torch.Tensor, rhs_c: torch.Tensor, active: torch.Tensor,
+                slide: torch.Tensor | None, direction: torch.Tensor | None, mu: torch.Tensor,
+                gam: torch.Tensor) -> tuple:
+    """One pass of `solve_impulses`: assemble the pass system for this active set and solve it.
+
+    Returns (row_eq, system, target, lu, piv, lam); the caller keeps them for the refinement.
+    """
+    b, ncon = active.shape
+    stick = active if slide is None else active & ~slide
+    row_eq = torch.stack((active, stick, stick), dim=-1).reshape(b, 3 * ncon).to(d_minus_eye_t.dtype)
+    # Equality rows take the (regularised) Delassus row; the others are fixed impulses:
+    # identity rows, plus lambda_t - mu_k lambda_n d = 0 on sliding contacts.
+    system_t = torch.addcmul(eye_c, row_eq.view(b, 1, 3 * ncon), d_minus_eye_t)
+    if slide is not None:
+        # Sliding contact k: its tangent rows' entries in its own normal column become -mu_k d; in
+        # the transposed system those are the flat positions `_tangent_on_normal` (K,2).
+        at = _tangent_on_normal(ncon, d_minus_eye_t.device)
+        flat = system_t.view(b, -1)
+        now = flat.index_select(1, at).view(b, ncon, 2)
+        kinetic = torch.where((slide & active).unsqueeze(-1), (-mu * gam).unsqueeze(-1) * direction, now)
+        flat.index_copy_(1, at, kinetic.view(b, 2 * ncon))
+    system = system_t.mT
+    target = (rhs_c * row_eq).unsqueeze(-1)
+    lu, piv, _ = torch.linalg.lu_factor_ex(system)
+    lam = torch.linalg.lu_solve(lu, piv, target)
+    return row_eq, system, target, lu, piv, lam
+
+
 def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: torch.Tensor,
                    eps: torch.Tensor, beta: torch.Tensor, gam: torch.Tensor, dt: float,
                    passes: int, mean_diag: torch.Tensor, spring: tuple | None = None) -> torch.Tensor:
@@ -162,23 +190,8 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
     # a sync on it every pass; the same arithmetic where they are set).
     slide = direction = ill_posed = None
     for it in range(max(passes, 1)):
-        stick = active if slide is None else active & ~slide
-        row_eq = torch.stack((active, stick, stick), dim=-1).reshape(b, 3 * ncon).to(dtype)
-        # Equality rows take the (regularised) Delassus row; the others are fixed impulses:
-        # identity rows, plus lambda_t - mu_k lambda_n d = 0 on sliding contacts.
-        system_t = torch.addcmul(eye_c, row_eq.view(b, 1, 3 * ncon), d_minus_eye_t)
-        if slide is not None:
-            # Sliding contact k: its tangent rows' entries in its own normal column become -mu_k d; in
-            # the transposed system those are the flat positions `_tangent_on_normal` (K,2).
-            at = _tangent_on_normal(ncon, dev)
-            flat = system_t.view(b, -1)
-            now = flat.index_select(1, at).view(b, ncon, 2)
-            kinetic = torch.where((slide & active).unsqueeze(-1), (-mu * gam).unsqueeze(-1) * direction, now)
-            flat.index_copy_(1, at, kinetic.view(b, 2 * ncon))
-        system = system_t.mT
-        target = (rhs_c * row_eq).unsqueeze(-1)
-        lu, piv, _ = torch.linalg.lu_factor_ex(system)
-        lam = torch.linalg.lu_solve(lu, piv, target)
+        row_eq, system, target, lu, piv, lam = _solve_pass(eye_c, d_minus_eye_t, rhs_c, active, slide, direction,
+                                                           mu, gam)
         if it == 0:
             lam_stick, active_stick = lam, active
         elif slide is not None:
@@ -219,18 +232,8 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
             if not bool((back | moved).any()):
                 break
             slide, direction = slide & ~back, turned
-            stick = active & ~slide
-            row_eq = torch.stack((active, stick, stick), dim=-1).reshape(b, 3 * ncon).to(dtype)
-            system_t = torch.addcmul(eye_c, row_eq.view(b, 1, 3 * ncon), d_minus_eye_t)
-            at = _tangent_on_normal(ncon, dev)
-            flat = system_t.view(b, -1)
-            now = flat.index_select(1, at).view(b, ncon, 2)
-            kinetic = torch.where((slide & active).unsqueeze(-1), (-mu * gam).unsqueeze(-1) * direction, now)
-            flat.index_copy_(1, at, kinetic.view(b, 2 * ncon))
-            system = system_t.mT
-            target = (rhs_c * row_eq).unsqueeze(-1)
-            lu, piv, _ = torch.linalg.lu_factor_ex(system)
-            lam = torch.linalg.lu_solve(lu, piv, target)
+            row_eq, system, target, lu, piv, lam = _solve_pass(eye_c, d_minus_eye_t, rhs_c, active, slide,
+                                                               direction, mu, gam)
     # One refinement against the unregularised rows: the regularisation keeps nearly singular
     # contact sets stable, the refinement removes the creep it would cause.
     residual = torch.baddbmm(target, system, lam, alpha=-1.0) + (reg.view(b, 1) * row_eq).unsqueeze(-1) * lam
