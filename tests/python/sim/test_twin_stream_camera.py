@@ -61,8 +61,10 @@ def test_frames_every_thirtieth_of_a_second_stamped_at_capture():
         t_end = clock.now() + 0.5
         while clock.now() < t_end:
             time.sleep(0.01)
-        rate = cam.frames / clock.now()
-        assert 20 <= rate <= 31, rate
+        # frames at t = 0, 1/30, 2/30, ...: at most 30 t + 1 by t (the first is at t = 0), + 1 for one
+        # captured between the two reads below
+        now, frames = clock.now(), cam.frames
+        assert 20 * now <= frames <= 30 * now + 2, (frames, now)
     finally:
         cam.close()
         stop.set()
