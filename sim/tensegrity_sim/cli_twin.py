@@ -47,6 +47,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="render (default): the simulated end caps rendered and measured by the robot's pose "
                         "estimator, one frame per reading the loop asks for (0.1-0.7 s of CPU each here); "
                         "truth: the physics' pose + Gaussian noise (3 mm, 0.3 deg)")
+    p.add_argument("--truth-noise", default="3,0.3", metavar="MM,DEG",
+                   help="--camera truth: standard deviation of the Gaussian noise added to the physics' position "
+                        "(mm) and heading (deg); default 3,0.3 (the published tracker's accuracy); 0,0 gives the "
+                        "plant's exact pose")
     p.add_argument("--max-pose-age-s", type=float, default=None,
                    help="never use a pose older than this (s); default 2.0 with --camera render (a reading is "
                         "as old as its drawing took), 0.5 with --camera truth")
@@ -73,6 +77,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--no-plot", action="store_true", help="do not draw trajectory.png")
     p.add_argument("--json", action="store_true", help="print the end record as JSON")
     p.set_defaults(func=run)
+
+
+def parse_truth_noise(text: str) -> tuple[float, float]:
+    """--truth-noise "MM,DEG" as (mm, deg); an InputError naming the option for anything else."""
+    parts = text.split(",")
+    try:
+        mm, deg = (float(v) for v in parts) if len(parts) == 2 else (None, None)
+    except ValueError:
+        mm = deg = None
+    if mm is None or deg is None or not (0.0 <= mm <= 100.0 and 0.0 <= deg <= 20.0):
+        raise InputError(f"--truth-noise {text!r}: give MM,DEG, two numbers (0-100 mm, 0-20 deg), e.g. 3,0.3")
+    return mm, deg
 
 
 def run(args: argparse.Namespace) -> int:
@@ -109,12 +125,13 @@ def run(args: argparse.Namespace) -> int:
             or (args.max_pose_age_s is not None and args.max_pose_age_s <= 0) or args.plan_margin_m < 0:
         raise InputError("--max-primitives must be >= 1, --step-timeout-s and --plan-budget-s > 0, "
                          "--jam-after-s >= 0, --max-pose-age-s > 0, --plan-margin-m >= 0")
+    truth_noise = parse_truth_noise(args.truth_noise)
     end = run_twin(TwinOptions(course=args.course, log=args.log, mode=args.mode, robot_file=args.robot_file,
                                library=args.library, platform=args.platform, seed=args.seed,
                                strut_sil=args.strut_sil, max_primitives=args.max_primitives,
                                step_timeout_s=args.step_timeout_s, plan_budget_s=args.plan_budget_s,
                                jam_tendon=args.jam_tendon, jam_after_s=args.jam_after_s,
-                               exchange_ticks=args.exchange_ticks, camera=args.camera, plan_margin_m=args.plan_margin_m,
+                               exchange_ticks=args.exchange_ticks, camera=args.camera, truth_noise=truth_noise, plan_margin_m=args.plan_margin_m,
                                terrain=args.terrain, start_drop_m=args.start_drop_m, start_face=start_face,
                                realtime=args.realtime,
                                max_pose_age_s=args.max_pose_age_s if args.max_pose_age_s is not None else (

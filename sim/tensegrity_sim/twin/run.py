@@ -18,6 +18,7 @@ time went.
 from __future__ import annotations
 
 import json
+import math
 import secrets
 import sys
 import threading
@@ -65,6 +66,7 @@ class TwinOptions:
     jam_after_s: float = 0.0
     exchange_ticks: int = 1
     camera: str = "render"  # or "truth"
+    truth_noise: tuple[float, float] = (3.0, 0.3)  # --camera truth: noise sigma of position (mm), heading (deg)
     max_pose_age_s: float = 2.0
     plan_margin_m: float = 0.0
     terrain: str = "flat"
@@ -129,6 +131,7 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
                       + (", paced to the wall clock" if opts.realtime else ""),
                       robot_file=opts.robot_file, terrain=opts.terrain, start_drop_m=opts.start_drop_m,
                       camera=opts.camera, seed=opts.seed,
+                      truth_noise=list(opts.truth_noise) if opts.camera == "truth" else None,
                       jam_tendon=opts.jam_tendon, jam_after_s=opts.jam_after_s,
                       exchange_ticks=opts.exchange_ticks, startup_s=startup_s,
                       torch_in_daemon="torch" in sys.modules)
@@ -141,7 +144,8 @@ def run_twin(opts: TwinOptions) -> dict[str, Any]:
         camera: Any = TwinStreamCamera(shared, course, opts.seed, clock)
     else:  # stepped: rendered on demand, a fresh frame for each read (at least one after each primitive)
         camera = TwinRenderCamera(shared, course, opts.seed, clock) if opts.camera == "render" \
-            else TwinCamera(shared, opts.seed, clock)
+            else TwinCamera(shared, opts.seed, clock, pos_sigma_m=opts.truth_noise[0] / 1000.0,
+                            ang_sigma_rad=math.radians(opts.truth_noise[1]))
     spec = RunSpec(course=course, course_path=str(opts.course), library=library, library_path=str(opts.library),
                    run_dir=run_dir, robot="twin", loop=loop, key_file=key_file, bind=("127.0.0.1", port),
                    camera=camera, calibration=default_calibration_path(),

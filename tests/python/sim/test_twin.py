@@ -133,6 +133,8 @@ def test_bad_input_names_the_option(tmp_path):
     assert p.returncode == 2 and "--jam-tendon 7" in p.stderr
     p = twin("--course", str(COURSE), "--log", str(tmp_path / "r"), "--terrain", "incline:8", timeout=120)
     assert p.returncode == 2 and "--terrain incline:8" in p.stderr
+    p = twin("--course", str(COURSE), "--log", str(tmp_path / "r"), "--truth-noise", "3", timeout=120)
+    assert p.returncode == 2 and "--truth-noise '3'" in p.stderr
     # an error found in the plant process (the terrain's numbers) reaches the command line the same way
     p = twin("--course", str(COURSE), "--log", str(tmp_path / "r"), "--terrain", "step:abc", "--camera", "truth",
              timeout=120)
