@@ -15,7 +15,6 @@ import math
 import sys
 
 import torch
-
 from tensegrity_sim.cli import build_parser
 from tensegrity_sim.cli_common import setup
 from tensegrity_sim.primitives import Perturbation, all_primitive_names, kept, simulate_primitive

@@ -38,7 +38,7 @@ def read_log(run: Path) -> list[dict]:
         try:
             out.append(json.loads(line))
         except json.JSONDecodeError as e:
-            raise SystemExit(f"twin_log_compare: {path} line {i}: not JSON ({e})")
+            raise SystemExit(f"twin_log_compare: {path} line {i}: not JSON ({e})") from e
     return out
 
 

@@ -2,12 +2,11 @@
 
 import math
 
+import pytest
 from tensegrity_base.clock import SteppedClock
+from tensegrity_base.errors import InputError
 from tensegrity_sim.cli_twin import parse_truth_noise
 from tensegrity_sim.twin.robot import TwinCamera
-
-import pytest
-from tensegrity_base.errors import InputError
 
 
 class OneSnapshot:
