@@ -31,6 +31,7 @@ import functools
 
 import torch
 
+from tensegrity_sim.cone import project_onto_cone
 from tensegrity_sim.friction_regularised import regularised_impulses
 
 
@@ -116,6 +117,19 @@ def compact(active: torch.Tensor) -> tuple[torch.Tensor, int]:
     return torch.argsort(~active, dim=-1, stable=True)[:, :k], k
 
 
+def _normal_targets(vn: torch.Tensor, gap: torch.Tensor, eps: torch.Tensor, beta: torch.Tensor, dt: float,
+                    spring: tuple | None) -> tuple:
+    """The normal rows' targets minus the contact-free normal velocity vn (B,K), and the spring's rate
+    k dt + c (None for the per-step restitution / Baumgarte rule). Compliant rows (module doc): the
+    implicit spring-damper lambda_n = dt (k pen+ - c v_n+) with k = omega^2 / D_nn and
+    c = 2 zeta omega / D_nn per unit effective mass 1 / D_nn."""
+    if spring is None:
+        return -eps * vn + beta * torch.relu(-gap) / dt - vn, None
+    k2, c2 = spring
+    rate = k2 * dt + c2
+    return k2 * torch.relu(-gap) / rate - vn, rate
+
+
 def _solve_pass(eye_c: torch.Tensor, d_minus_eye_t: torch.Tensor, rhs_c: torch.Tensor, active: torch.Tensor,
                 slide: torch.Tensor | None, direction: torch.Tensor | None, mu: torch.Tensor,
                 gam: torch.Tensor) -> tuple:
@@ -164,15 +178,9 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
     vn, vt = vc[..., 0], vc[..., 1:]
     if FRICTION_MODEL != "coulomb":
         return _regularised(dmat, vc, gap, mu, eps, beta, dt, mean_diag, spring)
+    b_n, rate = _normal_targets(vn, gap, eps, beta, dt, spring)
     diag = dmat.diagonal(dim1=1, dim2=2)
-    if spring is None:
-        b_n = -eps * vn + beta * torch.relu(-gap) / dt - vn
-    else:
-        # Compliant normal rows (module doc): the implicit spring-damper lambda_n = dt (k pen+ - c v_n+)
-        # with k = omega^2 / D_nn and c = 2 zeta omega / D_nn per unit effective mass 1 / D_nn.
-        k2, c2 = spring
-        rate = k2 * dt + c2
-        b_n = k2 * torch.relu(-gap) / rate - vn
+    if rate is not None:
         diag[:, 0::3] *= 1.0 + 1.0 / (dt * rate)
     rhs_c = torch.cat((b_n.unsqueeze(-1), -vt), dim=-1).reshape(b, 3 * ncon)
 
@@ -243,14 +251,7 @@ def solve_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: 
         # projected onto the cone below (bounded: what the contacts needed to stop every slip).
         lam = torch.where(ill_posed.view(b, 1), lam_stick.squeeze(-1), lam)
         active = torch.where(ill_posed.view(b, 1), active_stick, active)
-    lam3 = lam.reshape(b, ncon, 3)
-    act = active.to(dtype)
-    ln = torch.relu(lam3[..., 0]) * act
-    lt = lam3[..., 1:] * act.unsqueeze(-1)
-    ltn = torch.linalg.vector_norm(lt, dim=-1)
-    limit = mu * ln
-    scale = torch.where(ltn > limit, limit / (ltn + 1e-30), torch.ones_like(ltn))
-    out = torch.cat((ln.unsqueeze(-1), lt * scale.unsqueeze(-1)), dim=-1).reshape(b, 3 * ncon)
+    out = project_onto_cone(lam, active, mu)
     if not FALLBACK:
         return out
     live = gap < 0
@@ -280,16 +281,9 @@ def _regularised(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor, mu: to
     """`solve_impulses` under FRICTION_MODEL "regularised" (friction_regularised.py): the same normal rows."""
     if FRICTION_MODEL != "regularised":
         raise ValueError(f"contact.FRICTION_MODEL must be 'coulomb' or 'regularised', got {FRICTION_MODEL!r}")
-    vn = vc[..., 0]
+    b_n, rate = _normal_targets(vc[..., 0], gap, eps, beta, dt, spring)
     d_nn = dmat.diagonal(dim1=1, dim2=2)[:, 0::3]
-    if spring is None:
-        b_n = -eps * vn + beta * torch.relu(-gap) / dt - vn
-        comp_n = torch.zeros_like(d_nn)
-    else:
-        k2, c2 = spring
-        rate = k2 * dt + c2
-        b_n = k2 * torch.relu(-gap) / rate - vn
-        comp_n = d_nn / (dt * rate)
+    comp_n = torch.zeros_like(d_nn) if rate is None else d_nn / (dt * rate)
     return regularised_impulses(dmat, vc, gap, mu, b_n, comp_n, REG * mean_diag, FRICTION_VEPS_MPS,
                                 FRICTION_ITERATIONS)
 

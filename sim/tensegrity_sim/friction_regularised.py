@@ -41,6 +41,8 @@ from __future__ import annotations
 
 import torch
 
+from tensegrity_sim.cone import project_onto_cone
+
 #: Halvings of [0, |v*|] per contact and fixed-point iteration: |v*| / 2^30 (under 1 nm/s at 1 m/s).
 BISECTIONS = 30
 
@@ -118,16 +120,9 @@ def regularised_impulses(dmat: torch.Tensor, vc: torch.Tensor, gap: torch.Tensor
         s = _slip_alone(vs, d_along * mu * ln, v_eps)
         c = mu * ln / torch.sqrt(s * s + v_eps * v_eps)
     lam, active = _newton(d_reg, vc, rhs, eye, active, mu, v_eps, NEWTON_ITERATIONS, lam)
-    lam3 = lam.view(b, ncon, 3)
-    act = active.to(dtype)
-    ln = torch.relu(lam3[..., 0]) * act
-    lt = lam3[..., 1:] * act.unsqueeze(-1)
     # The law keeps |lambda_t| < mu lambda_n at its fixed point; the projection only guards the
     # iterate the loop ends on.
-    ltn = torch.linalg.vector_norm(lt, dim=-1)
-    limit = mu * ln
-    lt = lt * torch.where(ltn > limit, limit / (ltn + 1e-30), torch.ones_like(ltn)).unsqueeze(-1)
-    return torch.cat((ln.unsqueeze(-1), lt), dim=-1).reshape(b, nc)
+    return project_onto_cone(lam, active, mu)
 
 
 def _law_residual(d_reg: torch.Tensor, vc: torch.Tensor, rhs: torch.Tensor, active: torch.Tensor,
