@@ -152,8 +152,13 @@ class Navigator:
         self._unrecorded = False  # a completed primitive whose record waits for the pose after it
         self._fine: Any = None  # the fine-margin planner while its plan is being followed
         self._fine_left = 0  # primitives the fine-margin plan is still followed for
-        self._owner: Any = planner  # the planner whose plan the loop follows (its checker judges the fallback)
         self._next_risk: float | None = None  # the planner's chance of contact for the primitive about to run
+
+    @property
+    def _owner(self) -> Any:
+        """The planner whose plan the loop follows (its checker, with its margins, judges the fallback):
+        the fine-margin planner while its plan is followed, else the loop's planner."""
+        return self._fine if self._fine is not None else self.planner
 
     @property
     def exec_id(self) -> int:
@@ -240,7 +245,7 @@ class Navigator:
             result = tracked
         self.log.write("commit", kept=not better, tracked_cost_s=getattr(tracked, "cost_s", None) if tracked.success
                        else None, fresh_cost_s=fresh.cost_s if fresh.success else None)
-        self._owner = self.planner
+        self._fine = None  # the default-margin planner made this plan
         self._parts["plan_s"] = time.monotonic() - t0
         return result
 
@@ -251,7 +256,7 @@ class Navigator:
         fresh = self.planner.plan(pose, self.cfg.plan_budget_s, max_expansions=base, flood=False)
         self._log_plan(fresh, pose, time.monotonic() - t0, "fresh, default margins beside a fine plan")
         if fresh.success and fresh.primitives:
-            self._fine, self._fine_left, self._owner = None, 0, self.planner
+            self._fine, self._fine_left = None, 0
             self.log.write("fine_margins", step="end", why="the default margins found a path again")
             self._parts["plan_s"] = time.monotonic() - t0
             return fresh
@@ -260,9 +265,8 @@ class Navigator:
         self._parts["plan_s"] = time.monotonic() - t0
         if tracked.success and tracked.primitives:
             self._fine_left -= 1
-            self._owner = self._fine
             return tracked
-        self._fine, self._fine_left, self._owner = None, 0, self.planner
+        self._fine, self._fine_left = None, 0
         self.log.write("fine_margins", step="end", why="the fine plan no longer tracks from the measured pose")
         return None
 
@@ -413,7 +417,7 @@ class Navigator:
                        "primitive of the last plan: the robot stays stopped while a larger search runs")
         result = self.planner.plan(pose, 5 * self.cfg.plan_budget_s, max_expansions=16 * base, exact_start=True)
         self._log_plan(result, pose, time.monotonic() - t0, "last resort")
-        self._owner = self.planner
+        self._fine = None
         fine = getattr(self.planner, "fine_planner", None)
         if not result.success and fine is not None and "for any motion" not in getattr(result, "detail", ""):
             # the same search with a third of the collision slack: a drift off a marginal passage can
@@ -424,7 +428,7 @@ class Navigator:
             result = planner.plan(pose, self.cfg.fine_budget_s, max_expansions=16 * base, exact_start=True)
             self._log_plan(result, pose, time.monotonic() - t1, "last resort, fine margins")
             if result.success and result.primitives:
-                self._fine, self._fine_left, self._owner = planner, self.cfg.fine_hold, planner
+                self._fine, self._fine_left = planner, self.cfg.fine_hold
                 self.log.write("fine_margins", step="start", hold=self.cfg.fine_hold)
         self._parts["plan_s"] = self._parts.get("plan_s", 0.0) + time.monotonic() - t0
         return result
